@@ -1,0 +1,28 @@
+//! Command-line parsing (clap) and dispatch. Each subcommand has its own file
+//! that turns its arguments into library parameter structs and calls the library.
+
+use clap::{Parser, Subcommand};
+
+mod theory;
+
+/// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
+#[derive(Parser, Debug)]
+#[command(name = "rouleau", version, about, long_about = None)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+enum Command {
+    /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
+    Theory(theory::TheoryArgs),
+}
+
+/// Parse the command line and run the chosen subcommand.
+pub fn run() -> anyhow::Result<()> {
+    let cli = Cli::parse();
+    match cli.command {
+        Command::Theory(args) => theory::run(args),
+    }
+}

@@ -1,0 +1,21 @@
+//! # rouleau
+//!
+//! Contact-zone amplitudes, shape classes and interaction energies of
+//! aggregated red blood cells, after Flormann et al., "The buckling
+//! instability of aggregating red blood cells", Sci. Rep. 2017.
+//!
+//! The library is split by part:
+//! - [`model`]: versioned physical parameter sets (`models/*.toml`);
+//! - [`theory`]: the paper's analytical buckling model (Supplementary, "Analytical model");
+//! - [`sim`]: the 2D vesicle simulator (Lennard-Jones conversions so far);
+//! - [`report`]: plots and tables written for people and other tools;
+//! - [`error`]: the library error type.
+#![warn(missing_docs)]
+
+pub mod error;
+pub mod model;
+pub mod report;
+pub mod sim;
+pub mod theory;
+
+pub use error::{Error, Result};
