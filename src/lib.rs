@@ -13,6 +13,7 @@
 #![warn(missing_docs)]
 
 pub mod error;
+pub mod io;
 pub mod model;
 pub mod report;
 pub mod sim;

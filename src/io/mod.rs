@@ -1,0 +1,4 @@
+//! Reading and writing files other tools share with rouleau.
+
+pub mod atomic;
+pub mod contours;
