@@ -11,7 +11,12 @@
 //! - [`report`]: plots and tables written for people and other tools;
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate: it rejects NaN as well as non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops read more clearly than iterator chains in the small dense linear algebra here.
+#![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod error;
 pub mod io;
 pub mod model;
