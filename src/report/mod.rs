@@ -1,1 +1,3 @@
-//! placeholder
+//! Outputs for people and other tools: plots (PNG + SVG) and tables.
+
+pub mod plot;

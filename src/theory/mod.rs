@@ -1,1 +1,1 @@
-//! placeholder
+//! The analytical buckling model.
