@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 
 mod theory;
+mod values;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
 #[derive(Parser, Debug)]

@@ -12,7 +12,8 @@ mod rbc;
 
 pub use agent::{AgentMapping, MappingVariant};
 pub use rbc::{
-    AdhesionParams, CellParams, D0Reading, FluidParams, ImagingParams, RangeParams, RbcModel,
+    check_tau, positive, AdhesionParams, CellParams, D0Reading, FluidParams, ImagingParams,
+    RangeParams, RbcModel,
 };
 
 use crate::error::{Error, Result};

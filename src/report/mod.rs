@@ -1,3 +1,5 @@
 //! Outputs for people and other tools: plots (PNG + SVG) and tables.
 
 pub mod plot;
+pub mod theory_figures;
+pub mod theory_table;

@@ -209,6 +209,18 @@ fn pad(r: (f64, f64), frac: f64) -> (f64, f64) {
     (r.0 - frac * span, r.1 + frac * span)
 }
 
+/// Tick label with no trailing zeros (`2000`, `0.25`, `1e-6`).
+fn tick(v: f64) -> String {
+    if v == 0.0 {
+        return "0".into();
+    }
+    if v.abs() >= 1e5 || v.abs() < 1e-3 {
+        return format!("{v:.1e}");
+    }
+    let s = format!("{v:.4}");
+    s.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
 fn draw_panel<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) -> DrawResult<DB> {
     let ((x0, x1), (y0, y1)) = data_range(panel);
     let mut chart = ChartBuilder::on(area)
@@ -223,28 +235,51 @@ fn draw_panel<DB: DrawingBackend>(panel: &Panel, area: &DrawingArea<DB, Shift>) 
         .y_desc(panel.y_label.as_str())
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 15))
-        .light_line_style(RGBColor(235, 235, 235))
+        .light_line_style(RGBColor(240, 240, 240))
+        .bold_line_style(RGBColor(215, 215, 215))
+        .x_label_formatter(&|v| tick(*v))
+        .y_label_formatter(&|v| tick(*v))
         .draw()?;
     for s in &panel.series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .copied()
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .collect();
+        let inside = |&(x, y): &(f64, f64)| {
+            x.is_finite() && y.is_finite() && x >= x0 && x <= x1 && y >= y0 && y <= y1
+        };
         let style = color.stroke_width(2);
+        // Lines are cut where they leave the axes instead of being pinned to the frame.
+        let mut segments: Vec<Vec<(f64, f64)>> = s
+            .points
+            .split(|p| !inside(p))
+            .filter(|seg| !seg.is_empty())
+            .map(|seg| seg.to_vec())
+            .collect();
+        if segments.is_empty() {
+            segments.push(Vec::new());
+        }
+        for seg in &segments[1..] {
+            match s.kind {
+                SeriesKind::Line | SeriesKind::LinePoints => {
+                    chart.draw_series(LineSeries::new(seg.clone(), style))?;
+                }
+                SeriesKind::Dashed => {
+                    chart.draw_series(DashedLineSeries::new(seg.clone(), 8, 5, style))?;
+                }
+                SeriesKind::Points => {}
+            }
+        }
+        if s.kind == SeriesKind::LinePoints {
+            let pts: Vec<(f64, f64)> = segments.iter().flatten().copied().collect();
+            chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))?;
+        }
+        let first = segments[0].clone();
         let anno = match s.kind {
-            SeriesKind::Line => chart.draw_series(LineSeries::new(pts.clone(), style))?,
-            SeriesKind::Dashed => {
-                chart.draw_series(DashedLineSeries::new(pts.clone(), 8, 5, style))?
+            SeriesKind::Line | SeriesKind::LinePoints => {
+                chart.draw_series(LineSeries::new(first, style))?
             }
+            SeriesKind::Dashed => chart.draw_series(DashedLineSeries::new(first, 8, 5, style))?,
             SeriesKind::Points => {
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?
-            }
-            SeriesKind::LinePoints => {
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 4, color.filled())))?;
-                chart.draw_series(LineSeries::new(pts.clone(), style))?
+                let pts: Vec<(f64, f64)> = segments.iter().flatten().copied().collect();
+                chart.draw_series(pts.into_iter().map(|p| Circle::new(p, 4, color.filled())))?
             }
         };
         if !s.name.is_empty() {
