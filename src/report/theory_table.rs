@@ -35,6 +35,21 @@ pub fn theory_table(s: &TheorySummary, perimeter_note: &str) -> String {
         "  A_sat (beta -> inf)  {:.4}  = {:.3} um as A*L1*L (model's own amplitude), {:.3} um as A*L (paper's)",
         s.a_sat, s.a_sat_um, s.a_sat_paper_um
     );
+    match s.e_eq_linearity {
+        Some(d) => {
+            let _ = writeln!(
+                t,
+                "  E_eq vs beta         linear to {:.2}% of its range over [0, 4 beta_c]",
+                100.0 * d
+            );
+        }
+        None => {
+            let _ = writeln!(
+                t,
+                "  E_eq vs beta         undefined above beta_c at order 4 (no minimum)"
+            );
+        }
+    }
     if !s.points.is_empty() {
         let _ = writeln!(t);
         let _ = writeln!(

@@ -159,6 +159,31 @@ impl CostFunction for ExactCost {
     }
 }
 
+/// How far E_eq(β) is from a straight line: the largest |E_eq − least-squares
+/// line| over β ∈ [0, k β_c], relative to the range of E_eq there. The paper
+/// says E_eq "decreases linearly with β".
+pub fn linearity_deviation(tau: f64, k: f64) -> Result<f64> {
+    let bc = beta_c(tau)?;
+    let pts = (0..=400)
+        .map(|i| k * bc * i as f64 / 400.0)
+        .map(|b| e_eq(b, tau).map(|e| (b, e)))
+        .collect::<Result<Vec<(f64, f64)>>>()?;
+    let n = pts.len() as f64;
+    let (mx, my) = pts
+        .iter()
+        .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
+    let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let slope = sxy / sxx;
+    let range = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max)
+        - pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
+    let worst = pts
+        .iter()
+        .map(|p| (p.1 - my - slope * (p.0 - mx)).abs())
+        .fold(0.0, f64::max);
+    Ok(worst / range)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -226,31 +251,9 @@ mod tests {
         // Over [0, 4β_c] the deviation from the best straight line stays below
         // 0.5% of the energy's range (measured: see `linearity_deviation`).
         for &tau in &[0.6, 0.65] {
-            let dev = linearity_deviation(tau, 4.0);
+            let dev = linearity_deviation(tau, 4.0).unwrap();
             assert!(dev < 5e-3, "tau {tau}: deviation {dev}");
         }
-    }
-
-    /// Largest |E_eq − linear fit| over β ∈ [0, k β_c], relative to the range of E_eq.
-    pub(crate) fn linearity_deviation(tau: f64, k: f64) -> f64 {
-        let bc = beta_c(tau).unwrap();
-        let pts: Vec<(f64, f64)> = (0..=400)
-            .map(|i| k * bc * i as f64 / 400.0)
-            .map(|b| (b, e_eq(b, tau).unwrap()))
-            .collect();
-        let n = pts.len() as f64;
-        let (mx, my) = pts
-            .iter()
-            .fold((0.0, 0.0), |(a, b), p| (a + p.0 / n, b + p.1 / n));
-        let sxy: f64 = pts.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-        let sxx: f64 = pts.iter().map(|p| (p.0 - mx).powi(2)).sum();
-        let slope = sxy / sxx;
-        let range = pts.iter().map(|p| p.1).fold(f64::NEG_INFINITY, f64::max)
-            - pts.iter().map(|p| p.1).fold(f64::INFINITY, f64::min);
-        pts.iter()
-            .map(|p| (p.1 - my - slope * (p.0 - mx)).abs())
-            .fold(0.0, f64::max)
-            / range
     }
 
     #[test]

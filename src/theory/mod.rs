@@ -32,7 +32,8 @@ mod summary;
 pub mod units;
 
 pub use bifurcation::{
-    a_eq, a_eq_exact, a_eq_paper, a_sat, beta_c, beta_c_paper, criticality, e_eq, Criticality,
+    a_eq, a_eq_exact, a_eq_paper, a_sat, beta_c, beta_c_paper, criticality, e_eq,
+    linearity_deviation, Criticality,
 };
 pub use constraints::{l1_order4, r_order4, solve_shape, Closure, Shape};
 pub use energy::{energy, Order4};

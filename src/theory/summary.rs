@@ -1,6 +1,8 @@
 //! Everything `rouleau theory` reports for one τ, as a serialisable summary.
 
-use super::bifurcation::{a_eq, a_eq_exact, a_sat, beta_c, criticality, Criticality};
+use super::bifurcation::{
+    a_eq, a_eq_exact, a_sat, beta_c, criticality, linearity_deviation, Criticality,
+};
 use super::constraints::{solve_shape, Closure};
 use super::energy::{energy, Order4};
 use super::units::{beta_from_eps_ad, eps_ad_from_beta, UJ_PER_J};
@@ -67,6 +69,10 @@ pub struct TheorySummary {
     pub a_sat_um: f64,
     /// A_sat·L in µm (the paper's "0.13 L = 3.1 µm").
     pub a_sat_paper_um: f64,
+    /// Largest deviation of E_eq(β) from a straight line over [0, 4β_c],
+    /// relative to E_eq's range there (the paper: "decreases linearly").
+    /// `None` where the order-4 energy has no minimum somewhere in that range (subcritical τ).
+    pub e_eq_linearity: Option<f64>,
     /// Order-4 coefficients at β = 0 and per unit β: (E0, E2, E4) constant and slope.
     pub order4_constant: [f64; 3],
     /// Slopes dE0/dβ, dE2/dβ, dE4/dβ.
@@ -121,6 +127,7 @@ impl TheorySummary {
             a_sat: sat,
             a_sat_um: sat * sat_l1 * l,
             a_sat_paper_um: sat * l,
+            e_eq_linearity: linearity_deviation(tau, 4.0).ok(),
             order4_constant: [c.e0, c.e2, c.e4],
             order4_per_beta: [b.e0, b.e2, b.e4],
             points: inputs
