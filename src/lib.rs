@@ -18,6 +18,7 @@
 
 pub mod analysis;
 pub mod error;
+pub mod inverse;
 pub mod io;
 pub mod model;
 pub mod report;

@@ -3,6 +3,8 @@
 
 use clap::{Parser, Subcommand};
 
+mod invert;
+mod progress;
 mod theory;
 mod values;
 
@@ -18,6 +20,8 @@ struct Cli {
 enum Command {
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
+    /// Interaction energies ε_ad from measured contact-zone amplitudes.
+    Invert(invert::InvertArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -25,5 +29,6 @@ pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Theory(args) => theory::run(args),
+        Command::Invert(args) => invert::run(args),
     }
 }

@@ -1,0 +1,195 @@
+//! Per-group statistics of inverted ε_ad (per agent and concentration).
+//!
+//! Over the rows of a group that gave a value: the mean ε_ad, its standard
+//! error s/√n (the spread between cells), and a 95% bootstrap interval of the
+//! mean (percentile method, 2000 resamples, seeded: the same input gives the
+//! same interval). Rows that gave only a bound are counted separately, not
+//! averaged in: a flat contact says ε_ad ≤ ε_c, not ε_ad = ε_c.
+
+use super::input::GroupKey;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// Bootstrap resamples per group.
+const BOOTSTRAP: usize = 2000;
+
+/// Statistics of one group.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupSummary {
+    /// Agent, if known.
+    pub agent: Option<String>,
+    /// Concentration in mg/ml, if known.
+    pub concentration_mg_ml: Option<f64>,
+    /// Group label, if any.
+    pub group: Option<String>,
+    /// Rows with a value.
+    pub n: usize,
+    /// Rows giving only an upper bound (flat contacts).
+    pub n_upper_bound: usize,
+    /// Rows giving only a lower bound.
+    pub n_lower_bound: usize,
+    /// Rows that failed.
+    pub n_error: usize,
+    /// Mean ε_ad of the values (µJ/m²).
+    pub eps_ad_uj_m2: Option<f64>,
+    /// Standard error of the mean (µJ/m²).
+    pub eps_se_uj_m2: Option<f64>,
+    /// 95% bootstrap interval of the mean, low end (µJ/m²).
+    pub eps_ci_low_uj_m2: Option<f64>,
+    /// 95% bootstrap interval of the mean, high end (µJ/m²).
+    pub eps_ci_high_uj_m2: Option<f64>,
+    /// Mean of the upper bounds, when the group has any (µJ/m²).
+    pub upper_bound_mean_uj_m2: Option<f64>,
+}
+
+/// What one row contributes to its group.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Contribution {
+    /// A value.
+    Value(f64),
+    /// An upper bound.
+    Upper(f64),
+    /// A lower bound.
+    Lower(f64),
+    /// An error.
+    Error,
+}
+
+/// Summarise each group; groups come out sorted by agent, then concentration, then label.
+pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<GroupSummary> {
+    let mut keys: Vec<GroupKey> = Vec::new();
+    for (k, _) in rows {
+        if !keys.contains(k) {
+            keys.push(k.clone());
+        }
+    }
+    keys.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    keys.iter()
+        .map(|key| {
+            let of = |f: &dyn Fn(&Contribution) -> Option<f64>| -> Vec<f64> {
+                rows.iter()
+                    .filter(|(k, _)| k == key)
+                    .filter_map(|(_, c)| f(c))
+                    .collect()
+            };
+            let values = of(&|c| {
+                if let Contribution::Value(v) = c {
+                    Some(*v)
+                } else {
+                    None
+                }
+            });
+            let uppers = of(&|c| {
+                if let Contribution::Upper(v) = c {
+                    Some(*v)
+                } else {
+                    None
+                }
+            });
+            let lowers = of(&|c| {
+                if let Contribution::Lower(v) = c {
+                    Some(*v)
+                } else {
+                    None
+                }
+            });
+            let errors = rows
+                .iter()
+                .filter(|(k, c)| k == key && matches!(c, Contribution::Error))
+                .count();
+            let (mean, se) = mean_se(&values);
+            let ci = bootstrap_ci(&values, seed);
+            GroupSummary {
+                agent: key.agent.clone(),
+                concentration_mg_ml: key.concentration_mg_ml,
+                group: key.label.clone(),
+                n: values.len(),
+                n_upper_bound: uppers.len(),
+                n_lower_bound: lowers.len(),
+                n_error: errors,
+                eps_ad_uj_m2: mean,
+                eps_se_uj_m2: se,
+                eps_ci_low_uj_m2: ci.map(|c| c.0),
+                eps_ci_high_uj_m2: ci.map(|c| c.1),
+                upper_bound_mean_uj_m2: mean_se(&uppers).0,
+            }
+        })
+        .collect()
+}
+
+/// Mean and standard error (None for the SE of fewer than two values).
+pub fn mean_se(v: &[f64]) -> (Option<f64>, Option<f64>) {
+    if v.is_empty() {
+        return (None, None);
+    }
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (Some(mean), None);
+    }
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (n - 1.0);
+    (Some(mean), Some((var / n).sqrt()))
+}
+
+/// Percentile 95% bootstrap interval of the mean.
+fn bootstrap_ci(v: &[f64], seed: u64) -> Option<(f64, f64)> {
+    if v.len() < 2 {
+        return None;
+    }
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut means: Vec<f64> = (0..BOOTSTRAP)
+        .map(|_| {
+            (0..v.len())
+                .map(|_| v[rng.random_range(0..v.len())])
+                .sum::<f64>()
+                / v.len() as f64
+        })
+        .collect();
+    means.sort_by(f64::total_cmp);
+    let at = |q: f64| means[((q * (BOOTSTRAP - 1) as f64).round() as usize).min(BOOTSTRAP - 1)];
+    Some((at(0.025), at(0.975)))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn mean_and_standard_error() {
+        let (m, se) = mean_se(&[1.0, 2.0, 3.0, 4.0]);
+        assert_eq!(m, Some(2.5));
+        // s = √(5/3), SE = s/2.
+        assert!((se.unwrap() - (5.0f64 / 3.0).sqrt() / 2.0).abs() < 1e-12);
+        assert_eq!(mean_se(&[7.0]), (Some(7.0), None));
+    }
+
+    #[test]
+    fn groups_count_bounds_separately_and_are_reproducible() {
+        let g = |c: f64| GroupKey {
+            agent: Some("dextran".into()),
+            concentration_mg_ml: Some(c),
+            label: None,
+        };
+        let rows = vec![
+            (g(60.0), Contribution::Value(6.0)),
+            (g(60.0), Contribution::Value(7.0)),
+            (g(60.0), Contribution::Value(8.0)),
+            (g(60.0), Contribution::Upper(3.0)),
+            (g(20.0), Contribution::Error),
+            (g(20.0), Contribution::Lower(9.0)),
+        ];
+        let s = summarise_groups(&rows, 7);
+        assert_eq!(s.len(), 2);
+        assert_eq!(s[0].concentration_mg_ml, Some(20.0));
+        assert_eq!((s[0].n, s[0].n_lower_bound, s[0].n_error), (0, 1, 1));
+        assert_eq!((s[1].n, s[1].n_upper_bound), (3, 1));
+        assert_eq!(s[1].eps_ad_uj_m2, Some(7.0));
+        let (lo, hi) = (
+            s[1].eps_ci_low_uj_m2.unwrap(),
+            s[1].eps_ci_high_uj_m2.unwrap(),
+        );
+        assert!(lo >= 6.0 && lo < 7.0 && hi > 7.0 && hi <= 8.0);
+        assert_eq!(summarise_groups(&rows, 7), s);
+    }
+}

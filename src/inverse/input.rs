@@ -1,0 +1,352 @@
+//! Measured amplitudes to invert: `rouleau analyze` output (CSV or JSON) or
+//! a plain CSV with an `amplitude_um` column and optional `tau1`, `tau2`,
+//! `kappa_scale`, `group`, `flat`, `amplitude_min_um`, `amplitude_max_um`
+//! and design columns (`agent`, `concentration_mg_ml`, `cell_state`), or a
+//! separate design CSV joined on `file`.
+//!
+//! A malformed file (missing amplitude column, unreadable) is an error; a
+//! malformed row (non-numeric or negative amplitude, failed analysis) is an
+//! error of that row only, and the others are still processed.
+
+use super::table::AmplitudeMeasure;
+use crate::error::{Error, Result};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::path::Path;
+
+/// What a measurement belongs to, for per-group statistics.
+#[derive(Debug, Clone, PartialEq, PartialOrd, Serialize, Default)]
+pub struct GroupKey {
+    /// Aggregating agent (`dextran`, `fibrinogen`, ...), if known.
+    pub agent: Option<String>,
+    /// Concentration in mg/ml, if known.
+    pub concentration_mg_ml: Option<f64>,
+    /// Free-form group label (the `group` column), if any.
+    pub label: Option<String>,
+}
+
+/// One measured interface.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Measurement {
+    /// 1-based data row in the input.
+    pub row: usize,
+    /// Source image, if the input names it.
+    pub file: Option<String>,
+    /// The measured amplitude (µm) in the chosen measure.
+    pub amplitude_um: Option<f64>,
+    /// Lower end of the amplitude's error interval (µm).
+    pub amplitude_low_um: Option<f64>,
+    /// Upper end of the amplitude's error interval (µm).
+    pub amplitude_high_um: Option<f64>,
+    /// Flagged flat by the measurement.
+    pub flat: bool,
+    /// Per-row reduced areas, if given.
+    pub tau: Option<(f64, f64)>,
+    /// Per-row κ scale, if given.
+    pub kappa_scale: Option<f64>,
+    /// Group of the row.
+    pub group: GroupKey,
+    /// Why the row cannot be inverted, if it cannot.
+    pub error: Option<String>,
+}
+
+/// Read measurements from a CSV or JSON file (by extension), optionally
+/// joining a design CSV on `file`.
+pub fn read_measurements(
+    path: &Path,
+    measure: AmplitudeMeasure,
+    design: Option<&Path>,
+) -> Result<Vec<Measurement>> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut rows = if path
+        .extension()
+        .is_some_and(|e| e.eq_ignore_ascii_case("json"))
+    {
+        parse_analyze_json(&text, measure).map_err(|m| Error::Input {
+            path: path.to_path_buf(),
+            row: None,
+            message: m,
+        })?
+    } else {
+        parse_csv(&text, measure).map_err(|(row, m)| Error::Input {
+            path: path.to_path_buf(),
+            row,
+            message: m,
+        })?
+    };
+    if let Some(d) = design {
+        apply_design(&mut rows, &read_design(d)?);
+    }
+    Ok(rows)
+}
+
+type Design = BTreeMap<String, GroupKey>;
+
+/// Read a design CSV: `file, agent, concentration_mg_ml[, cell_state, ...]`.
+pub fn read_design(path: &Path) -> Result<Design> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
+    let headers = rdr
+        .headers()
+        .map_err(|e| Error::Input {
+            path: path.to_path_buf(),
+            row: None,
+            message: e.to_string(),
+        })?
+        .clone();
+    let col = |n: &str| headers.iter().position(|h| h == n);
+    let file = col("file").ok_or_else(|| Error::Input {
+        path: path.to_path_buf(),
+        row: None,
+        message: "design needs a `file` column".into(),
+    })?;
+    let mut out = Design::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| Error::Input {
+            path: path.to_path_buf(),
+            row: Some(k + 1),
+            message: e.to_string(),
+        })?;
+        let conc = match col("concentration_mg_ml")
+            .and_then(|i| rec.get(i))
+            .filter(|s| !s.is_empty())
+        {
+            Some(s) => Some(s.parse::<f64>().map_err(|_| Error::Input {
+                path: path.to_path_buf(),
+                row: Some(k + 1),
+                message: format!("concentration_mg_ml = `{s}` is not a number"),
+            })?),
+            None => None,
+        };
+        let key = GroupKey {
+            agent: col("agent")
+                .and_then(|i| rec.get(i))
+                .filter(|s| !s.is_empty())
+                .map(str::to_string),
+            concentration_mg_ml: conc,
+            label: col("group")
+                .and_then(|i| rec.get(i))
+                .filter(|s| !s.is_empty())
+                .map(str::to_string),
+        };
+        out.insert(normalise_file(rec.get(file).unwrap_or("")), key);
+    }
+    Ok(out)
+}
+
+/// Design files name images relative to wherever; match on the file name.
+fn normalise_file(f: &str) -> String {
+    Path::new(f)
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default()
+}
+
+fn apply_design(rows: &mut [Measurement], design: &Design) {
+    for r in rows {
+        if let Some(g) = r
+            .file
+            .as_deref()
+            .map(normalise_file)
+            .and_then(|f| design.get(&f))
+        {
+            r.group = g.clone();
+        }
+    }
+}
+
+fn parse_csv(
+    text: &str,
+    measure: AmplitudeMeasure,
+) -> std::result::Result<Vec<Measurement>, (Option<usize>, String)> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .comment(Some(b'#'))
+        .from_reader(text.as_bytes());
+    let headers = rdr.headers().map_err(|e| (None, e.to_string()))?.clone();
+    let col = |n: &str| headers.iter().position(|h| h == n);
+    let amp = col(measure.column())
+        .or_else(|| col("amplitude_um"))
+        .ok_or((
+            None,
+            format!("missing column `{}` (or `amplitude_um`)", measure.column()),
+        ))?;
+    let amp_name = headers.get(amp).unwrap_or("").to_string();
+    let windowed = matches!(
+        measure,
+        AmplitudeMeasure::Amplitude | AmplitudeMeasure::AmplitudeFixed
+    );
+    let mut out = Vec::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let row = k + 1;
+        let rec = rec.map_err(|e| (Some(row), e.to_string()))?;
+        let get = |n: &str| col(n).and_then(|i| rec.get(i)).filter(|s| !s.is_empty());
+        let num = |n: &str| {
+            get(n)
+                .and_then(|s| s.parse::<f64>().ok())
+                .filter(|v| v.is_finite())
+        };
+        let mut error = None;
+        if let Some(status) = get("status").filter(|s| *s != "ok") {
+            error = Some(format!("analysis status `{status}`"));
+        }
+        let amplitude = match rec.get(amp).unwrap_or("") {
+            "" => {
+                error.get_or_insert_with(|| format!("`{amp_name}` is empty"));
+                None
+            }
+            s => match s.parse::<f64>() {
+                Ok(v) if v.is_finite() && v >= 0.0 => Some(v),
+                Ok(v) => {
+                    error.get_or_insert_with(|| {
+                        format!("`{amp_name}` = {v} is negative or not finite")
+                    });
+                    None
+                }
+                Err(_) => {
+                    error.get_or_insert_with(|| format!("`{amp_name}` = `{s}` is not a number"));
+                    None
+                }
+            },
+        };
+        let tau = match (num("tau1"), num("tau2")) {
+            (Some(a), Some(b)) => Some((a, b)),
+            (Some(a), None) | (None, Some(a)) => Some((a, a)),
+            _ => None,
+        };
+        out.push(Measurement {
+            row,
+            file: get("file").map(str::to_string),
+            amplitude_um: amplitude,
+            amplitude_low_um: if windowed {
+                num("amplitude_min_um")
+            } else {
+                None
+            },
+            amplitude_high_um: if windowed {
+                num("amplitude_max_um")
+            } else {
+                None
+            },
+            flat: get("flat").is_some_and(|s| matches!(s, "true" | "1" | "yes")),
+            tau,
+            kappa_scale: num("kappa_scale"),
+            group: GroupKey {
+                agent: get("agent").map(str::to_string),
+                concentration_mg_ml: num("concentration_mg_ml"),
+                label: get("group").map(str::to_string),
+            },
+            error,
+        });
+    }
+    Ok(out)
+}
+
+/// Rows from `rouleau analyze --json`: one per interface of every file.
+fn parse_analyze_json(
+    text: &str,
+    measure: AmplitudeMeasure,
+) -> std::result::Result<Vec<Measurement>, String> {
+    let v: serde_json::Value = serde_json::from_str(text).map_err(|e| e.to_string())?;
+    let files = v
+        .get("files")
+        .and_then(|f| f.as_array())
+        .ok_or("expected {\"files\": [...]} from rouleau analyze")?;
+    let mut out = Vec::new();
+    for f in files {
+        let file = f.get("file").and_then(|s| s.as_str()).map(str::to_string);
+        let failed = f
+            .get("status")
+            .and_then(|s| s.as_str())
+            .filter(|s| *s != "ok")
+            .map(|s| s.to_string());
+        if let Some(status) = &failed {
+            let reason = f.get("error").and_then(|e| e.as_str()).unwrap_or("");
+            out.push(Measurement {
+                row: out.len() + 1,
+                file: file.clone(),
+                amplitude_um: None,
+                amplitude_low_um: None,
+                amplitude_high_um: None,
+                flat: false,
+                tau: None,
+                kappa_scale: None,
+                group: GroupKey::default(),
+                error: Some(format!("analysis status `{status}`: {reason}")),
+            });
+            continue;
+        }
+        let aggregates = f
+            .get("aggregates")
+            .and_then(|a| a.as_array())
+            .cloned()
+            .unwrap_or_default();
+        for iface in aggregates.iter().flat_map(|a| {
+            a.get("interfaces")
+                .and_then(|i| i.as_array())
+                .cloned()
+                .unwrap_or_default()
+        }) {
+            let num = |n: &str| iface.get(n).and_then(|x| x.as_f64());
+            let amplitude = num(measure.column()).or_else(|| num("amplitude_um"));
+            let error = match amplitude {
+                Some(a) if a >= 0.0 => None,
+                _ => Some("missing or negative amplitude".to_string()),
+            };
+            out.push(Measurement {
+                row: out.len() + 1,
+                file: file.clone(),
+                amplitude_um: amplitude.filter(|a| *a >= 0.0),
+                amplitude_low_um: num("amplitude_min_um"),
+                amplitude_high_um: num("amplitude_max_um"),
+                flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
+                tau: None,
+                kappa_scale: None,
+                group: GroupKey::default(),
+                error,
+            });
+        }
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plain_csv_with_bad_rows() {
+        let text = "amplitude_um,tau1,tau2,group\n0.8,0.6,0.65,a\nx,,,a\n-1,,,b\n,,,b\n0.0,,,b\n";
+        let rows = parse_csv(text, AmplitudeMeasure::AmplitudeFixed).unwrap();
+        assert_eq!(rows.len(), 5);
+        assert_eq!(rows[0].amplitude_um, Some(0.8));
+        assert_eq!(rows[0].tau, Some((0.6, 0.65)));
+        assert!(rows[1]
+            .error
+            .as_deref()
+            .unwrap()
+            .contains("`x` is not a number"));
+        assert!(rows[2].error.as_deref().unwrap().contains("negative"));
+        assert!(rows[3].error.as_deref().unwrap().contains("empty"));
+        assert_eq!(rows[4].amplitude_um, Some(0.0));
+        assert_eq!(rows[4].group.label.as_deref(), Some("b"));
+        assert!(parse_csv("value\n1\n", AmplitudeMeasure::Amplitude)
+            .unwrap_err()
+            .1
+            .contains("amplitude_um"));
+    }
+
+    #[test]
+    fn analyze_json_rows() {
+        let text = r#"{"files":[{"file":"a.tif","status":"ok","aggregates":[{"cells":2,"interfaces":[
+            {"index":0,"amplitude_um":1.0,"amplitude_fixed_um":0.9,"amplitude_min_um":0.7,"amplitude_max_um":1.2,"flat":false}]}]},
+            {"file":"b.tif","status":"error","error":"corrupt","aggregates":[]}]}"#;
+        let rows = parse_analyze_json(text, AmplitudeMeasure::AmplitudeFixed).unwrap();
+        assert_eq!(rows.len(), 2);
+        assert_eq!(rows[0].amplitude_um, Some(0.9));
+        assert!(rows[1].error.as_deref().unwrap().contains("corrupt"));
+        assert_eq!(rows[0].amplitude_low_um, Some(0.7));
+    }
+}

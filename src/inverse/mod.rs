@@ -1,0 +1,27 @@
+//! Interaction energy from measured amplitudes (DESIGN.md, "Interaction
+//! energy from amplitudes"; paper, "Simulation and theory").
+//!
+//! For each measured contact-zone amplitude, the adhesion energy ε_ad at
+//! which the model doublet of the cells' τ pair and κ_B shows that amplitude:
+//! a bracketed 1-D root find (Brent, `argmin`) on an amplitude curve A(ε_ad)
+//! — a precomputed table from `rouleau sweep` (`models/tables/`), or the
+//! analytical model — with honest bounds where the amplitude cannot pin ε_ad
+//! down, an interval from the amplitude error and the τ dispersity, and
+//! per-group means (the paper's Fig. 3 turned into an energy scale).
+
+pub mod curve;
+pub mod groups;
+pub mod input;
+pub mod run;
+pub mod solve;
+pub mod table;
+
+pub use curve::{AmplitudeCurve, TheoryCurve};
+pub use groups::GroupSummary;
+pub use input::{read_measurements, GroupKey, Measurement};
+pub use run::{
+    invert_rows, CurveProvider, InvertReport, InvertSettings, RowResult, TableProvider,
+    TheoryProvider,
+};
+pub use solve::{invert_amplitude, Inversion, ResultKind, SolveSettings};
+pub use table::{read_table_dir, read_tables, AmplitudeMeasure, AmplitudeTable, PairKey};

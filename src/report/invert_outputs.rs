@@ -1,0 +1,166 @@
+//! Outputs of `rouleau invert`: the per-row energies CSV, the per-group
+//! summary CSV, the JSON document, and the bell-curve plot of ε_ad vs
+//! concentration (mean ± standard error per group) beside the paper's
+//! heuristic mapping (`models/dextran70.toml`), which is drawn only for
+//! comparison.
+
+use super::plot::{write_figure, Figure, Panel, Series, SeriesKind};
+use crate::error::{Error, Result};
+use crate::inverse::InvertReport;
+use crate::io::atomic::write_atomic;
+use crate::model::AgentMapping;
+use std::path::{Path, PathBuf};
+
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.6}")).unwrap_or_default()
+}
+
+/// The per-row table: one line per input row.
+pub fn rows_csv(report: &InvertReport) -> Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let io = |e: csv::Error| Error::output("energies.csv", e);
+    w.write_record([
+        "row",
+        "file",
+        "agent",
+        "concentration_mg_ml",
+        "group",
+        "tau1",
+        "tau2",
+        "amplitude_um",
+        "result",
+        "eps_ad_uj_m2",
+        "eps_low_uj_m2",
+        "eps_high_uj_m2",
+        "roots",
+        "error",
+    ])
+    .map_err(io)?;
+    for r in &report.rows {
+        let roots: Vec<String> = r.roots.iter().map(|x| format!("{x:.6}")).collect();
+        w.write_record([
+            r.row.to_string(),
+            r.file.clone().unwrap_or_default(),
+            r.group.agent.clone().unwrap_or_default(),
+            opt(r.group.concentration_mg_ml),
+            r.group.label.clone().unwrap_or_default(),
+            opt(r.tau1),
+            opt(r.tau2),
+            opt(r.amplitude_um),
+            r.result.as_str().to_string(),
+            opt(r.eps_ad_uj_m2),
+            opt(r.eps_low_uj_m2),
+            opt(r.eps_high_uj_m2),
+            roots.join(";"),
+            r.error.clone().unwrap_or_default(),
+        ])
+        .map_err(io)?;
+    }
+    String::from_utf8(
+        w.into_inner()
+            .map_err(|e| Error::output("energies.csv", e))?,
+    )
+    .map_err(|e| Error::output("energies.csv", e))
+}
+
+/// The per-group table.
+pub fn groups_csv(report: &InvertReport) -> Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for g in &report.groups {
+        w.serialize(g).map_err(|e| Error::output("groups.csv", e))?;
+    }
+    String::from_utf8(w.into_inner().map_err(|e| Error::output("groups.csv", e))?)
+        .map_err(|e| Error::output("groups.csv", e))
+}
+
+/// The JSON document (`rows` and `groups`).
+pub fn report_json(report: &InvertReport) -> Result<String> {
+    serde_json::to_string_pretty(report).map_err(|e| Error::output("stdout", e))
+}
+
+/// Write `energies.csv`-style rows to `path` and the groups beside it (`<stem>_groups.csv`).
+pub fn write_tables(report: &InvertReport, path: &Path) -> Result<[PathBuf; 2]> {
+    write_atomic(path, rows_csv(report)?.as_bytes())?;
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_else(|| "energies".into());
+    let groups = path.with_file_name(format!("{stem}_groups.csv"));
+    write_atomic(&groups, groups_csv(report)?.as_bytes())?;
+    Ok([path.to_path_buf(), groups])
+}
+
+/// The bell-curve plot per agent, with the paper's mapping beside it when
+/// `mapping` is for the same agent. Writes `eps_vs_concentration.{png,svg}`.
+pub fn write_bell_plot(
+    report: &InvertReport,
+    mapping: Option<&AgentMapping>,
+    dir: &Path,
+) -> Result<Vec<PathBuf>> {
+    let mut agents: Vec<String> = report
+        .groups
+        .iter()
+        .filter_map(|g| g.agent.clone())
+        .collect();
+    agents.sort();
+    agents.dedup();
+    if agents.is_empty() {
+        return Ok(vec![]);
+    }
+    let mut series = Vec::new();
+    for (k, agent) in agents.iter().enumerate() {
+        let mut pts: Vec<(f64, f64, f64)> = report
+            .groups
+            .iter()
+            .filter(|g| g.agent.as_deref() == Some(agent.as_str()))
+            .filter_map(|g| {
+                Some((
+                    g.concentration_mg_ml?,
+                    g.eps_ad_uj_m2?,
+                    g.eps_se_uj_m2.unwrap_or(0.0),
+                ))
+            })
+            .collect();
+        pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+        series.push(
+            Series::line(
+                format!("{agent}: mean ± SE"),
+                pts.iter().map(|p| (p.0, p.1)).collect(),
+                k,
+            )
+            .with_kind(SeriesKind::LinePoints)
+            .with_errors(pts.iter().map(|p| p.2).collect()),
+        );
+        if let Some(m) = mapping.filter(|m| &m.agent == agent) {
+            let cmax = pts
+                .iter()
+                .map(|p| p.0)
+                .fold(2.0 * m.peak_concentration_mg_ml, f64::max);
+            for (j, v) in m.variants.iter().enumerate() {
+                let curve = (0..=100)
+                    .map(|i| cmax * i as f64 / 100.0)
+                    .filter_map(|c| m.eps_ad_uj_m2(&v.name, c).ok().map(|e| (c, e)))
+                    .collect();
+                series.push(
+                    Series::line(
+                        format!(
+                            "paper heuristic ({}, {} uJ/m2 max)",
+                            v.name, v.eps_max_uj_m2
+                        ),
+                        curve,
+                        agents.len() + j,
+                    )
+                    .with_kind(SeriesKind::Dashed),
+                );
+            }
+        }
+    }
+    let panel = Panel {
+        title: "Adhesion energy vs concentration".into(),
+        x_label: "concentration (mg/ml)".into(),
+        y_label: "ε_ad (µJ/m²)".into(),
+        series,
+        ..Default::default()
+    };
+    Ok(write_figure(&Figure::new(vec![panel]), &dir.join("eps_vs_concentration"))?.to_vec())
+}

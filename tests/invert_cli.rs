@@ -1,0 +1,113 @@
+//! `rouleau invert` end to end on the analytical curve: values, bounds,
+//! per-row errors, groups, files.
+
+use std::process::Command;
+
+fn rouleau(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_rouleau"))
+        .args(args)
+        .output()
+        .expect("run rouleau")
+}
+
+#[test]
+fn values_bounds_and_row_errors() {
+    let dir = std::env::temp_dir().join(format!("rouleau-invert-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("m.csv");
+    // Amplitudes of the analytical model (τ = 0.65, L = 23.38 µm) at ε = 5 and 7 µJ/m²,
+    // a flat contact, an unreachable amplitude, and two malformed rows.
+    let a5 = amplitude(5.0);
+    let a7 = amplitude(7.0);
+    std::fs::write(
+        &input,
+        format!("file,amplitude_um,agent,concentration_mg_ml\na,{a5},dextran,40\nb,{a7},dextran,60\nc,0.02,dextran,10\nd,5.0,dextran,60\ne,abc,dextran,60\nf,-0.3,dextran,60\n"),
+    )
+    .unwrap();
+    let out_csv = dir.join("energies.csv");
+    let out = rouleau(&[
+        "invert",
+        input.to_str().unwrap(),
+        "--curve",
+        "theory",
+        "--json",
+        "--out",
+        out_csv.to_str().unwrap(),
+        "--quiet",
+    ]);
+    assert!(
+        !out.status.success(),
+        "malformed rows make the exit code non-zero"
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 6);
+    let eps = |i: usize| rows[i]["eps_ad_uj_m2"].as_f64().unwrap();
+    assert_eq!(rows[0]["result"], "value");
+    assert!((eps(0) - 5.0).abs() < 1e-3 && (eps(1) - 7.0).abs() < 1e-3);
+    assert_eq!(rows[2]["result"], "upper_bound");
+    assert!(
+        eps(2) > 3.49 && eps(2) < 3.6,
+        "eps_c of the model: {}",
+        eps(2)
+    );
+    assert_eq!(rows[3]["result"], "lower_bound");
+    assert_eq!(rows[4]["result"], "error");
+    assert!(rows[4]["error"].as_str().unwrap().contains("abc"));
+    assert!(rows[5]["error"].as_str().unwrap().contains("negative"));
+    for key in [
+        "row",
+        "amplitude_um",
+        "eps_low_uj_m2",
+        "eps_high_uj_m2",
+        "roots",
+    ] {
+        assert!(rows[0].get(key).is_some(), "{key}");
+    }
+    let groups = v["groups"].as_array().unwrap();
+    let g60 = groups
+        .iter()
+        .find(|g| g["concentration_mg_ml"] == 60.0)
+        .unwrap();
+    assert_eq!(g60["n"], 1);
+    assert_eq!(g60["agent"], "dextran");
+    assert!(g60.get("eps_se_uj_m2").is_some());
+    let text = std::fs::read_to_string(&out_csv).unwrap();
+    assert_eq!(text.lines().count(), 7);
+    assert!(dir.join("energies_groups.csv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+#[test]
+fn missing_column_and_missing_tables_are_clear() {
+    let dir = std::env::temp_dir().join(format!("rouleau-invert-bad-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("m.csv");
+    std::fs::write(&input, "file,value\na,1\n").unwrap();
+    let out = rouleau(&["invert", input.to_str().unwrap(), "--curve", "theory"]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("amplitude_um"));
+    let out = rouleau(&[
+        "invert",
+        input.to_str().unwrap(),
+        "--tables",
+        "/nonexistent/tables",
+    ]);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("/nonexistent/tables"));
+    std::fs::remove_dir_all(&dir).ok();
+}
+
+/// The model's physical amplitude A·L1·L at ε_ad for τ = 0.65, R0 = 3 µm.
+fn amplitude(eps: f64) -> f64 {
+    use rouleau::inverse::{AmplitudeCurve, TheoryCurve};
+    let l = rouleau::theory::units::perimeter_from_r0(3.0, 0.65).unwrap();
+    TheoryCurve {
+        tau: 0.65,
+        kappa_j: 4e-19,
+        perimeter_um: l,
+        eps_grid: vec![],
+    }
+    .amplitude(eps)
+    .unwrap()
+}
