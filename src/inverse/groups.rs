@@ -189,7 +189,7 @@ mod tests {
             s[1].eps_ci_low_uj_m2.unwrap(),
             s[1].eps_ci_high_uj_m2.unwrap(),
         );
-        assert!(lo >= 6.0 && lo < 7.0 && hi > 7.0 && hi <= 8.0);
+        assert!((6.0..7.0).contains(&lo) && hi > 7.0 && hi <= 8.0);
         assert_eq!(summarise_groups(&rows, 7), s);
     }
 }
