@@ -9,13 +9,16 @@
 //! down, an interval from the amplitude error and the τ dispersity, and
 //! per-group means (the paper's Fig. 3 turned into an energy scale).
 
+pub mod cache;
 pub mod curve;
 pub mod groups;
 pub mod input;
 pub mod run;
+pub mod simulated;
 pub mod solve;
 pub mod table;
 
+pub use cache::DiskCache;
 pub use curve::{AmplitudeCurve, TheoryCurve};
 pub use groups::GroupSummary;
 pub use input::{read_measurements, GroupKey, Measurement};
@@ -23,5 +26,6 @@ pub use run::{
     invert_rows, CurveProvider, InvertReport, InvertSettings, RowResult, TableProvider,
     TheoryProvider,
 };
+pub use simulated::{DoubletSimulator, SimPoint, SimulatedCurve};
 pub use solve::{invert_amplitude, Inversion, ResultKind, SolveSettings};
 pub use table::{read_table_dir, read_tables, AmplitudeMeasure, AmplitudeTable, PairKey};
