@@ -8,6 +8,7 @@
 //! - [`model`]: versioned physical parameter sets (`models/*.toml`);
 //! - [`theory`]: the paper's analytical buckling model (Supplementary, "Analytical model");
 //! - [`sim`]: the 2D vesicle simulator (Lennard-Jones conversions so far);
+//! - [`render`]: synthetic confocal images of doublets and rouleaux with known truth;
 //! - [`report`]: plots and tables written for people and other tools;
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
@@ -20,6 +21,7 @@ pub mod analysis;
 pub mod error;
 pub mod io;
 pub mod model;
+pub mod render;
 pub mod report;
 pub mod sim;
 pub mod theory;

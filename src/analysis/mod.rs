@@ -2,6 +2,7 @@
 //! fit frame, bounded sine fit, shape classifier.
 
 pub mod contact_zone;
+pub mod contour_contacts;
 pub mod frame;
 pub mod shape_class;
 pub mod sine_fit;

@@ -2,3 +2,4 @@
 
 pub mod atomic;
 pub mod contours;
+pub mod tiff_write;

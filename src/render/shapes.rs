@@ -1,0 +1,614 @@
+//! Parametric side views of RBC doublets and rouleaux with interfaces of a
+//! chosen class and amplitude (paper, "Analysis of RBC doublet shapes":
+//! parachute, male-female, sigmoid; flat counted with male-female).
+//!
+//! Geometry (µm, y up, aggregate frame): cells are stacked along +y, cell 0
+//! at the bottom tip; interface i lies between cells i and i+1, horizontal,
+//! centred on x = 0, with its baseline at height `y_i`. Each interface is
+//! defined *exactly* as a sine in its chord frame (the line through its two
+//! junctions), so the shared fit recovers the generated amplitude on exact
+//! geometry:
+//! - sigmoid: one period along the contact, `y = A sin(2πs/w)`, s ∈ [0, w], λ = w;
+//! - male-female and parachute: a single bulge with λ = 2D (D the mean
+//!   diameter of the two cells), `y = A cos(2π(s − w/2)/λ) − A cos(πw/λ)`,
+//!   zero at both ends;
+//! - flat: A = 0.
+//!
+//! The contact length is `w = min(D_i, D_{i+1}) − 0.8·mean thickness`: the
+//! rounded rims overhang the junctions by 0.4 thickness each side.
+//! Free membranes leave a junction at a contact angle (55°), round the rim
+//! (two cubic Béziers with a vertical tangent at the outermost point) and
+//! run along the far side, which follows the interface by a factor k:
+//! sigmoid 0.4 (cells laterally sheared), male-female 0 (flat far sides),
+//! parachute 1 for the cell the bulge points into (the cell bends as a whole:
+//! concave on its contact side, convex on its far side) and 0 for the other.
+//! Where the far side does not follow, it is lifted (blended from zero at
+//! the junction) so the cell keeps a minimum thickness. A biconcave dimple
+//! of settable depth is pressed into each tip cell's far side. Between the
+//! interfaces of a rouleau, the spacing is the cell thickness, widened where
+//! two neighbouring interfaces would come closer than `MIN_THICKNESS_UM`.
+
+use crate::analysis::ShapeClass;
+use crate::error::{Error, Result};
+use serde::{Deserialize, Serialize};
+use std::f64::consts::PI;
+
+/// The smallest local thickness (µm) a generated cell may have.
+pub const MIN_THICKNESS_UM: f64 = 1.0;
+/// Interface sample spacing along x (µm); outlines are resampled for drawing.
+const INTERFACE_STEP_UM: f64 = 0.02;
+/// Points per Bézier segment of a rim.
+const BEZIER_POINTS: usize = 48;
+/// Angle (rad) at which a free membrane leaves its junction.
+const CONTACT_ANGLE_RAD: f64 = 55.0 * PI / 180.0;
+/// Rim overhang beyond a junction, in thicknesses.
+const OVERHANG_PER_THICKNESS: f64 = 0.4;
+/// Fraction of the bulge height by which a non-following far side is lifted.
+const LIFT_FRACTION: f64 = 0.6;
+
+/// The class an interface is generated as.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum InterfaceClass {
+    /// One sine period along the contact (S-shape).
+    Sigmoid,
+    /// A single bulge, λ = 2D, far sides flat.
+    MaleFemale,
+    /// A single bulge, λ = 2D, one cell bent as a whole.
+    Parachute,
+    /// No deformation (A = 0).
+    Flat,
+}
+
+impl InterfaceClass {
+    /// Every class, in table order.
+    pub const ALL: [InterfaceClass; 4] = [
+        InterfaceClass::Sigmoid,
+        InterfaceClass::MaleFemale,
+        InterfaceClass::Parachute,
+        InterfaceClass::Flat,
+    ];
+
+    /// Name on the command line and in tables.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            InterfaceClass::Sigmoid => "sigmoid",
+            InterfaceClass::MaleFemale => "male-female",
+            InterfaceClass::Parachute => "parachute",
+            InterfaceClass::Flat => "flat",
+        }
+    }
+
+    /// Parse a name (`sigmoid`, `male-female`, `parachute`, `flat`).
+    pub fn parse(s: &str) -> Result<Self> {
+        match s.trim().to_ascii_lowercase().as_str() {
+            "sigmoid" => Ok(InterfaceClass::Sigmoid),
+            "male-female" | "male_female" => Ok(InterfaceClass::MaleFemale),
+            "parachute" => Ok(InterfaceClass::Parachute),
+            "flat" => Ok(InterfaceClass::Flat),
+            _ => Err(Error::invalid(
+                "--class",
+                s,
+                "expected sigmoid, male-female, parachute or flat",
+            )),
+        }
+    }
+
+    /// What the shared classifier should answer on the exact geometry:
+    /// (shape, flat flag).
+    pub fn expected_shape(&self) -> (ShapeClass, bool) {
+        match self {
+            InterfaceClass::Sigmoid => (ShapeClass::Sigmoid, false),
+            InterfaceClass::MaleFemale => (ShapeClass::MaleFemale, false),
+            InterfaceClass::Parachute => (ShapeClass::Parachute, false),
+            InterfaceClass::Flat => (ShapeClass::MaleFemale, true),
+        }
+    }
+}
+
+impl std::fmt::Display for InterfaceClass {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One cell of a parametric aggregate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CellSpec {
+    /// Rim-to-rim diameter (µm).
+    pub diameter_um: f64,
+    /// Thickness at the rims (µm).
+    pub thickness_um: f64,
+    /// Depth of the biconcave dimple pressed into a free far side (µm).
+    pub dimple_um: f64,
+}
+
+impl Default for CellSpec {
+    fn default() -> Self {
+        CellSpec {
+            diameter_um: 8.0,
+            thickness_um: 2.2,
+            dimple_um: 0.0,
+        }
+    }
+}
+
+/// One interface of a parametric aggregate.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct InterfaceSpec {
+    /// Generated class.
+    pub class: InterfaceClass,
+    /// Generated amplitude A (µm, ≥ 0; ignored for flat).
+    pub amplitude_um: f64,
+    /// +1: the bulge (or the sigmoid's first lobe) points into the upper cell; −1: the lower.
+    pub sign: f64,
+}
+
+/// A parametric aggregate: n cells, n − 1 interfaces, from the bottom tip up.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AggregateSpec {
+    /// Cells from the bottom tip.
+    pub cells: Vec<CellSpec>,
+    /// Interfaces; interface i joins cells i and i + 1.
+    pub interfaces: Vec<InterfaceSpec>,
+}
+
+impl AggregateSpec {
+    /// n equal default cells with every interface of one class and amplitude.
+    pub fn uniform(n: usize, class: InterfaceClass, amplitude_um: f64) -> Self {
+        AggregateSpec {
+            cells: vec![CellSpec::default(); n],
+            interfaces: vec![
+                InterfaceSpec {
+                    class,
+                    amplitude_um,
+                    sign: 1.0,
+                };
+                n.saturating_sub(1)
+            ],
+        }
+    }
+
+    /// Reject impossible parameters with a clear message.
+    pub fn validate(&self) -> Result<()> {
+        let n = self.cells.len();
+        if !(2..=20).contains(&n) {
+            return Err(Error::invalid(
+                "--cells",
+                n,
+                "an aggregate needs 2 to 20 cells",
+            ));
+        }
+        if self.interfaces.len() != n - 1 {
+            return Err(Error::invalid(
+                "interfaces",
+                self.interfaces.len(),
+                format!("{n} cells need {} interfaces", n - 1),
+            ));
+        }
+        for c in &self.cells {
+            if !(c.diameter_um.is_finite() && (3.0..=20.0).contains(&c.diameter_um)) {
+                return Err(Error::invalid(
+                    "diameter_um",
+                    c.diameter_um,
+                    "must be in [3, 20] µm",
+                ));
+            }
+            if !(c.thickness_um.is_finite()
+                && (1.2..=0.6 * c.diameter_um).contains(&c.thickness_um))
+            {
+                return Err(Error::invalid(
+                    "thickness_um",
+                    c.thickness_um,
+                    "must be in [1.2 µm, 0.6 × diameter]",
+                ));
+            }
+            if !(c.dimple_um.is_finite() && (0.0..=0.4 * c.thickness_um).contains(&c.dimple_um)) {
+                return Err(Error::invalid(
+                    "dimple_um",
+                    c.dimple_um,
+                    "must be in [0, 0.4 × thickness]",
+                ));
+            }
+        }
+        for (i, f) in self.interfaces.iter().enumerate() {
+            let d = self.cells[i].diameter_um.min(self.cells[i + 1].diameter_um);
+            if !(f.amplitude_um.is_finite() && f.amplitude_um >= 0.0 && f.amplitude_um <= 0.4 * d) {
+                return Err(Error::invalid(
+                    "--amplitude-um",
+                    f.amplitude_um,
+                    format!("must be in [0, {:.2}] µm (0.4 × cell diameter)", 0.4 * d),
+                ));
+            }
+            if !(f.sign == 1.0 || f.sign == -1.0) {
+                return Err(Error::invalid("sign", f.sign, "must be +1 or -1"));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// One generated interface, exact geometry.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Interface {
+    /// Index from the bottom tip (0-based).
+    pub index: usize,
+    /// The two cells it joins (lower, upper).
+    pub cells: [usize; 2],
+    /// Generated class.
+    pub class: InterfaceClass,
+    /// Generated amplitude (µm; 0 for flat).
+    pub amplitude_um: f64,
+    /// Generated wavelength (µm): w for sigmoids, 2D for bulges and flat.
+    pub wavelength_um: f64,
+    /// The cell diameter D the wavelength rule uses (mean of the two cells, µm).
+    pub cell_diameter_um: f64,
+    /// The interface polyline from its left junction to its right one (µm).
+    pub points_um: Vec<[f64; 2]>,
+}
+
+impl Interface {
+    /// The two junctions (first and last points).
+    pub fn junctions_um(&self) -> [[f64; 2]; 2] {
+        [
+            self.points_um[0],
+            *self.points_um.last().unwrap_or(&self.points_um[0]),
+        ]
+    }
+}
+
+/// A generated aggregate: closed counter-clockwise outlines sharing the interface lines.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Aggregate {
+    /// Closed outlines (last point not repeating the first), µm.
+    pub cells: Vec<Vec<[f64; 2]>>,
+    /// Interfaces from the bottom tip.
+    pub interfaces: Vec<Interface>,
+}
+
+impl Aggregate {
+    /// Apply the rigid motion p ↦ R(θ) p + t to every point.
+    pub fn transformed(&self, theta_rad: f64, shift_um: [f64; 2]) -> Aggregate {
+        let (s, c) = theta_rad.sin_cos();
+        let tf = |p: &[f64; 2]| {
+            [
+                c * p[0] - s * p[1] + shift_um[0],
+                s * p[0] + c * p[1] + shift_um[1],
+            ]
+        };
+        Aggregate {
+            cells: self
+                .cells
+                .iter()
+                .map(|c| c.iter().map(tf).collect())
+                .collect(),
+            interfaces: self
+                .interfaces
+                .iter()
+                .map(|f| Interface {
+                    points_um: f.points_um.iter().map(tf).collect(),
+                    ..f.clone()
+                })
+                .collect(),
+        }
+    }
+
+    /// Axis-aligned bounding box `[xmin, ymin, xmax, ymax]` (µm).
+    pub fn bounds_um(&self) -> [f64; 4] {
+        bounds(self.cells.iter().flatten())
+    }
+}
+
+/// Bounding box of points.
+pub fn bounds<'a>(points: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 4] {
+    points.fold(
+        [
+            f64::INFINITY,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
+    )
+}
+
+/// The exact profile of one interface: y(x) over x ∈ [−w/2, w/2] about its baseline.
+#[derive(Debug, Clone, Copy)]
+struct Profile {
+    class: InterfaceClass,
+    amplitude: f64,
+    wavelength: f64,
+    w: f64,
+}
+
+impl Profile {
+    fn y(&self, x: f64) -> f64 {
+        let s = (x + 0.5 * self.w).clamp(0.0, self.w);
+        match self.class {
+            InterfaceClass::Flat => 0.0,
+            InterfaceClass::Sigmoid => self.amplitude * (2.0 * PI * s / self.w).sin(),
+            InterfaceClass::MaleFemale | InterfaceClass::Parachute => {
+                self.amplitude
+                    * ((2.0 * PI * (s - 0.5 * self.w) / self.wavelength).cos()
+                        - (PI * self.w / self.wavelength).cos())
+            }
+        }
+    }
+
+    /// Largest value of `side · y` over the contact (≥ 0).
+    fn max_toward(&self, side: f64) -> f64 {
+        (0..=200)
+            .map(|i| side * self.y(-0.5 * self.w + self.w * i as f64 / 200.0))
+            .fold(0.0, f64::max)
+    }
+}
+
+/// Build the exact geometry of `spec` (validated first).
+pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
+    spec.validate()?;
+    let n = spec.cells.len();
+    let profiles: Vec<Profile> = (0..n - 1).map(|i| profile_of(spec, i)).collect();
+    let baselines = baselines(spec, &profiles);
+    let interfaces: Vec<Interface> = (0..n - 1)
+        .map(|i| {
+            let p = profiles[i];
+            let h = 0.5 * p.w;
+            let m = ((p.w / INTERFACE_STEP_UM).ceil() as usize).max(64);
+            let points_um = (0..=m)
+                .map(|k| {
+                    let x = -h + p.w * k as f64 / m as f64;
+                    [x, baselines[i] + p.y(x)]
+                })
+                .collect();
+            Interface {
+                index: i,
+                cells: [i, i + 1],
+                class: p.class,
+                amplitude_um: p.amplitude.abs(),
+                wavelength_um: p.wavelength,
+                cell_diameter_um: 0.5 * (spec.cells[i].diameter_um + spec.cells[i + 1].diameter_um),
+                points_um,
+            }
+        })
+        .collect();
+    let mut cells = Vec::with_capacity(n);
+    for c in 0..n {
+        cells.push(cell_outline(spec, &profiles, &baselines, &interfaces, c));
+    }
+    Ok(Aggregate { cells, interfaces })
+}
+
+fn profile_of(spec: &AggregateSpec, i: usize) -> Profile {
+    let (a, b) = (spec.cells[i], spec.cells[i + 1]);
+    let d = 0.5 * (a.diameter_um + b.diameter_um);
+    let t = 0.5 * (a.thickness_um + b.thickness_um);
+    let w = a.diameter_um.min(b.diameter_um) - 2.0 * OVERHANG_PER_THICKNESS * t;
+    let f = spec.interfaces[i];
+    let amplitude = if f.class == InterfaceClass::Flat {
+        0.0
+    } else {
+        f.sign * f.amplitude_um
+    };
+    let wavelength = if f.class == InterfaceClass::Sigmoid {
+        w
+    } else {
+        2.0 * d
+    };
+    Profile {
+        class: f.class,
+        amplitude,
+        wavelength,
+        w,
+    }
+}
+
+/// Baseline heights of the interfaces: cell thicknesses, widened so no cell
+/// between two interfaces gets thinner than `MIN_THICKNESS_UM`.
+fn baselines(spec: &AggregateSpec, profiles: &[Profile]) -> Vec<f64> {
+    let mut y = vec![0.0; profiles.len()];
+    for i in 1..profiles.len() {
+        let (lo, hi) = (profiles[i - 1], profiles[i]);
+        let h = 0.5 * lo.w.min(hi.w);
+        let closest = (0..=200)
+            .map(|k| -h + 2.0 * h * k as f64 / 200.0)
+            .map(|x| lo.y(x) - hi.y(x))
+            .fold(f64::NEG_INFINITY, f64::max);
+        y[i] = y[i - 1] + spec.cells[i].thickness_um.max(MIN_THICKNESS_UM + closest);
+    }
+    y
+}
+
+/// How much a tip cell's far side follows the interface it sits on.
+fn follow_factor(class: InterfaceClass, profile: &Profile, side: f64) -> f64 {
+    match class {
+        InterfaceClass::Sigmoid => 0.4,
+        InterfaceClass::MaleFemale | InterfaceClass::Flat => 0.0,
+        // The cell the bulge points into bends as a whole.
+        InterfaceClass::Parachute => {
+            if profile.max_toward(side) > 0.0 {
+                1.0
+            } else {
+                0.0
+            }
+        }
+    }
+}
+
+fn cell_outline(
+    spec: &AggregateSpec,
+    profiles: &[Profile],
+    baselines: &[f64],
+    interfaces: &[Interface],
+    c: usize,
+) -> Vec<[f64; 2]> {
+    let n = spec.cells.len();
+    let cell = spec.cells[c];
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    if c == 0 {
+        // Bottom tip: its top is interface 0, traversed right to left, then the free side.
+        out.extend(interfaces[0].points_um.iter().rev());
+        let free = free_side(cell, &profiles[0], baselines[0], -1.0);
+        out.extend(free.iter().rev().skip(1).take(free.len() - 2));
+    } else if c == n - 1 {
+        let i = n - 2;
+        out.extend(interfaces[i].points_um.iter());
+        let free = free_side(cell, &profiles[i], baselines[i], 1.0);
+        out.extend(free.iter().skip(1).take(free.len() - 2));
+    } else {
+        let (lo, hi) = (&interfaces[c - 1], &interfaces[c]);
+        let thickness = cell.thickness_um;
+        out.extend(lo.points_um.iter());
+        let right = rim(
+            *lo.points_um.last().unwrap(),
+            *hi.points_um.last().unwrap(),
+            1.0,
+            thickness,
+        );
+        out.extend(right.iter().skip(1).take(right.len() - 2));
+        out.extend(hi.points_um.iter().rev());
+        let left = rim(lo.points_um[0], hi.points_um[0], -1.0, thickness);
+        out.extend(left.iter().rev().skip(1).take(left.len() - 2));
+    }
+    out
+}
+
+/// A side rim between a lower junction `a` and an upper junction `b` of the
+/// same cell (`dir` = +1 right, −1 left): leaves each junction at the
+/// contact angle and passes the outermost point with a vertical tangent.
+fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
+    let e = OVERHANG_PER_THICKNESS * thickness;
+    let outer = [
+        dir * (dir * a[0]).max(dir * b[0]) + dir * e,
+        0.5 * (a[1] + b[1]),
+    ];
+    let handle = 0.35 * thickness;
+    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
+    let k = 0.55 * 0.5 * (b[1] - a[1]);
+    let mut pts = bezier(
+        a,
+        [a[0] + dir * handle * ca, a[1] + handle * sa],
+        [outer[0], outer[1] - k],
+        outer,
+    );
+    pts.pop();
+    pts.extend(bezier(
+        outer,
+        [outer[0], outer[1] + k],
+        [b[0] + dir * handle * ca, b[1] - handle * sa],
+        b,
+    ));
+    pts
+}
+
+/// The free membrane of a tip cell on `side` (+1 above, −1 below) of the
+/// interface `p` with baseline `y0`, from the right junction over the far
+/// side to the left junction.
+fn free_side(cell: CellSpec, p: &Profile, y0: f64, side: f64) -> Vec<[f64; 2]> {
+    let t = cell.thickness_um;
+    let h = 0.5 * p.w;
+    let e = OVERHANG_PER_THICKNESS * t;
+    let inset = 0.3 * t;
+    let handle = 0.35 * t;
+    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
+    let k = follow_factor(p.class, p, side);
+    let lift = LIFT_FRACTION * (1.0 - k) * p.max_toward(side);
+    let top_half = h - inset;
+    // Straight frame: the interface is y = 0, the far side at y = t.
+    let mut straight: Vec<[f64; 2]> = Vec::new();
+    let outer = [h + e, 0.5 * t];
+    let mut seg = bezier(
+        [h, 0.0],
+        [h + handle * ca, handle * sa],
+        [outer[0], outer[1] - 0.55 * 0.5 * t],
+        outer,
+    );
+    seg.pop();
+    straight.extend(seg);
+    let seg = bezier(
+        outer,
+        [outer[0], outer[1] + 0.55 * 0.5 * t],
+        [top_half + 0.55 * (e + inset), t],
+        [top_half, t],
+    );
+    straight.extend(seg);
+    // The left rim is the right one mirrored, run from the top down to the junction.
+    let left: Vec<[f64; 2]> = straight.iter().rev().map(|q| [-q[0], q[1]]).collect();
+    straight.pop();
+    let m = ((2.0 * top_half / INTERFACE_STEP_UM).ceil() as usize).max(32);
+    for i in 0..m {
+        let x = top_half - 2.0 * top_half * i as f64 / m as f64;
+        let dimple = cell.dimple_um * (0.5 * PI * x / top_half).cos().powi(2);
+        straight.push([x, t - dimple]);
+    }
+    straight.extend(left);
+    straight
+        .iter()
+        .map(|q| {
+            let blend = (q[1] / t).clamp(0.0, 1.0);
+            [
+                q[0],
+                y0 + side * q[1] + k * p.y(q[0]) * blend + side * lift * blend,
+            ]
+        })
+        .collect()
+}
+
+/// Cubic Bézier from `p0` to `p3`, `BEZIER_POINTS` points including both ends.
+fn bezier(p0: [f64; 2], p1: [f64; 2], p2: [f64; 2], p3: [f64; 2]) -> Vec<[f64; 2]> {
+    (0..BEZIER_POINTS)
+        .map(|i| {
+            let t = i as f64 / (BEZIER_POINTS - 1) as f64;
+            let u = 1.0 - t;
+            let (b0, b1, b2, b3) = (u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t);
+            [
+                b0 * p0[0] + b1 * p1[0] + b2 * p2[0] + b3 * p3[0],
+                b0 * p0[1] + b1 * p1[1] + b2 * p2[1] + b3 * p3[1],
+            ]
+        })
+        .collect()
+}
+
+/// A lone cell's side view (no interface), centred on the origin,
+/// counter-clockwise: a superellipse |x/a|³ + |y/b|³ = 1 (a = D/2, b = t/2:
+/// flat faces, rounded rims) whose faces are pressed in by the dimple.
+pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
+    let (a, b) = (0.5 * cell.diameter_um, 0.5 * cell.thickness_um);
+    let m = 600;
+    (0..m)
+        .map(|i| {
+            let phi = 2.0 * PI * i as f64 / m as f64;
+            let (s, c) = phi.sin_cos();
+            let x = a * c.signum() * c.abs().powf(2.0 / 3.0);
+            let y = b * s.signum() * s.abs().powf(2.0 / 3.0);
+            let core = 0.7 * a;
+            let dimple = if x.abs() < core {
+                cell.dimple_um * (0.5 * PI * x / core).cos().powi(2)
+            } else {
+                0.0
+            };
+            [x, y - s.signum() * dimple * s.abs().powf(2.0 / 3.0)]
+        })
+        .collect()
+}
+
+/// Signed area of a closed polyline (positive when counter-clockwise).
+pub fn signed_area(p: &[[f64; 2]]) -> f64 {
+    let n = p.len();
+    (0..n)
+        .map(|i| {
+            let (a, b) = (p[i], p[(i + 1) % n]);
+            a[0] * b[1] - b[0] * a[1]
+        })
+        .sum::<f64>()
+        * 0.5
+}

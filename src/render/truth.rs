@@ -1,0 +1,169 @@
+//! The truth sidecar of a rendered image (JSON): every parameter, and per
+//! interface the generated class, amplitude and wavelength, the shared
+//! measurement (`analysis::measure_contact_zone`, default settings, chord
+//! frame) on the exact noise-free geometry, the junctions in pixels and the
+//! cells it joins. Pixel coordinates: x = column, y = row, pixel centres at
+//! integers, origin top-left. Lone cells and debris are listed too.
+
+use super::camera::Camera;
+use super::optics::Optics;
+use super::shapes::{AggregateSpec, InterfaceClass};
+use crate::analysis::{measure_contact_zone, MeasureSettings, ShapeClass};
+use serde::{Deserialize, Serialize};
+
+/// The shared fit on the exact geometry.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct ExactFit {
+    /// Windowed / free fit amplitude (µm).
+    pub amplitude_um: f64,
+    /// Amplitude with λ pinned (µm): 2D for bulges, the free λ for sigmoids.
+    pub amplitude_fixed_um: f64,
+    /// Smallest amplitude over the λ window (µm).
+    pub amplitude_min_um: f64,
+    /// Largest amplitude over the λ window (µm).
+    pub amplitude_max_um: f64,
+    /// Largest distance from the chord (µm).
+    pub sagitta_um: f64,
+    /// Fitted wavelength (µm).
+    pub wavelength_um: f64,
+    /// Contact length (µm).
+    pub contact_length_um: f64,
+    /// The classifier's answer.
+    pub shape: ShapeClass,
+    /// The classifier's flat flag.
+    pub flat: bool,
+}
+
+/// Truth of one interface.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InterfaceTruth {
+    /// Index along the aggregate from its tip (0 at the tip).
+    pub index: usize,
+    /// The two cells it joins (aggregate-local indices, tip side first).
+    pub cells: [usize; 2],
+    /// Generated class (absent for simulated contours).
+    pub class: Option<InterfaceClass>,
+    /// Generated amplitude (µm; absent for simulated contours).
+    pub amplitude_um: Option<f64>,
+    /// Generated wavelength (µm; absent for simulated contours).
+    pub wavelength_um: Option<f64>,
+    /// Cell diameter the wavelength rule uses (µm).
+    pub cell_diameter_um: f64,
+    /// The two junctions [[x, y], [x, y]] in pixels, in the order of the interface polyline.
+    pub junctions_px: [[f64; 2]; 2],
+    /// The shared fit on the exact geometry (absent if it could not be fitted).
+    pub exact: Option<ExactFit>,
+    /// Why the exact fit failed, when it did.
+    pub exact_error: Option<String>,
+}
+
+/// Truth of one aggregate.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct AggregateTruth {
+    /// `parametric` or `contours`.
+    pub source: String,
+    /// Number of cells.
+    pub cells: usize,
+    /// Each cell's diameter (µm).
+    pub cell_diameters_um: Vec<f64>,
+    /// The parametric specification (absent for contours).
+    pub spec: Option<AggregateSpec>,
+    /// Rotation (degrees, counter-clockwise in the object's y-up frame).
+    pub rotation_deg: f64,
+    /// Where the object's origin lies (pixels).
+    pub centre_px: [f64; 2],
+    /// Bounding box of the outlines [xmin, ymin, xmax, ymax] (pixels).
+    pub bbox_px: [f64; 4],
+    /// Whether an outline comes within 2 pixels of the image border.
+    pub touches_border: bool,
+    /// Interfaces from the tip.
+    pub interfaces: Vec<InterfaceTruth>,
+}
+
+/// Truth of a lone cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct LoneCellTruth {
+    /// Centre (pixels).
+    pub centre_px: [f64; 2],
+    /// Diameter (µm).
+    pub diameter_um: f64,
+    /// Thickness (µm).
+    pub thickness_um: f64,
+    /// Rotation (degrees).
+    pub rotation_deg: f64,
+}
+
+/// Truth of a debris blob.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DebrisTruth {
+    /// Centre (pixels).
+    pub centre_px: [f64; 2],
+    /// Radius (µm).
+    pub radius_um: f64,
+}
+
+/// The sidecar of one image file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ImageTruth {
+    /// Image file name (no folder).
+    pub file: String,
+    /// Generator and version.
+    pub generator: String,
+    /// Seed of every random draw for this image.
+    pub seed: u64,
+    /// Width (pixels).
+    pub width_px: usize,
+    /// Height (pixels).
+    pub height_px: usize,
+    /// Pixel size (µm).
+    pub pixel_um: f64,
+    /// Bits per sample.
+    pub bits: u8,
+    /// Pages in the file.
+    pub pages: usize,
+    /// z step between pages (µm).
+    pub z_step_um: f64,
+    /// Defocus of each page (µm).
+    pub page_z_um: Vec<f64>,
+    /// The best-focused page (smallest |z|), 0-based.
+    pub best_page: usize,
+    /// TIFF compression (`none`, `lzw`, `deflate`; `png` for PNG files).
+    pub compression: String,
+    /// Detector parameters.
+    pub camera: Camera,
+    /// Optical parameters.
+    pub optics: Optics,
+    /// Aggregates (doublets, rouleaux, simulated shapes).
+    pub aggregates: Vec<AggregateTruth>,
+    /// Lone cells (no interface).
+    pub lone_cells: Vec<LoneCellTruth>,
+    /// Debris blobs.
+    pub debris: Vec<DebrisTruth>,
+}
+
+/// Measure an exact interface with the shared fit. `cells_um` are the two
+/// cells' exact outlines, `cell_diameter_um` the generated diameter.
+pub fn exact_fit(
+    points_um: &[[f64; 2]],
+    cells_um: &[&[[f64; 2]]],
+    cell_diameter_um: f64,
+) -> Result<ExactFit, String> {
+    let (z, _) = measure_contact_zone(
+        points_um,
+        cells_um,
+        cell_diameter_um,
+        &MeasureSettings::default(),
+    )
+    .map_err(|e| e.to_string())?;
+    Ok(ExactFit {
+        amplitude_um: z.amplitude_um,
+        amplitude_fixed_um: z.amplitude_fixed_um,
+        amplitude_min_um: z.amplitude_min_um,
+        amplitude_max_um: z.amplitude_max_um,
+        sagitta_um: z.sagitta_um,
+        wavelength_um: z.wavelength_um,
+        contact_length_um: z.contact_length_um,
+        shape: z.shape,
+        flat: z.flat,
+    })
+}

@@ -1,0 +1,283 @@
+//! Truth of renders: the shared fit on the exact geometry recovers the
+//! generated amplitude (to 1e-3 µm) and the shared classifier the generated
+//! class; photons are conserved by the PSF splatting; the same seed gives
+//! the same bytes.
+
+use rouleau::analysis::ShapeClass;
+use rouleau::io::contours::read_contours;
+use rouleau::render::compose::ExactAggregate;
+use rouleau::render::set::{plan_set, write_set, SetSettings};
+use rouleau::render::shapes::{
+    signed_area, AggregateSpec, CellSpec, InterfaceClass, InterfaceSpec,
+};
+use rouleau::render::{Camera, Optics, PlacedAggregate, Placement, RenderJob, StackSpec};
+use std::path::Path;
+
+fn doublet(class: InterfaceClass, a: f64, sign: f64, d: [f64; 2]) -> AggregateSpec {
+    AggregateSpec {
+        cells: d
+            .iter()
+            .map(|&diameter_um| CellSpec {
+                diameter_um,
+                ..CellSpec::default()
+            })
+            .collect(),
+        interfaces: vec![InterfaceSpec {
+            class,
+            amplitude_um: a,
+            sign,
+        }],
+    }
+}
+
+fn job(spec: &AggregateSpec, rotation_deg: f64, noise: bool) -> RenderJob {
+    let camera = Camera {
+        width_px: 160,
+        height_px: 160,
+        pixel_um: 0.25,
+        noise,
+        ..Camera::default()
+    };
+    RenderJob {
+        aggregates: vec![PlacedAggregate {
+            aggregate: ExactAggregate::parametric(spec).unwrap(),
+            placement: Placement {
+                rotation_deg,
+                centre_um: [20.0, 20.0],
+            },
+        }],
+        lone_cells: vec![],
+        debris: vec![],
+        optics: Optics::default(),
+        camera,
+        stack: StackSpec::default(),
+        seed: 5,
+        compression: "none".into(),
+    }
+}
+
+#[test]
+fn exact_fit_recovers_the_generated_amplitude_and_class() {
+    let mut checked = 0;
+    for class in InterfaceClass::ALL {
+        for &a in &[0.3, 0.7, 1.2, 1.9, 2.5] {
+            for (k, &rot) in [0.0, 37.0, 151.0, 268.0].iter().enumerate() {
+                let sign = if k % 2 == 0 { 1.0 } else { -1.0 };
+                let d = if k < 2 { [8.0, 8.0] } else { [7.4, 8.6] };
+                let spec = doublet(class, a, sign, d);
+                let r = job(&spec, rot, false).render("t.tif").unwrap();
+                let f = &r.truth.aggregates[0].interfaces[0];
+                let e = f.exact.expect("exact fit");
+                let generated = if class == InterfaceClass::Flat {
+                    0.0
+                } else {
+                    a
+                };
+                assert_eq!(f.amplitude_um, Some(generated));
+                let measured = match class {
+                    InterfaceClass::Sigmoid => e.amplitude_um,
+                    _ => e.amplitude_fixed_um,
+                };
+                assert!(
+                    (measured - generated).abs() < 1e-3,
+                    "{class} A={a} rot={rot}: measured {measured}"
+                );
+                assert!(e.amplitude_min_um <= generated + 1e-9);
+                assert!(e.amplitude_max_um >= generated - 1e-9);
+                assert_eq!(
+                    (e.shape, e.flat),
+                    class.expected_shape(),
+                    "{class} A={a} rot={rot} sign={sign}"
+                );
+                // Bulge wavelengths are exactly twice the mean diameter.
+                if class != InterfaceClass::Sigmoid {
+                    let dm = 0.5 * (d[0] + d[1]);
+                    assert!((f.wavelength_um.unwrap() - 2.0 * dm).abs() < 1e-12);
+                }
+                checked += 1;
+            }
+        }
+    }
+    assert_eq!(checked, 80);
+}
+
+#[test]
+fn outlines_are_closed_counter_clockwise_and_share_the_interface() {
+    let spec = doublet(InterfaceClass::Parachute, 1.5, 1.0, [8.0, 8.0]);
+    let agg = ExactAggregate::parametric(&spec).unwrap();
+    for c in &agg.cells {
+        assert!(signed_area(c) > 10.0, "area {}", signed_area(c));
+    }
+    // Every interface point lies on both outlines (they share the line exactly).
+    let f = &agg.interfaces[0];
+    for p in f.points_um.iter().step_by(17) {
+        for c in &agg.cells {
+            assert!(c.iter().any(|q| q == p));
+        }
+    }
+}
+
+#[test]
+fn rouleau_interfaces_are_ordered_from_the_tip() {
+    let classes = [
+        InterfaceClass::Sigmoid,
+        InterfaceClass::MaleFemale,
+        InterfaceClass::Flat,
+        InterfaceClass::MaleFemale,
+        InterfaceClass::Sigmoid,
+    ];
+    let spec = AggregateSpec {
+        cells: vec![CellSpec::default(); 6],
+        interfaces: classes
+            .iter()
+            .enumerate()
+            .map(|(i, &class)| InterfaceSpec {
+                class,
+                amplitude_um: 0.4 + 0.2 * i as f64,
+                sign: if i % 2 == 0 { 1.0 } else { -1.0 },
+            })
+            .collect(),
+    };
+    let r = job(&spec, 75.0, false).render("r.tif").unwrap();
+    let a = &r.truth.aggregates[0];
+    assert_eq!(a.cells, 6);
+    let mut last_dist = -1.0;
+    let tip = a.interfaces[0].junctions_px;
+    for (i, f) in a.interfaces.iter().enumerate() {
+        assert_eq!(f.index, i);
+        assert_eq!(f.cells, [i, i + 1]);
+        let e = f.exact.unwrap();
+        let want = if classes[i] == InterfaceClass::Flat {
+            0.0
+        } else {
+            0.4 + 0.2 * i as f64
+        };
+        let got = if classes[i] == InterfaceClass::Sigmoid {
+            e.amplitude_um
+        } else {
+            e.amplitude_fixed_um
+        };
+        assert!((got - want).abs() < 1e-3, "interface {i}: {got} vs {want}");
+        // Interfaces march away from the tip one after another.
+        let mid = |j: [[f64; 2]; 2]| [0.5 * (j[0][0] + j[1][0]), 0.5 * (j[0][1] + j[1][1])];
+        let (m, t) = (mid(f.junctions_px), mid(tip));
+        let dist = (m[0] - t[0]).hypot(m[1] - t[1]);
+        assert!(dist > last_dist);
+        last_dist = dist;
+    }
+}
+
+#[test]
+fn psf_splatting_conserves_photons() {
+    // Noise-free signal summed over the image = membrane length (px) × photons per px length.
+    let spec = doublet(InterfaceClass::Sigmoid, 1.0, 1.0, [8.0, 8.0]);
+    let j = job(&spec, 20.0, false);
+    let outlines = j.outlines_px();
+    let length: f64 = outlines
+        .iter()
+        .map(|o| {
+            (0..o.len())
+                .map(|i| {
+                    let (a, b) = (o[i], o[(i + 1) % o.len()]);
+                    (b[0] - a[0]).hypot(b[1] - a[1])
+                })
+                .sum::<f64>()
+        })
+        .sum();
+    let canvas = j.expected_signal(&outlines, 0.0);
+    let total: f64 = canvas.data.iter().map(|&v| v as f64).sum();
+    let expected = length * j.optics.line_density_px(j.camera.pixel_um, 0.0);
+    assert!(
+        (total / expected - 1.0).abs() < 1e-3,
+        "{total} vs {expected}"
+    );
+    // Defocus by z_R halves the photons.
+    let dim: f64 = j
+        .expected_signal(&outlines, j.optics.axial_scale_um)
+        .data
+        .iter()
+        .map(|&v| v as f64)
+        .sum();
+    assert!((dim / total - 0.5).abs() < 1e-3);
+}
+
+#[test]
+fn noise_free_background_and_noisy_mean() {
+    let spec = doublet(InterfaceClass::Flat, 0.0, 1.0, [8.0, 8.0]);
+    let clean = job(&spec, 0.0, false).render("c.tif").unwrap();
+    let noisy = job(&spec, 0.0, true).render("n.tif").unwrap();
+    let cam = Camera::default();
+    let bg = (cam.gain_adu_per_photon * cam.background_photons + cam.offset_adu).round();
+    // A corner far from the cells: exactly the background level.
+    assert_eq!(clean.pages[0][0] as f64, bg);
+    // Noisy mean over the top rows matches the noise-free level within its standard error.
+    let rows = &noisy.pages[0][..160 * 20];
+    let mean = rows.iter().map(|&v| v as f64).sum::<f64>() / rows.len() as f64;
+    let sd = (cam.gain_adu_per_photon.powi(2) * cam.background_photons
+        + cam.read_noise_adu.powi(2))
+    .sqrt();
+    assert!(
+        (mean - (cam.gain_adu_per_photon * cam.background_photons + cam.offset_adu)).abs()
+            < 5.0 * sd / (rows.len() as f64).sqrt() + 0.05,
+        "mean {mean}"
+    );
+    // The shared interface (two membranes) is brighter than a free far side.
+    let peak = clean.pages[0].iter().copied().max().unwrap() as f64;
+    assert!(peak > bg + 1.5 * cam.gain_adu_per_photon * Optics::default().membrane_photons * 0.8);
+}
+
+#[test]
+fn contours_fixture_gives_one_flat_contact() {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/contours/pressed_ellipses.csv");
+    let contours = read_contours(&path).unwrap();
+    let agg = ExactAggregate::from_contours(&contours, &Default::default()).unwrap();
+    assert_eq!(agg.interfaces.len(), 1);
+    let f = &agg.interfaces[0];
+    let cells: Vec<&[[f64; 2]]> = agg.cells.iter().map(|c| c.as_slice()).collect();
+    let e = rouleau::render::truth::exact_fit(&f.points_um, &cells, f.cell_diameter_um).unwrap();
+    assert!(e.flat && e.shape == ShapeClass::MaleFemale);
+    assert!(e.sagitta_um < 0.05, "sagitta {}", e.sagitta_um);
+    // The flat faces are 2·4·sqrt(1 − (0.7/1.3)²) = 6.74 µm long; the cut-off adds the rim starts.
+    assert!(f.points_um.len() > 10);
+    let chord = {
+        let (a, b) = (f.points_um[0], *f.points_um.last().unwrap());
+        (a[0] - b[0]).hypot(a[1] - b[1])
+    };
+    assert!(chord > 6.6 && chord < 8.0, "chord {chord}");
+}
+
+#[test]
+fn same_seed_same_bytes() {
+    let s = SetSettings {
+        count: 6,
+        seed: 11,
+        size_px: 128,
+        ..SetSettings::default()
+    };
+    let tmp = std::env::temp_dir().join(format!("rouleau_set_{}", std::process::id()));
+    let (a, b) = (tmp.join("a"), tmp.join("b"));
+    write_set(&a, &s).unwrap();
+    // A different thread count must not matter either.
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| write_set(&b, &s).unwrap());
+    let mut names: Vec<_> = std::fs::read_dir(&a)
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .collect();
+    names.sort();
+    assert_eq!(names.len(), 2 * 6 + 1);
+    for n in &names {
+        let (x, y) = (
+            std::fs::read(a.join(n)).unwrap(),
+            std::fs::read(b.join(n)).unwrap(),
+        );
+        assert!(x == y, "{n:?} differs");
+    }
+    // Another seed changes the images.
+    let other = plan_set(&SetSettings { seed: 12, ..s }).unwrap();
+    assert_ne!(other[0].job, plan_set(&s).unwrap()[0].job);
+    std::fs::remove_dir_all(&tmp).unwrap();
+}
