@@ -311,6 +311,15 @@ fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<Re
         camera,
         stack,
         seed: args.seed,
-        compression: TiffCompression::parse(&args.compression)?.as_str().into(),
+        compression: if is_png(args.out.as_deref()) {
+            "png".into()
+        } else {
+            TiffCompression::parse(&args.compression)?.as_str().into()
+        },
     })
+}
+
+fn is_png(out: Option<&std::path::Path>) -> bool {
+    out.and_then(|p| p.extension())
+        .is_some_and(|e| e.eq_ignore_ascii_case("png"))
 }

@@ -39,7 +39,7 @@ impl Default for Optics {
         Optics {
             psf_sigma_um: 0.22,
             line_width_um: 0.1,
-            axial_scale_um: 0.8,
+            axial_scale_um: 0.6,
             membrane_photons: 60.0,
         }
     }

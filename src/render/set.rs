@@ -10,7 +10,7 @@
 //! image (for N ≥ 8) lone cells and debris only; arbitrary rotation; lone
 //! cells and debris as distractors in about half the images; 8 or 16 bit;
 //! pixel sizes 0.200–0.300 µm in 0.005 µm steps (exact TIFF rationals); PSF
-//! σ 0.15–0.30 µm; membrane photons log-uniform 6–120 (faint to clean) over
+//! σ 0.15–0.30 µm; membrane photons log-uniform 10–120 (faint to clean) over
 //! a background of 1–10 photons with a gradient, plus read noise; every
 //! 16th image (from the 7th) a 5-page z-stack. Tip cells of bulge doublets
 //! get no biconcave dimple: the shared classifier reads a dimple on the
@@ -207,7 +207,7 @@ impl Occupancy {
 fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Result<SetItem> {
     let pixel_um = (200.0 + 5.0 * rng.random_range(0..=20u32) as f64) / 1000.0;
     let bits = if rng.random::<bool>() { 8 } else { 16 };
-    let photons = (uniform(rng, 6f64.ln(), 120f64.ln())).exp();
+    let photons = (uniform(rng, 10f64.ln(), 120f64.ln())).exp();
     let background = uniform(rng, 1.0, 10.0);
     let peak = 2.0 * photons + background;
     let camera = Camera {
@@ -229,7 +229,7 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
     let optics = Optics {
         psf_sigma_um: uniform(rng, 0.15, 0.30),
         line_width_um: 0.08,
-        axial_scale_um: 0.8,
+        axial_scale_um: 0.6,
         membrane_photons: photons,
     };
     let stack = if k % 16 == 6 {
