@@ -281,3 +281,77 @@ fn same_seed_same_bytes() {
     assert_ne!(other[0].job, plan_set(&s).unwrap()[0].job);
     std::fs::remove_dir_all(&tmp).unwrap();
 }
+
+#[test]
+fn committed_fixture_set_is_reproduced_and_its_truth_holds() {
+    // The set the analyze tests use, made by the command in fixtures/PROVENANCE.md.
+    let s = SetSettings {
+        count: 40,
+        seed: 1,
+        ..SetSettings::default()
+    };
+    let fixtures = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/render");
+    let tmp = std::env::temp_dir().join(format!("rouleau_fixture_{}", std::process::id()));
+    let truths = write_set(&tmp, &s).unwrap();
+    for name in std::iter::once("truth.csv".to_string())
+        .chain((0..40).flat_map(|k| [format!("img_{k:03}.tif"), format!("img_{k:03}.json")]))
+    {
+        let made = std::fs::read(tmp.join(&name)).unwrap();
+        let committed = std::fs::read(fixtures.join(&name)).unwrap();
+        assert!(
+            made == committed,
+            "{name} differs from the committed fixture: regenerate (fixtures/PROVENANCE.md)"
+        );
+    }
+    std::fs::remove_dir_all(&tmp).unwrap();
+    // Truth: every generated amplitude recovered by the exact fit, every class by the classifier.
+    let (mut stacks, mut rouleaux, mut lone, mut bits) = (0, 0, 0, [0, 0]);
+    for t in &truths {
+        stacks += (t.pages > 1) as usize;
+        lone += t.lone_cells.len();
+        bits[(t.bits == 16) as usize] += 1;
+        for a in &t.aggregates {
+            rouleaux += (a.cells > 2) as usize;
+            assert!(!a.touches_border);
+            for f in &a.interfaces {
+                let (class, amp) = (f.class.unwrap(), f.amplitude_um.unwrap());
+                let e = f.exact.unwrap();
+                let got = if class == InterfaceClass::Sigmoid {
+                    e.amplitude_um
+                } else {
+                    e.amplitude_fixed_um
+                };
+                assert!((got - amp).abs() < 1e-3, "{}: {got} vs {amp}", t.file);
+                assert_eq!((e.shape, e.flat), class.expected_shape(), "{}", t.file);
+                for j in f.junctions_px {
+                    assert!(j[0] > 0.0 && j[1] > 0.0);
+                    assert!(j[0] < t.width_px as f64 && j[1] < t.height_px as f64);
+                }
+            }
+        }
+    }
+    assert!(
+        stacks >= 2 && rouleaux >= 5 && lone >= 5,
+        "{stacks} {rouleaux} {lone}"
+    );
+    assert!(bits[0] >= 5 && bits[1] >= 5);
+}
+
+#[test]
+fn junctions_sit_on_bright_membrane() {
+    // Independent of the geometry code: in the noise-free picture the truth
+    // junctions (pixels) are where membranes are, i.e. on a bright ridge.
+    for class in [InterfaceClass::Sigmoid, InterfaceClass::Parachute] {
+        let spec = doublet(class, 1.4, 1.0, [8.0, 8.0]);
+        let j = job(&spec, 63.0, false);
+        let r = j.render("j.tif").unwrap();
+        let cam = &j.camera;
+        let bg = cam.gain_adu_per_photon * cam.background_photons + cam.offset_adu;
+        let one = cam.gain_adu_per_photon * j.optics.membrane_photons;
+        for p in r.truth.aggregates[0].interfaces[0].junctions_px {
+            let (c, row) = (p[0].round() as usize, p[1].round() as usize);
+            let v = r.pages[0][row * cam.width_px + c] as f64;
+            assert!(v > bg + 0.8 * one, "{class}: junction {p:?} value {v}");
+        }
+    }
+}

@@ -42,7 +42,7 @@ pub struct SetSettings {
     pub seed: u64,
     /// Image width and height (pixels).
     pub size_px: usize,
-    /// Pages of the z-stacks.
+    /// Pages of the z-stacks (fewer than 3: no stacks).
     pub stack_pages: usize,
 }
 
@@ -78,6 +78,13 @@ pub fn plan_set(s: &SetSettings) -> Result<Vec<SetItem>> {
             "--size",
             s.size_px,
             "must be 128..=2048 pixels",
+        ));
+    }
+    if s.stack_pages > 50 {
+        return Err(Error::invalid(
+            "stack_pages",
+            s.stack_pages,
+            "must be at most 50",
         ));
     }
     let mut doublets = 0usize;
@@ -232,12 +239,12 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         axial_scale_um: 0.6,
         membrane_photons: photons,
     };
-    let stack = if k % 16 == 6 {
+    let stack = if k % 16 == 6 && s.stack_pages >= 3 {
         let z_step_um = uniform(rng, 0.3, 0.6);
         StackSpec {
             pages: s.stack_pages,
             z_step_um,
-            best_page: rng.random_range(1..s.stack_pages.max(3) - 1),
+            best_page: rng.random_range(1..s.stack_pages - 1),
             focus_offset_um: uniform(rng, -0.4, 0.4) * z_step_um,
         }
     } else {
