@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod render;
 mod theory;
+mod values;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
 #[derive(Parser, Debug)]
