@@ -53,6 +53,7 @@ fn job(spec: &AggregateSpec, rotation_deg: f64, noise: bool) -> RenderJob {
         stack: StackSpec::default(),
         seed: 5,
         compression: "none".into(),
+        resolution_unit: "cm".into(),
     }
 }
 

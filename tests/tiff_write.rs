@@ -62,7 +62,7 @@ fn sixteen_bit_stack_round_trips_with_tags() {
             if k == 0 {
                 let desc = d.get_tag_ascii_string(Tag::ImageDescription).unwrap();
                 assert!(desc.starts_with("ImageJ="), "{desc}");
-                for line in ["images=3", "slices=3", "unit=micron", "spacing=0.4"] {
+                for line in ["images=3", "slices=3", "unit=cm", "spacing=0.00004"] {
                     assert!(
                         desc.lines().any(|l| l == line),
                         "{line} missing in {desc:?}"
@@ -119,4 +119,69 @@ fn png_round_trips() {
     let bytes = encode_png(&data[0], 6, 4, 16).unwrap();
     let img = image::load_from_memory(&bytes).unwrap().into_luma16();
     assert_eq!(img.into_raw(), data[0]);
+}
+
+/// Pixel size and z step as a plain TIFF reader (ResolutionUnit) and as an
+/// ImageJ-style reader (the description's `unit=` names XResolution's unit)
+/// would read them.
+fn read_sizes(bytes: Vec<u8>) -> (Option<f64>, Option<f64>, Option<f64>) {
+    let mut d = Decoder::new(Cursor::new(bytes)).unwrap();
+    let x = d.get_tag(Tag::XResolution).unwrap().into_u32_vec().unwrap();
+    let px_per_unit = x[0] as f64 / x[1] as f64;
+    let plain = match d.get_tag_u32(Tag::ResolutionUnit).unwrap() {
+        2 => Some(25_400.0 / px_per_unit),
+        3 => Some(1.0e4 / px_per_unit),
+        _ => None,
+    };
+    let desc = d.get_tag_ascii_string(Tag::ImageDescription).unwrap();
+    let field = |k: &str| {
+        desc.lines()
+            .find_map(|l| l.strip_prefix(k).map(|v| v.to_string()))
+    };
+    let unit_um = match field("unit=").as_deref() {
+        Some("micron") => Some(1.0),
+        Some("cm") => Some(1.0e4),
+        Some("inch") => Some(25_400.0),
+        _ => None,
+    };
+    let imagej = unit_um.map(|u| u / px_per_unit);
+    let spacing = unit_um.zip(field("spacing=").and_then(|v| v.parse::<f64>().ok()));
+    (plain, imagej, spacing.map(|(u, s)| u * s))
+}
+
+#[test]
+fn pixel_size_round_trips_for_plain_and_imagej_readers() {
+    let data = pages(2, 4, 4, 255);
+    for (unit, plain_known) in [
+        (ResUnit::Centimeter, true),
+        (ResUnit::Inch, true),
+        (ResUnit::ImageJ, false),
+    ] {
+        for pixel_um in [0.2, 0.205, 0.25, 0.3] {
+            let meta = TiffMeta {
+                pixel_um,
+                z_step_um: Some(0.45),
+                unit,
+                compression: TiffCompression::None,
+            };
+            let bytes = encode_tiff(
+                Pages {
+                    data: &data,
+                    width: 4,
+                    height: 4,
+                    bits: 8,
+                },
+                &meta,
+            )
+            .unwrap();
+            let (plain, imagej, dz) = read_sizes(bytes);
+            let imagej = imagej.expect("ImageJ unit");
+            assert!((imagej - pixel_um).abs() < 1e-12, "{unit:?}: {imagej}");
+            assert!((dz.unwrap() - 0.45).abs() < 1e-12, "{unit:?}: dz {dz:?}");
+            assert_eq!(plain.is_some(), plain_known);
+            if let Some(p) = plain {
+                assert!((p - pixel_um).abs() < 1e-12, "{unit:?}: {p}");
+            }
+        }
+    }
 }

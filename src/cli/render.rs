@@ -111,6 +111,14 @@ pub struct RenderArgs {
     /// Background photons per pixel.
     #[arg(long, default_value_t = 4.0)]
     pub background: f64,
+    /// Relative background change across the width and height (gx,gy in [-1, 1]).
+    #[arg(
+        long,
+        value_delimiter = ',',
+        default_values_t = [0.0, 0.0],
+        allow_hyphen_values = true
+    )]
+    pub gradient: Vec<f64>,
     /// Noise model.
     #[arg(long, value_enum, default_value_t = NoiseKind::Poisson)]
     pub noise: NoiseKind,
@@ -197,11 +205,7 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
     let meta = TiffMeta {
         pixel_um: args.pixel_um,
         z_step_um: (args.pages > 1).then_some(args.z_step_um),
-        unit: match args.resolution_unit {
-            UnitArg::Cm => ResUnit::Centimeter,
-            UnitArg::Inch => ResUnit::Inch,
-            UnitArg::Imagej => ResUnit::ImageJ,
-        },
+        unit: res_unit(args.resolution_unit),
         compression: TiffCompression::parse(&args.compression)?,
     };
     write_image(
@@ -248,6 +252,12 @@ fn parametric_spec(args: &RenderArgs) -> anyhow::Result<AggregateSpec> {
 }
 
 fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<RenderJob> {
+    if args.gradient.len() != 2 {
+        bail!(
+            "invalid --gradient: give two numbers gx,gy (got {})",
+            args.gradient.len()
+        );
+    }
     let peak = 2.0 * args.photons + args.background;
     let camera = Camera {
         width_px: args.size,
@@ -255,7 +265,7 @@ fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<Re
         pixel_um: args.pixel_um,
         bits: args.bits,
         background_photons: args.background,
-        gradient: [0.0, 0.0],
+        gradient: [args.gradient[0], args.gradient[1]],
         gain_adu_per_photon: args
             .gain
             .unwrap_or(if args.bits == 16 { 3000.0 } else { 180.0 } / peak),
@@ -316,10 +326,19 @@ fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<Re
         } else {
             TiffCompression::parse(&args.compression)?.as_str().into()
         },
+        resolution_unit: res_unit(args.resolution_unit).as_str().into(),
     })
 }
 
 fn is_png(out: Option<&std::path::Path>) -> bool {
     out.and_then(|p| p.extension())
         .is_some_and(|e| e.eq_ignore_ascii_case("png"))
+}
+
+fn res_unit(u: UnitArg) -> ResUnit {
+    match u {
+        UnitArg::Cm => ResUnit::Centimeter,
+        UnitArg::Inch => ResUnit::Inch,
+        UnitArg::Imagej => ResUnit::ImageJ,
+    }
 }

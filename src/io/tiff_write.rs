@@ -2,18 +2,22 @@
 //! `tiff` crate) and PNG (via `image`).
 //!
 //! Pixel size goes where standard readers look for it:
-//! - `XResolution`/`YResolution` = pixels per centimetre (or per inch) as an
-//!   exact rational — for a pixel of p µm, 10⁴/p px/cm (25 400/p px/inch),
+//! - `XResolution`/`YResolution` = pixels per unit as an exact rational —
+//!   for a pixel of p µm, 10⁴/p px/cm, 25 400/p px/inch or 1/p px/µm,
 //!   found by continued fractions, so decimal pixel sizes such as 0.205 µm
-//!   (2 000 000/41 px/cm) round-trip exactly — with `ResolutionUnit` 3 (cm)
-//!   or 2 (inch);
+//!   (2 000 000/41 px/cm) round-trip exactly — with `ResolutionUnit` 3 (cm),
+//!   2 (inch) or 1 (none, for px/µm);
 //! - an ImageJ `ImageDescription`: `ImageJ=1.11a`, `images=N`, `slices=N`
-//!   (a z-stack), `unit=micron`, `spacing=<z step µm>`, `loop=false`.
+//!   (a z-stack), `unit=…`, `spacing=<z step in that unit>`, `loop=false`.
 //!
-//! ImageJ itself writes pixels per *micron* with `ResolutionUnit` = none;
-//! `ResolutionUnit::ImageJ` does the same for files meant for old ImageJ
-//! versions. Every page of a stack carries the same tags; the description is
-//! on the first page only, as ImageJ writes it.
+//! The ImageJ `unit=` names the unit of XResolution (ImageJ reads
+//! XResolution as pixels per `unit`, overriding ResolutionUnit; so do
+//! ImageJ-style readers). So it always matches the tags: `unit=cm` with
+//! px/cm, `unit=inch` with px/inch, and `unit=micron` with px/µm and
+//! ResolutionUnit none — the last is exactly what ImageJ itself writes.
+//! Writing `unit=micron` beside px/cm tags would make ImageJ read the pixel
+//! 10⁴ times too small. Every page of a stack carries the same resolution
+//! tags; the description is on the first page only, as ImageJ writes it.
 
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
@@ -80,6 +84,17 @@ pub enum ResUnit {
     Inch,
     /// Pixels per micron with `ResolutionUnit` = 1 (none), as ImageJ writes it.
     ImageJ,
+}
+
+impl ResUnit {
+    /// Name in truth files (`cm`, `inch`, `imagej`).
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            ResUnit::Centimeter => "cm",
+            ResUnit::Inch => "inch",
+            ResUnit::ImageJ => "imagej",
+        }
+    }
 }
 
 /// Everything written beside the pixels.
@@ -158,15 +173,20 @@ fn best_rational(x: f64) -> Option<(u32, u32)> {
     best.filter(|&(n, d)| n > 0 && d > 0)
 }
 
-/// The ImageJ description for `pages` pages.
-pub fn imagej_description(pages: usize, z_step_um: Option<f64>) -> String {
+/// The ImageJ description for `pages` pages whose resolution tags are in `unit`.
+pub fn imagej_description(pages: usize, z_step_um: Option<f64>, unit: ResUnit) -> String {
     let mut s = String::from("ImageJ=1.11a\n");
     if pages > 1 {
         s.push_str(&format!("images={pages}\nslices={pages}\n"));
     }
-    s.push_str("unit=micron\n");
+    let (name, um_per_unit) = match unit {
+        ResUnit::Centimeter => ("cm", 1.0e4),
+        ResUnit::Inch => ("inch", 25_400.0),
+        ResUnit::ImageJ => ("micron", 1.0),
+    };
+    s.push_str(&format!("unit={name}\n"));
     if let Some(dz) = z_step_um {
-        s.push_str(&format!("spacing={dz}\n"));
+        s.push_str(&format!("spacing={}\n", dz / um_per_unit));
     }
     if pages > 1 {
         s.push_str("loop=false\n");
@@ -200,7 +220,7 @@ pub fn encode_tiff(pages: Pages<'_>, meta: &TiffMeta) -> Result<Vec<u8>> {
         ResUnit::Inch => ResolutionUnit::Inch,
         ResUnit::ImageJ => ResolutionUnit::None,
     };
-    let description = imagej_description(n, meta.z_step_um);
+    let description = imagej_description(n, meta.z_step_um, meta.unit);
     let mut buf = Cursor::new(Vec::new());
     let err = |e: tiff::TiffError| Error::invalid("tiff", "encoder", e.to_string());
     let mut enc = TiffEncoder::new(&mut buf)
@@ -310,10 +330,12 @@ mod tests {
 
     #[test]
     fn description_of_a_stack() {
-        let d = imagej_description(5, Some(0.5));
+        let d = imagej_description(5, Some(0.5), ResUnit::ImageJ);
         assert_eq!(
             d,
             "ImageJ=1.11a\nimages=5\nslices=5\nunit=micron\nspacing=0.5\nloop=false\n"
         );
+        let d = imagej_description(1, None, ResUnit::Centimeter);
+        assert_eq!(d, "ImageJ=1.11a\nunit=cm\n");
     }
 }

@@ -226,6 +226,8 @@ pub struct RenderJob {
     pub seed: u64,
     /// Compression name recorded in the truth.
     pub compression: String,
+    /// Resolution-tag unit recorded in the truth (`cm`, `inch`, `imagej`).
+    pub resolution_unit: String,
 }
 
 /// A rendered image with its truth.
@@ -336,6 +338,7 @@ impl RenderJob {
             page_z_um,
             best_page: self.stack.best_page,
             compression: self.compression.clone(),
+            resolution_unit: self.resolution_unit.clone(),
             camera: *cam,
             optics: self.optics,
             aggregates,

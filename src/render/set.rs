@@ -66,6 +66,8 @@ pub struct SetItem {
     pub job: RenderJob,
     /// TIFF compression.
     pub compression: TiffCompression,
+    /// Unit of the resolution tags.
+    pub resolution_unit: ResUnit,
 }
 
 /// Plan every image of the set (cheap; no rendering).
@@ -295,6 +297,11 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         1..=3 => TiffCompression::Lzw,
         _ => TiffCompression::Deflate,
     };
+    let resolution_unit = match rng.random_range(0..10u32) {
+        0..=4 => ResUnit::Centimeter,
+        5..=7 => ResUnit::ImageJ,
+        _ => ResUnit::Inch,
+    };
     let job = RenderJob {
         aggregates,
         lone_cells,
@@ -304,11 +311,13 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         stack,
         seed: rng.random::<u64>(),
         compression: compression.as_str().into(),
+        resolution_unit: resolution_unit.as_str().into(),
     };
     Ok(SetItem {
         file: format!("img_{k:03}.tif"),
         job,
         compression,
+        resolution_unit,
     })
 }
 
@@ -370,7 +379,7 @@ pub fn write_item(dir: &Path, item: &SetItem) -> Result<ImageTruth> {
     let meta = TiffMeta {
         pixel_um: cam.pixel_um,
         z_step_um: (item.job.stack.pages > 1).then_some(item.job.stack.z_step_um),
-        unit: ResUnit::Centimeter,
+        unit: item.resolution_unit,
         compression: item.compression,
     };
     let path = dir.join(&item.file);

@@ -129,6 +129,9 @@ pub struct ImageTruth {
     pub best_page: usize,
     /// TIFF compression (`none`, `lzw`, `deflate`; `png` for PNG files).
     pub compression: String,
+    /// Unit of the TIFF resolution tags and the ImageJ `unit=` (`cm`, `inch`,
+    /// `imagej` = px/µm with ResolutionUnit none and `unit=micron`).
+    pub resolution_unit: String,
     /// Detector parameters.
     pub camera: Camera,
     /// Optical parameters.
