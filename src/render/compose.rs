@@ -378,6 +378,10 @@ fn aggregate_truth(a: &PlacedAggregate, cam: &Camera) -> AggregateTruth {
                 wavelength_um: f.generated.map(|g| g.wavelength_um),
                 cell_diameter_um: f.cell_diameter_um,
                 junctions_px: [a.placement.to_px(first, p), a.placement.to_px(last, p)],
+                points_px: thin_out(&f.points_um, 0.25)
+                    .into_iter()
+                    .map(|q| a.placement.to_px(q, p))
+                    .collect(),
                 exact: fit.as_ref().ok().copied(),
                 exact_error: fit.err(),
             }
@@ -394,4 +398,18 @@ fn aggregate_truth(a: &PlacedAggregate, cam: &Camera) -> AggregateTruth {
         touches_border,
         interfaces,
     }
+}
+
+/// Points of an open polyline at least `step_um` apart (first and last kept).
+fn thin_out(points: &[[f64; 2]], step_um: f64) -> Vec<[f64; 2]> {
+    let mut out: Vec<[f64; 2]> = Vec::new();
+    for (i, &p) in points.iter().enumerate() {
+        let far = out
+            .last()
+            .is_none_or(|q| (p[0] - q[0]).hypot(p[1] - q[1]) >= step_um);
+        if far || i + 1 == points.len() {
+            out.push(p);
+        }
+    }
+    out
 }

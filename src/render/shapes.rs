@@ -579,8 +579,9 @@ fn bezier(p0: [f64; 2], p1: [f64; 2], p2: [f64; 2], p3: [f64; 2]) -> Vec<[f64; 2
 }
 
 /// A lone cell's side view (no interface), centred on the origin,
-/// counter-clockwise: a superellipse |x/a|³ + |y/b|³ = 1 (a = D/2, b = t/2:
-/// flat faces, rounded rims) whose faces are pressed in by the dimple.
+/// counter-clockwise: a superellipse |x/a|⁴ + |y/b|⁴ = 1 (a = D/2, b = t/2:
+/// flat faces, rounded rims) whose faces are pressed in by the dimple over
+/// the central 55% of the diameter.
 pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
     let (a, b) = (0.5 * cell.diameter_um, 0.5 * cell.thickness_um);
     let m = 600;
@@ -588,15 +589,15 @@ pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
         .map(|i| {
             let phi = 2.0 * PI * i as f64 / m as f64;
             let (s, c) = phi.sin_cos();
-            let x = a * c.signum() * c.abs().powf(2.0 / 3.0);
-            let y = b * s.signum() * s.abs().powf(2.0 / 3.0);
-            let core = 0.7 * a;
+            let x = a * c.signum() * c.abs().sqrt();
+            let y = b * s.signum() * s.abs().sqrt();
+            let core = 0.55 * a;
             let dimple = if x.abs() < core {
                 cell.dimple_um * (0.5 * PI * x / core).cos().powi(2)
             } else {
                 0.0
             };
-            [x, y - s.signum() * dimple * s.abs().powf(2.0 / 3.0)]
+            [x, y - s.signum() * dimple * s.abs().sqrt()]
         })
         .collect()
 }
@@ -611,4 +612,67 @@ pub fn signed_area(p: &[[f64; 2]]) -> f64 {
         })
         .sum::<f64>()
         * 0.5
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn rouleau_cells_keep_their_minimum_thickness() {
+        // Opposite large bulges on neighbouring interfaces would cross without the widening.
+        let mut spec = AggregateSpec::uniform(4, InterfaceClass::MaleFemale, 2.5);
+        spec.interfaces[1].sign = -1.0;
+        let agg = build_aggregate(&spec).unwrap();
+        for w in agg.interfaces.windows(2) {
+            let (lo, hi) = (&w[0].points_um, &w[1].points_um);
+            for p in lo {
+                // Nearest point of the next interface above.
+                let d = hi
+                    .iter()
+                    .map(|q| (p[0] - q[0]).hypot(p[1] - q[1]))
+                    .fold(f64::INFINITY, f64::min);
+                assert!(d >= MIN_THICKNESS_UM * 0.7, "gap {d} at {p:?}");
+            }
+            let mid = |v: &[[f64; 2]]| v[v.len() / 2][1];
+            assert!(mid(hi) - mid(lo) >= MIN_THICKNESS_UM - 1e-9);
+        }
+    }
+
+    #[test]
+    fn bad_specs_are_rejected() {
+        assert!(AggregateSpec::uniform(1, InterfaceClass::Flat, 0.0)
+            .validate()
+            .is_err());
+        assert!(AggregateSpec::uniform(2, InterfaceClass::Sigmoid, 3.5)
+            .validate()
+            .is_err());
+        let mut s = AggregateSpec::uniform(2, InterfaceClass::Sigmoid, 1.0);
+        s.cells[0].thickness_um = 0.5;
+        assert!(s.validate().is_err());
+        s = AggregateSpec::uniform(2, InterfaceClass::Sigmoid, 1.0);
+        s.interfaces[0].sign = 0.5;
+        assert!(s.validate().is_err());
+        assert!(InterfaceClass::parse("banana").is_err());
+        for c in InterfaceClass::ALL {
+            assert_eq!(InterfaceClass::parse(c.as_str()).unwrap(), c);
+        }
+    }
+
+    #[test]
+    fn lone_cell_is_counter_clockwise_with_its_diameter() {
+        let c = CellSpec {
+            dimple_um: 0.3,
+            ..CellSpec::default()
+        };
+        let o = lone_cell(c);
+        assert!(signed_area(&o) > 0.0);
+        let b = bounds(o.iter());
+        assert!((b[2] - b[0] - c.diameter_um).abs() < 1e-9);
+        let t = b[3] - b[1];
+        assert!(
+            t <= c.thickness_um + 1e-9 && t > 0.95 * c.thickness_um,
+            "{t}"
+        );
+    }
 }

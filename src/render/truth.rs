@@ -51,6 +51,9 @@ pub struct InterfaceTruth {
     pub cell_diameter_um: f64,
     /// The two junctions [[x, y], [x, y]] in pixels, in the order of the interface polyline.
     pub junctions_px: [[f64; 2]; 2],
+    /// The exact interface in pixels from the first junction to the second,
+    /// about every 0.25 µm (for checking an extracted centreline).
+    pub points_px: Vec<[f64; 2]>,
     /// The shared fit on the exact geometry (absent if it could not be fitted).
     pub exact: Option<ExactFit>,
     /// Why the exact fit failed, when it did.
