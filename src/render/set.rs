@@ -12,9 +12,10 @@
 //! pixel sizes 0.200–0.300 µm in 0.005 µm steps (exact TIFF rationals); PSF
 //! σ 0.15–0.30 µm; membrane photons log-uniform 10–120 (faint to clean) over
 //! a background of 1–10 photons with a gradient, plus read noise; every
-//! 16th image (from the 7th) a 5-page z-stack. Tip cells of bulge doublets
-//! get no biconcave dimple: the shared classifier reads a dimple on the
-//! convex cell's far side as bending (see the render issue's report).
+//! 16th image (from the 7th) a 5-page z-stack, its best page cycling 1,
+//! 2, 3. Tip cells of bulge doublets get no biconcave dimple: the shared
+//! classifier reads a dimple on the convex cell's far side as bending (see
+//! the render issue's report).
 //!
 //! Determinism: image k draws from `ChaCha8Rng::seed_from_u64(seed)` on
 //! stream k, so the set is the same whatever the thread count, and image k
@@ -246,7 +247,8 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         StackSpec {
             pages: s.stack_pages,
             z_step_um,
-            best_page: rng.random_range(1..s.stack_pages - 1),
+            // Cycled rather than drawn, so a set's stacks never share one best page.
+            best_page: 1 + (k / 16) % (s.stack_pages - 2),
             focus_offset_um: uniform(rng, -0.4, 0.4) * z_step_um,
         }
     } else {
