@@ -307,8 +307,17 @@ fn committed_fixture_set_is_reproduced_and_its_truth_holds() {
     std::fs::remove_dir_all(&tmp).unwrap();
     // Truth: every generated amplitude recovered by the exact fit, every class by the classifier.
     let (mut stacks, mut rouleaux, mut lone, mut bits) = (0, 0, 0, [0, 0]);
+    let mut best_pages = std::collections::BTreeSet::new();
     for t in &truths {
         stacks += (t.pages > 1) as usize;
+        if t.pages > 1 {
+            best_pages.insert(t.best_page);
+            // The best page is the one nearest the focal plane.
+            let nearest = (0..t.pages)
+                .min_by(|&a, &b| t.page_z_um[a].abs().total_cmp(&t.page_z_um[b].abs()))
+                .unwrap();
+            assert_eq!(nearest, t.best_page, "{}", t.file);
+        }
         lone += t.lone_cells.len();
         bits[(t.bits == 16) as usize] += 1;
         for a in &t.aggregates {
@@ -334,6 +343,10 @@ fn committed_fixture_set_is_reproduced_and_its_truth_holds() {
     assert!(
         stacks >= 2 && rouleaux >= 5 && lone >= 5,
         "{stacks} {rouleaux} {lone}"
+    );
+    assert!(
+        best_pages.len() >= 2,
+        "stacks share one best page: {best_pages:?}"
     );
     assert!(bits[0] >= 5 && bits[1] >= 5);
 }
