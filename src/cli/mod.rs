@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 
 mod invert;
 mod progress;
+mod render;
 mod theory;
 mod values;
 
@@ -22,6 +23,8 @@ enum Command {
     Theory(theory::TheoryArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
     Invert(invert::InvertArgs),
+    /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
+    Render(Box<render::RenderArgs>),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -30,5 +33,6 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Theory(args) => theory::run(args),
         Command::Invert(args) => invert::run(args),
+        Command::Render(args) => render::run(*args),
     }
 }
