@@ -13,12 +13,16 @@
 //!   lobe on each side, the smaller at least `sigmoid_lobe_ratio` of the
 //!   larger. A single bulge has one lobe.
 //! - **parachute** ("at least one of the cells having a convex and a concave
-//!   side"): a bulge whose cell bends as a whole. For each cell, the part of
-//!   its outline facing away from the interface over the middle of the chord
-//!   is fitted with a parabola; if its curvature has the same sign as the
-//!   interface's (the far side follows the bulge: one side concave, the other
-//!   convex) and at least `parachute_curvature_ratio` of it, the doublet is a
-//!   parachute.
+//!   side"): a bulge whose cell bends as a whole, its far side following the
+//!   interface. For each cell, the part of its outline facing away from the
+//!   interface over the chord's middle `2·band_fraction` is taken, and its
+//!   deflection (centre against the line through its ends) is compared with
+//!   the interface's sagitta: a deflection in the bulge's direction of at
+//!   least `parachute_follow_ratio` (0.5) of the sagitta means the far side
+//!   follows the bulge (one side concave, the other convex); a flat far side
+//!   gives 0. Comparing deflections with the whole bulge, not curvatures, keeps
+//!   the small, sharply curved central dimple of a biconcave cell from reading
+//!   as a bent cell unless it is over half as deep as the bulge is high.
 //! - **male-female** ("the interface had a bulge, with rather flat
 //!   non-interacting large membrane parts"): every other bulge.
 
@@ -76,9 +80,9 @@ pub struct ClassifyRules {
     pub flat_sagitta_um: f64,
     /// Smaller lobe / larger lobe above which a chord-crossing interface is sigmoid.
     pub sigmoid_lobe_ratio: f64,
-    /// Far-side / interface curvature (same sign) above which a bulge is a parachute.
-    pub parachute_curvature_ratio: f64,
-    /// Half-width of the central band, as a fraction of the chord, used for curvatures.
+    /// Far-side deflection / interface sagitta (bulge direction) above which a bulge is a parachute.
+    pub parachute_follow_ratio: f64,
+    /// Half-width of the central band, as a fraction of the chord, where far sides are read.
     pub band_fraction: f64,
 }
 
@@ -87,8 +91,8 @@ impl Default for ClassifyRules {
         ClassifyRules {
             flat_sagitta_um: 0.1,
             sigmoid_lobe_ratio: 0.3,
-            parachute_curvature_ratio: 0.35,
-            band_fraction: 0.3,
+            parachute_follow_ratio: 0.5,
+            band_fraction: 0.45,
         }
     }
 }
@@ -149,16 +153,16 @@ pub fn classify(
         mid - rules.band_fraction * chord,
         mid + rules.band_fraction * chord,
     );
-    let Some(c_interface) = band_curvature(interface, band) else {
-        return (ShapeClass::MaleFemale, false);
+    // The bulge's direction and size: its larger lobe.
+    let (direction, sagitta) = if lobes.positive >= lobes.negative {
+        (1.0, lobes.positive)
+    } else {
+        (-1.0, lobes.negative)
     };
     let parachute = cells
         .iter()
-        .filter_map(|cell| far_side_curvature(cell, interface, band))
-        .any(|c_far| {
-            c_far * c_interface > 0.0
-                && c_far.abs() >= rules.parachute_curvature_ratio * c_interface.abs()
-        });
+        .filter_map(|cell| far_side_deflection(cell, interface, band))
+        .any(|d| direction * d >= rules.parachute_follow_ratio * sagitta);
     if parachute {
         (ShapeClass::Parachute, false)
     } else {
@@ -166,31 +170,40 @@ pub fn classify(
     }
 }
 
-/// Curvature 2c of the least-squares parabola y = a + b x + c x² through the
-/// points whose x lies in `band`.
-fn band_curvature(points: &[[f64; 2]], band: (f64, f64)) -> Option<f64> {
-    let sel: Vec<[f64; 2]> = points
-        .iter()
-        .copied()
-        .filter(|p| p[0] >= band.0 && p[0] <= band.1)
-        .collect();
-    parabola_curvature(&sel)
-}
-
-/// The far side of `cell`: its outline points in the band that lie on the
+/// The far side of `cell`: its outline points within `band` that lie on the
 /// cell's side of the interface and farther from it than half the cell's
-/// largest distance — the membrane facing away from the contact.
-fn far_side_curvature(cell: &[[f64; 2]], interface: &[[f64; 2]], band: (f64, f64)) -> Option<f64> {
+/// largest distance — the membrane facing away from the contact. Returns its
+/// deflection in +y: the mean of its central fifth minus the line through
+/// the means of its two outer sixths, evaluated there.
+fn far_side_deflection(cell: &[[f64; 2]], interface: &[[f64; 2]], band: (f64, f64)) -> Option<f64> {
     let mean_y = cell.iter().map(|p| p[1]).sum::<f64>() / cell.len().max(1) as f64;
     let side = if mean_y >= 0.0 { 1.0 } else { -1.0 };
     let height = cell.iter().map(|p| side * p[1]).fold(0.0, f64::max);
-    let far: Vec<[f64; 2]> = cell
+    let mut far: Vec<[f64; 2]> = cell
         .iter()
         .copied()
         .filter(|p| p[0] >= band.0 && p[0] <= band.1)
         .filter(|p| side * (p[1] - interface_y(interface, p[0])) > 0.5 * height)
         .collect();
-    parabola_curvature(&far)
+    if far.len() < 12 {
+        return None;
+    }
+    far.sort_by(|a, b| a[0].total_cmp(&b[0]));
+    let (x0, x1) = (far[0][0], far[far.len() - 1][0]);
+    let span = x1 - x0;
+    let mean_of = |lo: f64, hi: f64| {
+        let sel: Vec<&[f64; 2]> = far.iter().filter(|p| p[0] >= lo && p[0] <= hi).collect();
+        let n = sel.len() as f64;
+        (!sel.is_empty()).then(|| {
+            sel.iter()
+                .fold([0.0, 0.0], |m, p| [m[0] + p[0] / n, m[1] + p[1] / n])
+        })
+    };
+    let left = mean_of(x0, x0 + span / 6.0)?;
+    let right = mean_of(x1 - span / 6.0, x1)?;
+    let centre = mean_of(x0 + 0.4 * span, x0 + 0.6 * span)?;
+    let t = (centre[0] - left[0]) / (right[0] - left[0]);
+    Some(centre[1] - (left[1] + t * (right[1] - left[1])))
 }
 
 /// Linear interpolation of the interface's y at abscissa x (clamped).
@@ -209,31 +222,6 @@ fn interface_y(interface: &[[f64; 2]], x: f64) -> f64 {
         }
     }
     best.1
-}
-
-fn parabola_curvature(points: &[[f64; 2]]) -> Option<f64> {
-    if points.len() < 4 {
-        return None;
-    }
-    let n = points.len() as f64;
-    let mx = points.iter().map(|p| p[0]).sum::<f64>() / n;
-    // Normal equations of y = a + b t + c t², t = x − mean(x).
-    let mut s = [0.0f64; 5];
-    let mut r = [0.0f64; 3];
-    for p in points {
-        let t = p[0] - mx;
-        let mut tk = 1.0;
-        for (k, sk) in s.iter_mut().enumerate() {
-            *sk += tk;
-            if k < 3 {
-                r[k] += tk * p[1];
-            }
-            tk *= t;
-        }
-    }
-    let m = nalgebra::Matrix3::new(s[0], s[1], s[2], s[1], s[2], s[3], s[2], s[3], s[4]);
-    let sol = m.lu().solve(&nalgebra::Vector3::new(r[0], r[1], r[2]))?;
-    sol[2].is_finite().then_some(2.0 * sol[2])
 }
 
 #[cfg(test)]
@@ -287,6 +275,18 @@ mod tests {
         assert_eq!(
             classify(&bulge, &[&upper_cap, &lower_convex], &rules).0,
             ShapeClass::Parachute
+        );
+        // A biconcave dimple on the convex cell's far side is not a bent cell
+        // unless it is over half as deep as the bulge is high.
+        let small = curve(|x| 0.3 * (PI * x / w).sin(), w, 60);
+        let dimpled = cell(&small, |x| {
+            let u = (x - w / 2.0) / (0.15 * w);
+            -2.0 + 0.12 * (-u * u).exp()
+        });
+        let flat_top = cell(&small, |_| 2.2);
+        assert_eq!(
+            classify(&small, &[&flat_top, &dimpled], &rules).0,
+            ShapeClass::MaleFemale
         );
     }
 
