@@ -12,6 +12,8 @@ use rand_chacha::ChaCha8Rng;
 use rouleau::analysis::contour_contacts::ContactSettings;
 use rouleau::io::contours::read_contours;
 use rouleau::io::tiff_write::{write_image, Pages, ResUnit, TiffCompression, TiffMeta};
+use rouleau::model::AgentMapping;
+use rouleau::render::design_set::{write_design_set, DesignSetSettings};
 use rouleau::render::set::{place_distractors, write_set, write_truth, Occupancy, SetSettings};
 use rouleau::render::{
     AggregateSpec, Camera, CellSpec, ExactAggregate, InterfaceClass, InterfaceSpec, Optics,
@@ -57,6 +59,25 @@ pub struct RenderArgs {
     /// Number of images of a set.
     #[arg(long, default_value_t = 40)]
     pub count: usize,
+    /// Write a concentration series of doublets with a design.csv into this folder
+    /// (ε_ad from the agent mapping, τ per doublet from --tau-range; forward model: the analytical model).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "contours", "out"])]
+    pub design_set: Option<PathBuf>,
+    /// Concentrations of a design set (mg/ml): `C1,C2,...` or `start:stop:step`.
+    #[arg(long, default_value = "10,30,60,90,110")]
+    pub concentrations: String,
+    /// Doublets per concentration of a design set.
+    #[arg(long, default_value_t = 8)]
+    pub per_group: usize,
+    /// τ range of a design set, `LO:HI`.
+    #[arg(long, default_value = "0.60:0.65")]
+    pub tau_range: String,
+    /// Agent mapping of a design set (default: the paper's dextran-70 heuristic).
+    #[arg(long, value_name = "TOML")]
+    pub mapping: Option<PathBuf>,
+    /// Variant of the mapping (`text`: 6.9 µJ/m² max; `caption`: 22.5).
+    #[arg(long, default_value = "text")]
+    pub variant: String,
     /// Render cell contours from a simulation (`cell,x_um,y_um` CSV).
     #[arg(long, value_name = "CSV")]
     pub contours: Option<PathBuf>,
@@ -159,6 +180,9 @@ pub struct RenderArgs {
 
 /// Run `rouleau render`.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &args.design_set {
+        return run_design_set(dir, &args);
+    }
     if let Some(dir) = &args.set {
         let settings = SetSettings {
             count: args.count,
@@ -341,4 +365,33 @@ fn res_unit(u: UnitArg) -> ResUnit {
         UnitArg::Inch => ResUnit::Inch,
         UnitArg::Imagej => ResUnit::ImageJ,
     }
+}
+
+fn run_design_set(dir: &std::path::Path, args: &RenderArgs) -> anyhow::Result<()> {
+    let concentrations = super::values::parse_list(&args.concentrations)
+        .map_err(anyhow::Error::msg)
+        .context("--concentrations")?;
+    let (lo, hi) = args
+        .tau_range
+        .split_once(':')
+        .context("--tau-range takes LO:HI")?;
+    let settings = DesignSetSettings {
+        concentrations_mg_ml: concentrations,
+        per_group: args.per_group,
+        tau_range: (lo.trim().parse()?, hi.trim().parse()?),
+        mapping: match &args.mapping {
+            Some(p) => AgentMapping::load(p)?,
+            None => AgentMapping::dextran70(),
+        },
+        variant: args.variant.clone(),
+        seed: args.seed,
+        ..DesignSetSettings::default()
+    };
+    let items = write_design_set(dir, &settings)?;
+    eprintln!(
+        "wrote {} doublet images and design.csv to {}",
+        items.len(),
+        dir.display()
+    );
+    Ok(())
 }

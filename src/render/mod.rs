@@ -12,6 +12,7 @@
 
 pub mod camera;
 pub mod compose;
+pub mod design_set;
 pub mod optics;
 pub mod set;
 pub mod shapes;
