@@ -47,7 +47,8 @@ pub struct InvertArgs {
     /// Measure compared: amplitude, amplitude-fixed or sagitta.
     #[arg(long, default_value = "amplitude-fixed")]
     pub measure: String,
-    /// Reduced areas of the two cells when rows give none: `T1,T2` (default: the model's τ twice).
+    /// Reduced areas of the two cells when rows give none: `T1,T2` (default: the middle of
+    /// --tau-range, else the model's τ twice).
     #[arg(long)]
     pub tau: Option<String>,
     /// Symmetric τ range for the dispersity interval, `LO:HI`.
@@ -143,21 +144,6 @@ pub fn run(args: InvertArgs) -> anyhow::Result<()> {
 }
 
 fn settings(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertSettings> {
-    let tau = match &args.tau {
-        Some(t) => match parse_list(t)
-            .map_err(anyhow::Error::msg)
-            .context("--tau")?
-            .as_slice()
-        {
-            [a] => (*a, *a),
-            [a, b] => (*a, *b),
-            _ => bail!("--tau takes one or two reduced areas"),
-        },
-        None => (model.cell.tau, model.cell.tau),
-    };
-    for t in [tau.0, tau.1] {
-        rouleau::model::check_tau("--tau", t)?;
-    }
     let tau_range = match &args.tau_range {
         Some(r) => {
             let (lo, hi) = r.split_once(':').context("--tau-range takes LO:HI")?;
@@ -171,6 +157,25 @@ fn settings(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertSetting
         }
         None => None,
     };
+    let tau = match &args.tau {
+        Some(t) => match parse_list(t)
+            .map_err(anyhow::Error::msg)
+            .context("--tau")?
+            .as_slice()
+        {
+            [a] => (*a, *a),
+            [a, b] => (*a, *b),
+            _ => bail!("--tau takes one or two reduced areas"),
+        },
+        // With a dispersity range and no pair, invert at the range's middle.
+        None => match tau_range {
+            Some((lo, hi)) => (0.5 * (lo + hi), 0.5 * (lo + hi)),
+            None => (model.cell.tau, model.cell.tau),
+        },
+    };
+    for t in [tau.0, tau.1] {
+        rouleau::model::check_tau("--tau", t)?;
+    }
     rouleau::model::positive("--kappa-scale", args.kappa_scale)?;
     if !(args.flat_um >= 0.0 && args.amplitude_error_um >= 0.0) {
         bail!("--flat-um and --amplitude-error-um must be >= 0");

@@ -41,13 +41,19 @@ pub struct GroupSummary {
     pub eps_ci_high_uj_m2: Option<f64>,
     /// Mean of the upper bounds, when the group has any (µJ/m²).
     pub upper_bound_mean_uj_m2: Option<f64>,
+    /// Mean over the group's values of their intervals' low ends (µJ/m²): with
+    /// the high end, the range the group's ε_ad may span once the τ
+    /// dispersity and the fit error are allowed for (not a confidence interval).
+    pub eps_low_mean_uj_m2: Option<f64>,
+    /// Mean of the intervals' high ends (µJ/m²); `None` when any is open.
+    pub eps_high_mean_uj_m2: Option<f64>,
 }
 
 /// What one row contributes to its group.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Contribution {
-    /// A value.
-    Value(f64),
+    /// A value with its interval (high end `None` when open).
+    Value(f64, f64, Option<f64>),
     /// An upper bound.
     Upper(f64),
     /// A lower bound.
@@ -74,12 +80,27 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
                     .collect()
             };
             let values = of(&|c| {
-                if let Contribution::Value(v) = c {
+                if let Contribution::Value(v, _, _) = c {
                     Some(*v)
                 } else {
                     None
                 }
             });
+            let lows = of(&|c| {
+                if let Contribution::Value(_, lo, _) = c {
+                    Some(*lo)
+                } else {
+                    None
+                }
+            });
+            let highs: Option<Vec<f64>> = rows
+                .iter()
+                .filter(|(k, _)| k == key)
+                .filter_map(|(_, c)| match c {
+                    Contribution::Value(_, _, hi) => Some(*hi),
+                    _ => None,
+                })
+                .collect();
             let uppers = of(&|c| {
                 if let Contribution::Upper(v) = c {
                     Some(*v)
@@ -113,6 +134,8 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
                 eps_ci_low_uj_m2: ci.map(|c| c.0),
                 eps_ci_high_uj_m2: ci.map(|c| c.1),
                 upper_bound_mean_uj_m2: mean_se(&uppers).0,
+                eps_low_mean_uj_m2: mean_se(&lows).0,
+                eps_high_mean_uj_m2: highs.and_then(|h| mean_se(&h).0),
             }
         })
         .collect()
@@ -172,9 +195,9 @@ mod tests {
             label: None,
         };
         let rows = vec![
-            (g(60.0), Contribution::Value(6.0)),
-            (g(60.0), Contribution::Value(7.0)),
-            (g(60.0), Contribution::Value(8.0)),
+            (g(60.0), Contribution::Value(6.0, 5.0, Some(7.0))),
+            (g(60.0), Contribution::Value(7.0, 6.0, Some(8.0))),
+            (g(60.0), Contribution::Value(8.0, 7.0, None)),
             (g(60.0), Contribution::Upper(3.0)),
             (g(20.0), Contribution::Error),
             (g(20.0), Contribution::Lower(9.0)),
@@ -185,6 +208,11 @@ mod tests {
         assert_eq!((s[0].n, s[0].n_lower_bound, s[0].n_error), (0, 1, 1));
         assert_eq!((s[1].n, s[1].n_upper_bound), (3, 1));
         assert_eq!(s[1].eps_ad_uj_m2, Some(7.0));
+        assert_eq!(s[1].eps_low_mean_uj_m2, Some(6.0));
+        assert_eq!(
+            s[1].eps_high_mean_uj_m2, None,
+            "one open interval opens the group's"
+        );
         let (lo, hi) = (
             s[1].eps_ci_low_uj_m2.unwrap(),
             s[1].eps_ci_high_uj_m2.unwrap(),

@@ -167,7 +167,9 @@ pub fn invert_rows(
         .iter()
         .map(|r| {
             let c = match (r.result, r.eps_ad_uj_m2) {
-                (ResultKind::Value, Some(v)) => Contribution::Value(v),
+                (ResultKind::Value, Some(v)) => {
+                    Contribution::Value(v, r.eps_low_uj_m2.unwrap_or(v), r.eps_high_uj_m2)
+                }
                 (ResultKind::UpperBound, Some(v)) => Contribution::Upper(v),
                 (ResultKind::LowerBound, Some(v)) => Contribution::Lower(v),
                 _ => Contribution::Error,

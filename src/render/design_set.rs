@@ -204,8 +204,8 @@ fn plan_image(
 }
 
 /// Render the series into `dir`: images, JSON sidecars, `design.csv`
-/// (file, agent, concentration_mg_ml, cell_state + the truth: eps_ad_uj_m2,
-/// tau, amplitude_um, forward_model).
+/// (file, agent, concentration_mg_ml, cell_state) and `truth.csv` (file,
+/// concentration_mg_ml, eps_ad_uj_m2, tau, amplitude_um, forward_model).
 pub fn write_design_set(dir: &Path, s: &DesignSetSettings) -> Result<Vec<DesignItem>> {
     let items = plan_design_set(s)?;
     std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
@@ -213,22 +213,27 @@ pub fn write_design_set(dir: &Path, s: &DesignSetSettings) -> Result<Vec<DesignI
         .par_iter()
         .map(|d| write_item(dir, &d.item).map(|_| ()))
         .collect::<Result<Vec<()>>>()?;
-    let mut csv = String::from(
-        "file,agent,concentration_mg_ml,cell_state,eps_ad_uj_m2,tau,amplitude_um,forward_model\n",
-    );
+    let mut design = String::from("file,agent,concentration_mg_ml,cell_state\n");
+    let mut truth =
+        String::from("file,concentration_mg_ml,eps_ad_uj_m2,tau,amplitude_um,forward_model\n");
     for d in &items {
-        csv.push_str(&format!(
-            "{},{},{},discocyte,{:.6},{:.6},{:.6},analytical-model ({} variant)\n",
+        design.push_str(&format!(
+            "{},{},{},discocyte\n",
+            d.file, s.mapping.agent, d.concentration_mg_ml
+        ));
+        truth.push_str(&format!(
+            "{},{},{:.6},{:.6},{:.6},analytical model ({} variant of {})\n",
             d.file,
-            s.mapping.agent,
             d.concentration_mg_ml,
             d.eps_ad_uj_m2,
             d.tau,
             d.amplitude_um,
-            s.variant
+            s.variant,
+            s.mapping.agent
         ));
     }
-    write_text_atomic(&dir.join("design.csv"), &csv)?;
+    write_text_atomic(&dir.join("design.csv"), &design)?;
+    write_text_atomic(&dir.join("truth.csv"), &truth)?;
     Ok(items)
 }
 
