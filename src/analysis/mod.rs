@@ -1,13 +1,27 @@
-//! The image side's measurement of contact zones, shared with the simulator:
-//! fit frame, bounded sine fit, shape classifier.
+//! The image side: reading pixels into contact zones (segmentation, thinning,
+//! skeleton graph, cells and interfaces), and the measurement of contact
+//! zones shared with the simulator (fit frame, bounded sine fit, shape classifier).
 
+pub mod aggregate;
+pub mod components;
 pub mod contact_zone;
+pub mod enhance;
+pub mod focus;
 pub mod frame;
+pub mod mask_clean;
+pub mod pipeline;
+pub mod raster;
 pub mod shape_class;
 pub mod sine_fit;
+pub mod skeleton;
+pub mod skeleton_graph;
+pub mod subpixel;
+pub mod threshold;
 
 pub use contact_zone::{
     measure_contact_zone, ContactZone, FitQuality, MeasureError, MeasureSettings,
 };
 pub use frame::{FitFrame, Frame};
+pub use pipeline::{analyze_page, AggregateResult, AnalyzeSettings, InterfaceResult, PageAnalysis};
+pub use raster::{Gray, Mask};
 pub use shape_class::{classify, ClassifyRules, ShapeClass};

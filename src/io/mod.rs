@@ -2,3 +2,5 @@
 
 pub mod atomic;
 pub mod contours;
+pub mod image_read;
+pub mod pixel_size;

@@ -1,0 +1,215 @@
+//! Contrast enhancement and denoising before the threshold (paper, S.I.
+//! "Contact zone contour extraction": the raw images were contrast
+//! enhanced; DESIGN.md pipeline step 2).
+//!
+//! - [`subtract_background_plane`]: removes an illumination gradient by a
+//!   least-squares plane through the pixels, refitted once on the pixels at or
+//!   below the first plane (membranes are bright and sparse, so the refit sees
+//!   background only).
+//! - [`gaussian_blur`]: separable Gaussian, kernel truncated at 3σ, edges
+//!   clamped. Written here rather than taken from `imageproc` because it runs
+//!   in place on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in
+//!   the hot path of the 3 ms budget.
+//! - [`stretch_to_u16`]: linear contrast stretch between two percentiles
+//!   (from a 4096-bin histogram) onto 0..=65535, the input of the 16-bit Otsu.
+
+use super::raster::Gray;
+
+/// Subtract the least-squares plane a + b·x + c·y fitted to the background.
+pub fn subtract_background_plane(img: &mut Gray) {
+    if img.width < 2 || img.height < 2 {
+        return;
+    }
+    let Some(first) = fit_plane(img, None) else {
+        return;
+    };
+    let plane = fit_plane(img, Some(first)).unwrap_or(first);
+    let [a, b, c] = plane;
+    for y in 0..img.height {
+        let row = &mut img.data[y * img.width..(y + 1) * img.width];
+        let base = a + c * y as f64;
+        for (x, v) in row.iter_mut().enumerate() {
+            *v -= (base + b * x as f64) as f32;
+        }
+    }
+}
+
+/// Plane through all pixels, or (with `below`) through those at or below that plane.
+fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    for y in 0..img.height {
+        let row = &img.data[y * img.width..(y + 1) * img.width];
+        // Per-row sums keep this one cheap pass.
+        let (mut n, mut sx, mut sxx, mut sv, mut sxv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for (x, &v) in row.iter().enumerate() {
+            let v = v as f64;
+            let xf = x as f64;
+            if let Some([a, b, c]) = below {
+                if !(v <= a + b * xf + c * y as f64) {
+                    continue;
+                }
+            } else if !v.is_finite() {
+                continue;
+            }
+            n += 1.0;
+            sx += xf;
+            sxx += xf * xf;
+            sv += v;
+            sxv += xf * v;
+        }
+        let yf = y as f64;
+        m[(0, 0)] += n;
+        m[(0, 1)] += sx;
+        m[(0, 2)] += n * yf;
+        m[(1, 1)] += sxx;
+        m[(1, 2)] += sx * yf;
+        m[(2, 2)] += n * yf * yf;
+        r[0] += sv;
+        r[1] += sxv;
+        r[2] += sv * yf;
+    }
+    m[(1, 0)] = m[(0, 1)];
+    m[(2, 0)] = m[(0, 2)];
+    m[(2, 1)] = m[(1, 2)];
+    let s = m.lu().solve(&r)?;
+    s.iter().all(|v| v.is_finite()).then(|| [s[0], s[1], s[2]])
+}
+
+/// Blur `img` with a Gaussian of standard deviation `sigma_px` (no-op for σ ≤ 0).
+pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
+    if !(sigma_px > 0.0) || img.data.is_empty() {
+        return;
+    }
+    let r = (3.0 * sigma_px).ceil() as usize;
+    let kernel: Vec<f32> = {
+        let k: Vec<f64> = (0..=2 * r)
+            .map(|i| {
+                let d = i as f64 - r as f64;
+                (-0.5 * d * d / (sigma_px * sigma_px)).exp()
+            })
+            .collect();
+        let sum: f64 = k.iter().sum();
+        k.iter().map(|v| (v / sum) as f32).collect()
+    };
+    let (w, h) = (img.width, img.height);
+    // Horizontal pass into `tmp`, rows padded by clamping.
+    let mut tmp = vec![0f32; w * h];
+    let mut padded = vec![0f32; w + 2 * r];
+    for y in 0..h {
+        let row = &img.data[y * w..(y + 1) * w];
+        for (i, p) in padded.iter_mut().enumerate() {
+            *p = row[(i as i64 - r as i64).clamp(0, w as i64 - 1) as usize];
+        }
+        let out = &mut tmp[y * w..(y + 1) * w];
+        for (k, &kv) in kernel.iter().enumerate() {
+            for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
+                *o += kv * p;
+            }
+        }
+    }
+    // Vertical pass: whole rows at a time so the inner loop vectorises.
+    for y in 0..h {
+        let out = &mut img.data[y * w..(y + 1) * w];
+        out.fill(0.0);
+        for (k, &kv) in kernel.iter().enumerate() {
+            let src = (y as i64 + k as i64 - r as i64).clamp(0, h as i64 - 1) as usize;
+            for (o, &p) in out.iter_mut().zip(&tmp[src * w..(src + 1) * w]) {
+                *o += kv * p;
+            }
+        }
+    }
+}
+
+/// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
+/// percentile to 65535 (clamped). Returns `None` for a constant image.
+pub fn stretch_to_u16(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Vec<u16>> {
+    let (min, max) = img.range()?;
+    if !(max > min) {
+        return None;
+    }
+    const BINS: usize = 4096;
+    let scale = (BINS - 1) as f32 / (max - min);
+    let mut hist = vec![0usize; BINS];
+    for &v in &img.data {
+        if v.is_finite() {
+            hist[((v - min) * scale) as usize] += 1;
+        }
+    }
+    let total: usize = hist.iter().sum();
+    let at = |pct: f64| -> f32 {
+        let target = (pct / 100.0 * total as f64) as usize;
+        let mut acc = 0;
+        for (i, &c) in hist.iter().enumerate() {
+            acc += c;
+            if acc > target {
+                return min + i as f32 / scale;
+            }
+        }
+        max
+    };
+    let (lo, mut hi) = (at(lo_pct), at(hi_pct) + 1.0 / scale);
+    if !(hi > lo) {
+        hi = max;
+    }
+    if !(hi > lo) {
+        return None;
+    }
+    let k = 65535.0 / (hi - lo);
+    Some(
+        img.data
+            .iter()
+            .map(|&v| {
+                if v.is_finite() {
+                    ((v - lo) * k).clamp(0.0, 65535.0) as u16
+                } else {
+                    0
+                }
+            })
+            .collect(),
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn plane_is_removed_exactly() {
+        let mut g = Gray::zeros(30, 20);
+        for y in 0..20 {
+            for x in 0..30 {
+                g.data[y * 30 + x] = 100.0 + 2.0 * x as f32 - 1.5 * y as f32;
+            }
+        }
+        subtract_background_plane(&mut g);
+        assert!(g.data.iter().all(|v| v.abs() < 1e-2), "{:?}", g.range());
+    }
+
+    #[test]
+    fn blur_keeps_mass_and_spreads_a_point_like_a_gaussian() {
+        let mut g = Gray::zeros(41, 41);
+        g.data[20 * 41 + 20] = 1.0;
+        gaussian_blur(&mut g, 2.0);
+        let sum: f32 = g.data.iter().sum();
+        assert!((sum - 1.0).abs() < 1e-4);
+        // Second moment along x equals σ² (truncation at 3σ removes < 1%).
+        let var: f32 = (0..41)
+            .flat_map(|y| (0..41).map(move |x| (x, y)))
+            .map(|(x, y)| g.at(x, y) * (x as f32 - 20.0).powi(2))
+            .sum();
+        assert!((var - 4.0).abs() < 0.15, "var {var}");
+    }
+
+    #[test]
+    fn stretch_maps_percentiles_and_rejects_constant() {
+        let mut g = Gray::zeros(100, 1);
+        for (i, v) in g.data.iter_mut().enumerate() {
+            *v = i as f32;
+        }
+        let s = stretch_to_u16(&g, 0.0, 100.0).unwrap();
+        assert_eq!(s[0], 0);
+        assert!(s[99] > 65000);
+        assert!(stretch_to_u16(&Gray::zeros(5, 5), 1.0, 99.0).is_none());
+    }
+}

@@ -1,0 +1,301 @@
+//! One page from pixels to measured contact zones (DESIGN.md, "The image
+//! side", steps 2–5; paper S.I. "Contact zone contour extraction": isolate,
+//! threshold, skeletonize, fit a sine):
+//! background plane removed → Gaussian denoise → percentile stretch to
+//! 16 bits → global threshold (Otsu) → specks removed, small holes filled →
+//! thinning equal to scikit-image's `skeletonize` → skeleton graph, spurs
+//! pruned by length → cells, aggregates and interfaces → each interface (pixel
+//! centres in µm, junction to junction) measured by the shared
+//! [`measure_contact_zone`].
+//!
+//! Flat criterion for images: an interface is flat when its sagitta is below
+//! `flat_sagitta_px` pixels (default 1): a straight digital line already
+//! deviates by up to half a pixel from its chord, and the skeleton's
+//! junction ends add about as much, so a bend under one pixel cannot be told
+//! from a flat contact.
+
+use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
+use super::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
+use super::enhance::{gaussian_blur, stretch_to_u16, subtract_background_plane};
+use super::frame::Frame;
+use super::mask_clean::{fill_small_holes, remove_small_components};
+use super::raster::{Gray, Mask};
+use super::skeleton::skeletonize;
+use super::skeleton_graph::SkeletonGraph;
+use super::threshold::{histogram_u16, level, Threshold};
+use serde::{Deserialize, Serialize};
+
+/// Settings of the image pipeline.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct AnalyzeSettings {
+    /// Gaussian denoise σ (pixels).
+    pub blur_sigma_px: f64,
+    /// Percentiles mapped to black and white by the contrast stretch.
+    pub stretch_percentiles: [f64; 2],
+    /// Global threshold method.
+    pub threshold: Threshold,
+    /// Foreground components smaller than this are removed (µm²).
+    pub min_component_um2: f64,
+    /// Holes in the mask up to this size are filled (µm²).
+    pub max_hole_um2: f64,
+    /// Spurs shorter than this are pruned (µm).
+    pub prune_um: f64,
+    /// Enclosed skeleton faces smaller than this are not cells (µm²).
+    pub min_cell_area_um2: f64,
+    /// Aggregates whose skeleton comes this close to the edge are flagged (pixels).
+    pub border_margin_px: usize,
+    /// Sagitta below which an interface is flat (pixels).
+    pub flat_sagitta_px: f64,
+    /// Fit and classifier settings (`classify.flat_sagitta_um` is set per page).
+    pub measure: MeasureSettings,
+}
+
+impl Default for AnalyzeSettings {
+    fn default() -> Self {
+        AnalyzeSettings {
+            blur_sigma_px: 1.0,
+            stretch_percentiles: [0.5, 99.9],
+            threshold: Threshold::Otsu,
+            min_component_um2: 1.0,
+            max_hole_um2: 0.3,
+            prune_um: 1.0,
+            min_cell_area_um2: 2.0,
+            border_margin_px: 2,
+            flat_sagitta_px: 1.0,
+            measure: MeasureSettings::default(),
+        }
+    }
+}
+
+/// One measured interface.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InterfaceResult {
+    /// Position in its aggregate, 0 at a tip.
+    pub index: usize,
+    /// The two junctions, [x, y] pixels.
+    pub junctions_px: [[f64; 2]; 2],
+    /// The measurement.
+    pub zone: ContactZone,
+    /// The fit frame (µm), to draw the fitted sine.
+    pub frame: Frame,
+    /// The interface polyline, [x, y] pixels.
+    pub polyline_px: Vec<[f64; 2]>,
+}
+
+/// One aggregate (or lone cell).
+#[derive(Debug, Clone, PartialEq)]
+pub struct AggregateResult {
+    /// Number of cells.
+    pub cells: usize,
+    /// Whether it comes within the border margin of the image edge.
+    pub touches_border: bool,
+    /// Measured interfaces, ordered from one tip.
+    pub interfaces: Vec<InterfaceResult>,
+    /// Interfaces found but too short to fit.
+    pub unmeasured: usize,
+}
+
+/// Everything found on one page.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PageAnalysis {
+    /// Aggregates with at least one cell.
+    pub aggregates: Vec<AggregateResult>,
+    /// The pruned skeleton.
+    pub skeleton: Mask,
+    /// The threshold level on the stretched 16-bit scale.
+    pub level: u16,
+}
+
+/// Why a page could not be analysed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum PageError {
+    /// Too small to hold a cell.
+    #[error("image too small ({0}x{1} pixels)")]
+    TooSmall(usize, usize),
+    /// No contrast at all.
+    #[error("blank image (no contrast)")]
+    Blank,
+    /// The pixel size is not a positive number.
+    #[error("pixel size must be > 0 µm")]
+    BadPixelSize,
+}
+
+/// Analyse one page with pixel size `pixel_um`.
+pub fn analyze_page(
+    page: &Gray,
+    pixel_um: f64,
+    settings: &AnalyzeSettings,
+) -> Result<PageAnalysis, PageError> {
+    if !(pixel_um.is_finite() && pixel_um > 0.0) {
+        return Err(PageError::BadPixelSize);
+    }
+    if page.width < 8 || page.height < 8 {
+        return Err(PageError::TooSmall(page.width, page.height));
+    }
+    let mut img = page.clone();
+    subtract_background_plane(&mut img);
+    gaussian_blur(&mut img, settings.blur_sigma_px);
+    let [lo, hi] = settings.stretch_percentiles;
+    let stretched = stretch_to_u16(&img, lo, hi).ok_or(PageError::Blank)?;
+    let hist = histogram_u16(&stretched);
+    let level = level(settings.threshold, &hist).ok_or(PageError::Blank)?;
+    let mut mask = Mask {
+        width: page.width,
+        height: page.height,
+        data: stretched.iter().map(|&v| (v > level) as u8).collect(),
+    };
+    let px2 = pixel_um * pixel_um;
+    let comps = remove_small_components(
+        &mut mask,
+        (settings.min_component_um2 / px2).ceil() as usize,
+    );
+    fill_small_holes(&mut mask, &comps, (settings.max_hole_um2 / px2) as usize);
+    let mut skeleton = skeletonize(&mask);
+    let mut graph = SkeletonGraph::build(&skeleton);
+    for i in graph.prune_spurs(settings.prune_um / pixel_um, 3) {
+        skeleton.data[i] = 0;
+    }
+    let found = find_aggregates(
+        &skeleton,
+        &graph,
+        Some(&img),
+        (settings.min_cell_area_um2 / px2).ceil() as usize,
+        settings.border_margin_px,
+    );
+    let mut measure = settings.measure;
+    measure.classify.flat_sagitta_um = settings.flat_sagitta_px * pixel_um;
+    let aggregates = found
+        .into_iter()
+        .map(|agg| {
+            let mut interfaces = Vec::new();
+            let mut unmeasured = 0;
+            for f in &agg.interfaces {
+                match measure_interface(f, &agg.cells, pixel_um, &measure) {
+                    Some((zone, frame, polyline_px)) => interfaces.push(InterfaceResult {
+                        index: interfaces.len(),
+                        junctions_px: [polyline_px[0], polyline_px[polyline_px.len() - 1]],
+                        zone,
+                        frame,
+                        polyline_px,
+                    }),
+                    None => unmeasured += 1,
+                }
+            }
+            AggregateResult {
+                cells: agg.cells.len(),
+                touches_border: agg.touches_border,
+                interfaces,
+                unmeasured,
+            }
+        })
+        .collect();
+    Ok(PageAnalysis {
+        aggregates,
+        skeleton,
+        level,
+    })
+}
+
+/// Cell diameter seen by an interface: the extent of each cell's outline
+/// along the interface's chord, averaged over the two cells (pixels).
+pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64> {
+    let (a, b) = (interface.first()?, interface.last()?);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    if !(len > 0.0) {
+        return None;
+    }
+    let (ux, uy) = (dx / len, dy / len);
+    let extent = |c: &Cell| {
+        let proj = c.outline.iter().map(|p| p[0] * ux + p[1] * uy);
+        let (lo, hi) = proj.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), v| {
+            (l.min(v), h.max(v))
+        });
+        hi - lo
+    };
+    let d = 0.5 * (extent(cells[0]) + extent(cells[1]));
+    (d > 0.0).then_some(d)
+}
+
+/// Rounds of sliding the interface's ends along the fitted sine to the
+/// membranes leaving its junctions.
+const END_ROUNDS: usize = 6;
+/// Farthest an end may slide per round (pixels).
+const END_SLIDE_PX: f64 = 3.0;
+
+/// Measure one interface. Its ends start at the refined junctions; then,
+/// a few times, each end slides along the fitted sine to the point closest
+/// to the other membranes leaving that junction (the sine uses every
+/// interface point, so it extrapolates the last pixels into the junction,
+/// where the thinning is distorted, better than any local fit), and the fit
+/// is redone.
+fn measure_interface(
+    f: &FoundInterface,
+    cells: &[Cell],
+    pixel_um: f64,
+    settings: &MeasureSettings,
+) -> Option<(ContactZone, Frame, Vec<[f64; 2]>)> {
+    let pair = [&cells[f.cells[0]], &cells[f.cells[1]]];
+    let diameter_um = cell_diameter_px(&f.polyline_px, pair)? * pixel_um;
+    let to_um = |p: &[f64; 2]| [p[0] * pixel_um, p[1] * pixel_um];
+    let mut points: Vec<[f64; 2]> = f.polyline_px.iter().map(to_um).collect();
+    let outlines: Vec<Vec<[f64; 2]>> = pair
+        .iter()
+        .map(|c| c.outline.iter().map(to_um).collect())
+        .collect();
+    let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
+    let lines_um: Vec<Vec<Line>> = f
+        .end_lines_px
+        .iter()
+        .map(|ls| ls.iter().map(|(p, d)| (to_um(p), *d)).collect())
+        .collect();
+    let mut result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+    let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
+    if points.len() < 4 {
+        return Some((result.0, result.1, points.iter().map(to_px).collect()));
+    }
+    for _ in 0..END_ROUNDS {
+        let (zone, frame) = result;
+        let curve = |x: f64| {
+            let y = zone.amplitude_um
+                * (2.0 * std::f64::consts::PI * x / zone.wavelength_um + zone.phase_rad).sin()
+                + zone.offset_um;
+            frame.to_global([x, y])
+        };
+        let n = points.len();
+        let mut moved: f64 = 0.0;
+        for (k, lines) in lines_um.iter().enumerate() {
+            if lines.len() < 2 {
+                continue;
+            }
+            let (end, inner) = if k == 0 { (0, 1) } else { (n - 1, n - 2) };
+            let x_end = frame.to_local(points[end])[0];
+            let x_inner = frame.to_local(points[inner])[0];
+            let reach = END_SLIDE_PX * pixel_um;
+            // Stay on the end's side of its inner neighbour.
+            let (lo, hi) = if x_end <= x_inner {
+                (
+                    x_end - reach,
+                    x_end.max(x_inner - 0.1 * pixel_um).min(x_end + reach),
+                )
+            } else {
+                (
+                    x_end.min(x_inner + 0.1 * pixel_um).max(x_end - reach),
+                    x_end + reach,
+                )
+            };
+            let lo = lo.min(hi);
+            let best = (0..=120)
+                .map(|i| curve(lo + (hi - lo) * i as f64 / 120.0))
+                .min_by(|a, b| lines_cost(*a, lines).total_cmp(&lines_cost(*b, lines)))?;
+            moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
+            points[end] = best;
+        }
+        result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+        if moved < 0.01 * pixel_um {
+            break;
+        }
+    }
+    Some((result.0, result.1, points.iter().map(to_px).collect()))
+}

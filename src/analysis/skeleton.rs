@@ -1,0 +1,178 @@
+//! Thinning of a binary mask to a one-pixel-wide skeleton, equal pixel for
+//! pixel to scikit-image 0.26 `skimage.morphology.skeletonize` (2D default,
+//! "Zhang" method). No crate does this (DESIGN.md, "Libraries"), so it is
+//! written here.
+//!
+//! Method: scikit-image's `_fast_skeletonize` is a lookup-table thinning, not
+//! textbook Zhang–Suen. Each foreground pixel's 8 neighbours give an index
+//! NW·1 + N·2 + NE·4 + E·8 + SE·16 + S·32 + SW·64 + W·128 (N = row above),
+//! outside the image counting as background. Passes alternate: pass 0
+//! deletes pixels whose table value is 1 or 3, pass 1 those with 2 or 3;
+//! each pass reads the state left by the previous pass (deletions within a
+//! pass do not affect each other); the two passes repeat until a round
+//! deletes nothing. [`LUT`] is a port of scikit-image's 256-entry table
+//! (`skimage/morphology/_skeletonize_various_cy.pyx`, v0.26), checked against
+//! the installed scikit-image on the committed masks in `fixtures/skeleton/`.
+//!
+//! Speed: only the current foreground pixels are visited (a shrinking list),
+//! never whole-image passes.
+
+use super::raster::Mask;
+
+/// scikit-image's thinning table: 0 keep, 1 delete in pass 0, 2 delete in
+/// pass 1, 3 delete in either.
+pub const LUT: [u8; 256] = [
+    0, 0, 0, 1, 0, 0, 1, 3, 0, 0, 3, 1, 1, 0, 1, 3, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 2, 0, 3, 0, 3, 3,
+    0, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 3, 0, 2, 2,
+    0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    2, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 2, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 3, 0, 2, 0,
+    0, 0, 3, 1, 0, 0, 1, 3, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 1,
+    3, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    2, 3, 1, 3, 0, 0, 1, 3, 0, 0, 0, 0, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
+    2, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 3, 3, 0, 1, 0, 0, 0, 0, 2, 2, 0, 0, 2, 0, 0, 0,
+];
+
+/// Neighbourhood index of the pixel at padded linear index `i` (row stride `s`).
+#[inline]
+fn neighbourhood(buf: &[u8], i: usize, s: usize) -> usize {
+    buf[i - s - 1] as usize
+        + 2 * buf[i - s] as usize
+        + 4 * buf[i - s + 1] as usize
+        + 8 * buf[i + 1] as usize
+        + 16 * buf[i + s + 1] as usize
+        + 32 * buf[i + s] as usize
+        + 64 * buf[i + s - 1] as usize
+        + 128 * buf[i - 1] as usize
+}
+
+/// The skeleton of `mask` (same size), as scikit-image's `skeletonize` gives it.
+pub fn skeletonize(mask: &Mask) -> Mask {
+    let (w, h) = (mask.width, mask.height);
+    let s = w + 2;
+    let mut buf = vec![0u8; s * (h + 2)];
+    let mut alive: Vec<usize> = Vec::with_capacity(mask.count());
+    for y in 0..h {
+        for x in 0..w {
+            if mask.data[y * w + x] != 0 {
+                let i = (y + 1) * s + x + 1;
+                buf[i] = 1;
+                alive.push(i);
+            }
+        }
+    }
+    let mut doomed: Vec<usize> = Vec::new();
+    loop {
+        let mut removed = false;
+        for pass in 0..2u8 {
+            doomed.clear();
+            for &i in &alive {
+                let v = LUT[neighbourhood(&buf, i, s)];
+                if v == 3 || (v == 1 && pass == 0) || (v == 2 && pass == 1) {
+                    doomed.push(i);
+                }
+            }
+            if !doomed.is_empty() {
+                removed = true;
+                for &i in &doomed {
+                    buf[i] = 0;
+                }
+                alive.retain(|&i| buf[i] != 0);
+            }
+        }
+        if !removed {
+            break;
+        }
+    }
+    let mut out = Mask::new(w, h);
+    for &i in &alive {
+        let (y, x) = (i / s - 1, i % s - 1);
+        out.data[y * w + x] = 1;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// Obviously-correct reference: whole-image snapshot per pass, bounds
+    /// checked neighbour reads, straight from the description of the method.
+    fn skeletonize_reference(mask: &Mask) -> Mask {
+        let mut cur = mask.clone();
+        loop {
+            let mut changed = false;
+            for pass in 0..2 {
+                let snap = cur.clone();
+                for y in 0..mask.height as i64 {
+                    for x in 0..mask.width as i64 {
+                        if !snap.get(x, y) {
+                            continue;
+                        }
+                        let n = [
+                            (-1, -1, 1),
+                            (0, -1, 2),
+                            (1, -1, 4),
+                            (1, 0, 8),
+                            (1, 1, 16),
+                            (0, 1, 32),
+                            (-1, 1, 64),
+                            (-1, 0, 128),
+                        ];
+                        let idx: usize = n
+                            .iter()
+                            .filter(|(dx, dy, _)| snap.get(x + dx, y + dy))
+                            .map(|(_, _, w)| *w)
+                            .sum();
+                        let v = LUT[idx];
+                        if v == 3 || (v == 1 && pass == 0) || (v == 2 && pass == 1) {
+                            cur.set(x as usize, y as usize, false);
+                            changed = true;
+                        }
+                    }
+                }
+            }
+            if !changed {
+                return cur;
+            }
+        }
+    }
+
+    #[test]
+    fn fast_equals_reference_on_random_masks() {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        for _ in 0..200 {
+            let w = rng.random_range(1..40);
+            let h = rng.random_range(1..40);
+            let p: f64 = rng.random_range(0.2..0.95);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                *v = rng.random_bool(p) as u8;
+            }
+            assert_eq!(skeletonize(&m), skeletonize_reference(&m));
+        }
+    }
+
+    #[test]
+    fn a_filled_rectangle_thins_to_a_line_and_a_line_stays() {
+        let mut m = Mask::new(20, 9);
+        for y in 2..7 {
+            for x in 2..18 {
+                m.set(x, y, true);
+            }
+        }
+        let s = skeletonize(&m);
+        // One pixel wide: no 2x2 block of foreground remains.
+        for y in 0..8 {
+            for x in 0..19 {
+                let block = [(x, y), (x + 1, y), (x, y + 1), (x + 1, y + 1)]
+                    .iter()
+                    .all(|&(a, b)| s.get(a as i64, b as i64));
+                assert!(!block);
+            }
+        }
+        assert!(s.count() >= 10);
+        assert_eq!(skeletonize(&s), s);
+    }
+}

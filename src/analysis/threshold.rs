@@ -1,0 +1,139 @@
+//! Global threshold of the stretched 16-bit page.
+//!
+//! Default: Otsu's method (maximum between-class variance) on the full
+//! 65536-bin histogram — `imageproc::contrast::otsu_level` handles 8-bit
+//! images only, and quantising to 8 bits first would throw away the faint
+//! membranes of 16-bit data. Alternatives, and why they are not the default:
+//! - triangle (Zack et al. 1977, [`triangle_level`]): suited to one dominant
+//!   background peak with a long bright tail, i.e. sparse membranes on a
+//!   dark field; offered as `Threshold::Triangle`. It depends on the tail's
+//!   extent and so on hot pixels;
+//! - adaptive/local thresholds (`imageproc::contrast::adaptive_threshold`):
+//!   cope with uneven illumination but break membrane lines into pieces
+//!   inside large bright regions; the background plane is removed before the
+//!   threshold instead ([`super::enhance`]).
+
+use serde::{Deserialize, Serialize};
+
+/// Which global threshold to use.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Threshold {
+    /// Otsu on the 16-bit histogram (default).
+    #[default]
+    Otsu,
+    /// Triangle method on the 16-bit histogram.
+    Triangle,
+}
+
+/// 65536-bin histogram of 16-bit values.
+pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
+    let mut h = vec![0u64; 65536];
+    for &v in values {
+        h[v as usize] += 1;
+    }
+    h
+}
+
+/// Otsu's level: pixels `> level` are foreground. `None` when the histogram
+/// has fewer than two occupied bins.
+pub fn otsu_level(hist: &[u64]) -> Option<u16> {
+    let total: f64 = hist.iter().sum::<u64>() as f64;
+    let sum_all: f64 = hist
+        .iter()
+        .enumerate()
+        .map(|(i, &c)| i as f64 * c as f64)
+        .sum();
+    let (mut w0, mut sum0) = (0.0f64, 0.0f64);
+    let mut best: Option<(f64, usize)> = None;
+    for (t, &c) in hist.iter().enumerate() {
+        w0 += c as f64;
+        sum0 += t as f64 * c as f64;
+        let w1 = total - w0;
+        if w0 == 0.0 || w1 == 0.0 {
+            continue;
+        }
+        let (m0, m1) = (sum0 / w0, (sum_all - sum0) / w1);
+        let between = w0 * w1 * (m0 - m1).powi(2);
+        if best.is_none_or(|(b, _)| between > b) {
+            best = Some((between, t));
+        }
+    }
+    best.map(|(_, t)| t as u16)
+}
+
+/// Triangle level: the bin farthest from the line joining the histogram's
+/// peak to its last occupied bin (bright side). Pixels `> level` are foreground.
+pub fn triangle_level(hist: &[u64]) -> Option<u16> {
+    let peak = (0..hist.len()).max_by_key(|&i| (hist[i], std::cmp::Reverse(i)))?;
+    let last = (0..hist.len()).rev().find(|&i| hist[i] > 0)?;
+    if last <= peak {
+        return None;
+    }
+    let (x0, y0, x1, y1) = (peak as f64, hist[peak] as f64, last as f64, 0.0);
+    let (dx, dy) = (x1 - x0, y1 - y0);
+    let norm = dx.hypot(dy);
+    (peak..=last)
+        .map(|i| {
+            (
+                ((i as f64 - x0) * dy - (hist[i] as f64 - y0) * dx).abs() / norm,
+                i,
+            )
+        })
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, i)| i as u16)
+}
+
+/// The level of the chosen method.
+pub fn level(method: Threshold, hist: &[u64]) -> Option<u16> {
+    match method {
+        Threshold::Otsu => otsu_level(hist),
+        Threshold::Triangle => triangle_level(hist),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn otsu_splits_two_clusters_between_them() {
+        let mut v = vec![1000u16; 700];
+        v.extend(std::iter::repeat_n(1010u16, 300));
+        v.extend(std::iter::repeat_n(50_000u16, 400));
+        v.extend(std::iter::repeat_n(50_020u16, 100));
+        let t = otsu_level(&histogram_u16(&v)).unwrap();
+        assert!((1010..50_000).contains(&t), "{t}");
+        assert!(otsu_level(&histogram_u16(&[7, 7, 7])).is_none());
+    }
+
+    #[test]
+    fn otsu_equals_brute_force_between_class_variance() {
+        // Independent check: evaluate the criterion at every level directly.
+        let v: Vec<u16> = (0..2000u32)
+            .map(|i| ((i * 7919) % 1000) as u16 + if i % 5 == 0 { 3000 } else { 0 })
+            .collect();
+        let t = otsu_level(&histogram_u16(&v)).unwrap();
+        let crit = |t: u16| {
+            let (a, b): (Vec<f64>, Vec<f64>) = (
+                v.iter().filter(|&&x| x <= t).map(|&x| x as f64).collect(),
+                v.iter().filter(|&&x| x > t).map(|&x| x as f64).collect(),
+            );
+            let m = |s: &[f64]| s.iter().sum::<f64>() / s.len() as f64;
+            a.len() as f64 * b.len() as f64 * (m(&a) - m(&b)).powi(2)
+        };
+        for probe in [500u16, 998, 1500, 2999, 3500] {
+            assert!(crit(t) >= crit(probe) - 1e-6);
+        }
+    }
+
+    #[test]
+    fn triangle_sits_on_the_tail() {
+        let mut v = vec![100u16; 5000];
+        for i in 0..600u16 {
+            v.push(100 + i * 10);
+        }
+        let t = triangle_level(&histogram_u16(&v)).unwrap();
+        assert!(t > 100 && t < 6100, "{t}");
+    }
+}
