@@ -3,6 +3,7 @@
 //! zones shared with the simulator (fit frame, bounded sine fit, shape classifier).
 
 pub mod aggregate;
+pub mod batch;
 pub mod components;
 pub mod contact_zone;
 pub mod enhance;

@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod analyze;
 mod theory;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
@@ -15,6 +16,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Confocal images and stacks → contact zones, sine amplitudes, shape classes.
+    Analyze(Box<analyze::AnalyzeArgs>),
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
 }
@@ -23,6 +26,7 @@ enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Analyze(args) => analyze::run(*args),
         Command::Theory(args) => theory::run(args),
     }
 }

@@ -1,1 +1,2 @@
 pub mod draw;
+pub mod tiff_fixture;

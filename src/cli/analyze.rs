@@ -1,0 +1,186 @@
+//! `rouleau analyze`: confocal images and stacks → contact zones, sine
+//! amplitudes and shape classes (issue 3). Thin: parses arguments, drives
+//! `rouleau::analysis::batch`, writes the outputs with `rouleau::report`.
+
+use anyhow::Context;
+use clap::{Args, ValueEnum};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rouleau::analysis::batch::{
+    analyze_files, collect_files, BatchSettings, BatchSummary, PageSelect,
+};
+use rouleau::analysis::threshold::Threshold;
+use rouleau::analysis::{AnalyzeSettings, FitFrame};
+use rouleau::model::RbcModel;
+use rouleau::report::{design_plots, design_summary, overlay, results_table};
+use std::io::IsTerminal;
+use std::path::PathBuf;
+
+/// Fit frame on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum FrameArg {
+    /// Through the interface's two junctions (default).
+    Chord,
+    /// Principal axis of the interface points.
+    Pca,
+}
+
+/// Threshold method on the command line.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ThresholdArg {
+    /// Otsu on the 16-bit histogram (default).
+    Otsu,
+    /// Triangle method.
+    Triangle,
+}
+
+/// Arguments of `rouleau analyze`.
+#[derive(Args, Debug)]
+pub struct AnalyzeArgs {
+    /// Image files or folders (searched recursively for .tif, .tiff, .png).
+    #[arg(required = true)]
+    pub paths: Vec<PathBuf>,
+    /// Output table(s): `.csv` (one row per interface) or `.json`; may be repeated.
+    #[arg(long)]
+    pub out: Vec<PathBuf>,
+    /// Print the JSON results on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Folder for one overlay PNG per analysed page.
+    #[arg(long)]
+    pub overlay: Option<PathBuf>,
+    /// Sample design CSV (file, agent, concentration_mg_ml, cell_state, ...):
+    /// writes summary.csv and plots.
+    #[arg(long)]
+    pub design: Option<PathBuf>,
+    /// Folder for summary.csv and the plots (default: beside the first --out, else .).
+    #[arg(long)]
+    pub summary_dir: Option<PathBuf>,
+    /// Stack page: best (focus measure), all, or a 0-based page number.
+    #[arg(long, default_value = "best")]
+    pub page: PageSelect,
+    /// Pixel size (µm), overriding the files' own.
+    #[arg(long)]
+    pub pixel_um: Option<f64>,
+    /// Fit frame.
+    #[arg(long, value_enum, default_value_t = FrameArg::Chord)]
+    pub frame: FrameArg,
+    /// Threshold method.
+    #[arg(long, value_enum, default_value_t = ThresholdArg::Otsu)]
+    pub threshold: ThresholdArg,
+    /// Spur pruning length (µm).
+    #[arg(long, default_value_t = 1.0)]
+    pub prune_um: f64,
+    /// Gaussian denoise σ (pixels).
+    #[arg(long, default_value_t = 1.0)]
+    pub blur_sigma_px: f64,
+    /// Model file (TOML) for the default pixel size.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    pub threads: Option<usize>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `rouleau analyze`; fails (non-zero exit) when any file failed.
+pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
+    if let Some(p) = args.pixel_um {
+        anyhow::ensure!(p.is_finite() && p > 0.0, "--pixel-um must be > 0, got {p}");
+    }
+    anyhow::ensure!(args.prune_um >= 0.0, "--prune-um must be >= 0");
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let mut analyze = AnalyzeSettings {
+        blur_sigma_px: args.blur_sigma_px,
+        prune_um: args.prune_um,
+        threshold: match args.threshold {
+            ThresholdArg::Otsu => Threshold::Otsu,
+            ThresholdArg::Triangle => Threshold::Triangle,
+        },
+        ..AnalyzeSettings::default()
+    };
+    analyze.measure.frame = match args.frame {
+        FrameArg::Chord => FitFrame::Chord,
+        FrameArg::Pca => FitFrame::Pca,
+    };
+    let settings = BatchSettings {
+        page: args.page,
+        pixel_um_flag: args.pixel_um,
+        default_pixel_um: model.imaging.pixel_um,
+        analyze,
+    };
+    let files = collect_files(&args.paths)?;
+    anyhow::ensure!(!files.is_empty(), "no image files found");
+    let bar = if args.quiet || !std::io::stderr().is_terminal() || files.len() < 2 {
+        ProgressBar::hidden()
+    } else {
+        let b =
+            ProgressBar::with_draw_target(Some(files.len() as u64), ProgressDrawTarget::stderr());
+        b.set_style(
+            ProgressStyle::with_template("{bar:40} {pos}/{len} files {elapsed}")
+                .unwrap_or_else(|_| ProgressStyle::default_bar()),
+        );
+        b
+    };
+    let overlay_dir = args.overlay.clone();
+    let overlay_errors = std::sync::Mutex::new(Vec::new());
+    let on_page = |file: &std::path::Path, page: usize, gray: &_, analysis: &_, pixel_um: f64| {
+        if let Some(dir) = &overlay_dir {
+            if let Err(e) = overlay::write_overlay(dir, file, page, gray, analysis, pixel_um) {
+                overlay_errors
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .push(e.to_string());
+            }
+        }
+    };
+    let run = || analyze_files(&files, &settings, &on_page, &|| bar.inc(1));
+    let reports = match args.threads {
+        Some(n) => rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build()
+            .context("thread pool")?
+            .install(run),
+        None => run(),
+    };
+    bar.finish_and_clear();
+    for out in &args.out {
+        results_table::write_results(out, &reports)?;
+    }
+    if args.json {
+        println!("{}", results_table::to_json(&reports)?);
+    }
+    if let Some(design_path) = &args.design {
+        let design = design_summary::read_design(design_path)?;
+        let groups = design_summary::summarize(&design, &reports);
+        let dir = args.summary_dir.clone().unwrap_or_else(|| {
+            args.out
+                .first()
+                .and_then(|o| o.parent())
+                .filter(|p| !p.as_os_str().is_empty())
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("."))
+        });
+        let csv = design_summary::summary_csv(&design, &groups)?;
+        rouleau::io::atomic::write_text_atomic(&dir.join("summary.csv"), &csv)?;
+        design_plots::write_design_plots(&dir, &groups)?;
+    }
+    let summary = BatchSummary::of(&reports);
+    eprintln!("{summary}");
+    for e in overlay_errors.into_inner().unwrap_or_default() {
+        eprintln!("overlay: {e}");
+    }
+    if summary.failed_files > 0 {
+        for r in reports.iter().filter(|r| r.failed()) {
+            let page = r.page.map(|p| format!(" (page {p})")).unwrap_or_default();
+            eprintln!(
+                "failed: {}{page}: {}",
+                r.file.display(),
+                r.outcome.as_ref().err().map(String::as_str).unwrap_or("")
+            );
+        }
+        anyhow::bail!("{} of {} files failed", summary.failed_files, summary.files);
+    }
+    Ok(())
+}

@@ -1,0 +1,271 @@
+//! Per-group summary of a batch against a sample design (`--design
+//! samples.csv` with columns file, agent, concentration_mg_ml, cell_state;
+//! extra columns kept): n, mean amplitude ± standard error, fraction of each
+//! shape class and of flat interfaces — the paper's Fig. 2(b,c) and Fig. 3.
+//!
+//! A design row matches a result's file when the paths are equal, when the
+//! result's path ends with the design's (relative) path, or, failing both,
+//! when the file names are equal. Standard error = sample standard
+//! deviation / √n (empty for n < 2). Extra columns keep their value when it
+//! is the same for the whole group, else the distinct values joined by `|`.
+
+use crate::analysis::batch::PageReport;
+use crate::analysis::shape_class::ShapeClass;
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// One row of the design table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct DesignRow {
+    /// The image file (path or name).
+    pub file: String,
+    /// Aggregating agent (e.g. dextran 70 kDa, fibrinogen).
+    pub agent: String,
+    /// Concentration (mg/ml).
+    pub concentration_mg_ml: f64,
+    /// Cell state (e.g. discocyte, echinocyte).
+    pub cell_state: String,
+    /// Extra columns, in header order.
+    pub extra: Vec<String>,
+}
+
+/// A design table.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Design {
+    /// Names of the extra columns.
+    pub extra_columns: Vec<String>,
+    /// Rows.
+    pub rows: Vec<DesignRow>,
+}
+
+/// Read a design CSV.
+pub fn read_design(path: &Path) -> Result<Design> {
+    let err = |row: Option<usize>, m: String| Error::Input {
+        path: path.to_path_buf(),
+        row,
+        message: m,
+    };
+    let mut rd = csv::Reader::from_path(path).map_err(|e| err(None, e.to_string()))?;
+    let header: Vec<String> = rd
+        .headers()
+        .map_err(|e| err(None, e.to_string()))?
+        .iter()
+        .map(|h| h.trim().to_string())
+        .collect();
+    let col = |name: &str| {
+        header
+            .iter()
+            .position(|h| h == name)
+            .ok_or_else(|| err(None, format!("missing column {name}")))
+    };
+    let (cf, ca, cc, cs) = (
+        col("file")?,
+        col("agent")?,
+        col("concentration_mg_ml")?,
+        col("cell_state")?,
+    );
+    let extra_idx: Vec<usize> = (0..header.len())
+        .filter(|i| ![cf, ca, cc, cs].contains(i))
+        .collect();
+    let mut rows = Vec::new();
+    for (k, rec) in rd.records().enumerate() {
+        let rec = rec.map_err(|e| err(Some(k + 1), e.to_string()))?;
+        let get = |i: usize| rec.get(i).unwrap_or("").trim().to_string();
+        let conc: f64 = get(cc).parse().map_err(|_| {
+            err(
+                Some(k + 1),
+                format!("concentration_mg_ml {:?} is not a number", get(cc)),
+            )
+        })?;
+        rows.push(DesignRow {
+            file: get(cf),
+            agent: get(ca),
+            concentration_mg_ml: conc,
+            cell_state: get(cs),
+            extra: extra_idx.iter().map(|&i| get(i)).collect(),
+        });
+    }
+    Ok(Design {
+        extra_columns: extra_idx.iter().map(|&i| header[i].clone()).collect(),
+        rows,
+    })
+}
+
+/// The design row of a result file, if any.
+pub fn match_row<'a>(design: &'a Design, file: &Path) -> Option<&'a DesignRow> {
+    let name = file.file_name();
+    design
+        .rows
+        .iter()
+        .find(|r| Path::new(&r.file) == file)
+        .or_else(|| design.rows.iter().find(|r| file.ends_with(&r.file)))
+        .or_else(|| {
+            design
+                .rows
+                .iter()
+                .find(|r| Path::new(&r.file).file_name() == name && name.is_some())
+        })
+}
+
+/// Summary of one group.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GroupSummary {
+    /// Agent.
+    pub agent: String,
+    /// Concentration (mg/ml).
+    pub concentration_mg_ml: f64,
+    /// Cell state.
+    pub cell_state: String,
+    /// Extra column values.
+    pub extra: Vec<String>,
+    /// Files of the design in this group that have results.
+    pub n_files: usize,
+    /// Interfaces measured.
+    pub n: usize,
+    /// Mean amplitude (µm).
+    pub mean_amplitude_um: f64,
+    /// Standard error of the mean (µm); NaN for n < 2.
+    pub se_amplitude_um: f64,
+    /// Fractions of sigmoid, male-female, parachute, and of flat.
+    pub fractions: [f64; 4],
+}
+
+/// Group the measured interfaces of `reports` by (agent, concentration, cell state).
+pub fn summarize(design: &Design, reports: &[PageReport]) -> Vec<GroupSummary> {
+    type Key = (String, u64, String);
+    type Measured = (f64, ShapeClass, bool);
+    type Group<'a> = (Key, Vec<&'a DesignRow>, Vec<Measured>, Vec<&'a Path>);
+    let mut groups: Vec<Group> = Vec::new();
+    for r in reports {
+        let Some(row) = match_row(design, &r.file) else {
+            continue;
+        };
+        let key = (
+            row.agent.clone(),
+            row.concentration_mg_ml.to_bits(),
+            row.cell_state.clone(),
+        );
+        let pos = match groups.iter().position(|g| g.0 == key) {
+            Some(p) => p,
+            None => {
+                groups.push((key, Vec::new(), Vec::new(), Vec::new()));
+                groups.len() - 1
+            }
+        };
+        let g = &mut groups[pos];
+        if !g.1.contains(&row) {
+            g.1.push(row);
+        }
+        if !g.3.contains(&r.file.as_path()) {
+            g.3.push(r.file.as_path());
+        }
+        if let Ok(aggs) = &r.outcome {
+            for a in aggs {
+                for i in &a.interfaces {
+                    g.2.push((i.zone.amplitude_um, i.zone.shape, i.zone.flat));
+                }
+            }
+        }
+    }
+    let mut out: Vec<GroupSummary> = groups
+        .into_iter()
+        .map(|(key, rows, vals, files)| {
+            let n = vals.len();
+            let mean = vals.iter().map(|v| v.0).sum::<f64>() / n.max(1) as f64;
+            let se = if n >= 2 {
+                let var = vals.iter().map(|v| (v.0 - mean).powi(2)).sum::<f64>() / (n - 1) as f64;
+                (var / n as f64).sqrt()
+            } else {
+                f64::NAN
+            };
+            let frac = |f: &dyn Fn(&(f64, ShapeClass, bool)) -> bool| {
+                if n == 0 {
+                    f64::NAN
+                } else {
+                    vals.iter().filter(|v| f(v)).count() as f64 / n as f64
+                }
+            };
+            let extra = (0..design.extra_columns.len())
+                .map(|k| {
+                    let mut v: Vec<&str> = rows.iter().map(|r| r.extra[k].as_str()).collect();
+                    v.sort_unstable();
+                    v.dedup();
+                    v.join("|")
+                })
+                .collect();
+            GroupSummary {
+                agent: key.0,
+                concentration_mg_ml: f64::from_bits(key.1),
+                cell_state: key.2,
+                extra,
+                n_files: files.len(),
+                n,
+                mean_amplitude_um: if n == 0 { f64::NAN } else { mean },
+                se_amplitude_um: se,
+                fractions: [
+                    frac(&|v| v.1 == ShapeClass::Sigmoid),
+                    frac(&|v| v.1 == ShapeClass::MaleFemale),
+                    frac(&|v| v.1 == ShapeClass::Parachute),
+                    frac(&|v| v.2),
+                ],
+            }
+        })
+        .collect();
+    out.sort_by(|a, b| {
+        (a.agent.as_str(), a.cell_state.as_str())
+            .cmp(&(b.agent.as_str(), b.cell_state.as_str()))
+            .then(a.concentration_mg_ml.total_cmp(&b.concentration_mg_ml))
+    });
+    out
+}
+
+/// The summary as CSV text.
+pub fn summary_csv(design: &Design, groups: &[GroupSummary]) -> Result<String> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    let bad = |e: csv::Error| Error::output("summary.csv", e);
+    let mut header: Vec<String> = ["agent", "concentration_mg_ml", "cell_state"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    header.extend(design.extra_columns.iter().cloned());
+    header.extend(
+        [
+            "n_files",
+            "n",
+            "mean_amplitude_um",
+            "se_amplitude_um",
+            "fraction_sigmoid",
+            "fraction_male_female",
+            "fraction_parachute",
+            "fraction_flat",
+        ]
+        .iter()
+        .map(|s| s.to_string()),
+    );
+    w.write_record(&header).map_err(bad)?;
+    let num = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.6}")
+        } else {
+            String::new()
+        }
+    };
+    for g in groups {
+        let mut row = vec![
+            g.agent.clone(),
+            num(g.concentration_mg_ml),
+            g.cell_state.clone(),
+        ];
+        row.extend(g.extra.iter().cloned());
+        row.push(g.n_files.to_string());
+        row.push(g.n.to_string());
+        row.push(num(g.mean_amplitude_um));
+        row.push(num(g.se_amplitude_um));
+        row.extend(g.fractions.iter().map(|&f| num(f)));
+        w.write_record(&row).map_err(bad)?;
+    }
+    let bytes = w
+        .into_inner()
+        .map_err(|e| Error::output("summary.csv", e))?;
+    String::from_utf8(bytes).map_err(|e| Error::output("summary.csv", e))
+}
