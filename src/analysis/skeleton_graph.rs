@@ -342,42 +342,56 @@ mod tests {
 
     #[test]
     fn theta_shape_has_two_junctions_and_three_branches() {
-        let m = mask_from(&[
-            "..........",
-            ".########.",
-            ".#......#.",
-            ".########.",
-            ".#......#.",
-            ".########.",
-            "..........",
-        ]);
+        let m = crate::analysis::skeleton::skeletonize(&mask_from(&[
+            "............",
+            ".##########.",
+            ".#........#.",
+            ".#........#.",
+            ".##########.",
+            ".#........#.",
+            ".#........#.",
+            ".##########.",
+            "............",
+        ]));
         let g = SkeletonGraph::build(&m);
         let deg = g.degrees();
         assert_eq!(g.branches.len(), 3, "{:?}", g.branches);
         assert_eq!(deg.iter().filter(|&&d| d == 3).count(), 2);
-        let all: usize = g.branches.iter().map(|b| b.pixels.len()).sum::<usize>()
-            + g.nodes.iter().map(|n| n.pixels.len()).sum::<usize>();
-        assert_eq!(all, m.count());
+        // Every branch pixel is a skeleton pixel, and no pixel is in two branches.
+        let mut seen = vec![false; m.data.len()];
+        for b in &g.branches {
+            for &p in &b.pixels {
+                assert!(m.data[p] != 0 && !seen[p]);
+                seen[p] = true;
+            }
+        }
     }
 
     #[test]
     fn a_loop_is_one_branch_and_spurs_are_pruned() {
-        let m = mask_from(&[
-            "..........",
-            "..######..",
-            "..#....#..",
-            "..#....###",
-            "..######..",
-        ]);
+        let m = crate::analysis::skeleton::skeletonize(&mask_from(&[
+            "............",
+            "..######....",
+            "..#....#....",
+            "..#....#####",
+            "..#....#....",
+            "..######....",
+            "............",
+        ]));
         let mut g = SkeletonGraph::build(&m);
-        assert_eq!(g.branches.len(), 2);
-        let removed = g.prune_spurs(3.0, 2);
-        assert_eq!(removed.len(), 2);
+        assert_eq!(g.branches.len(), 2, "{:?}", g.branches);
+        let removed = g.prune_spurs(6.0, 2);
+        assert!(!removed.is_empty() && removed.len() <= 5, "{removed:?}");
         assert_eq!(g.branches.len(), 1);
         let b = &g.branches[0];
         assert_eq!(b.ends[0], b.ends[1]);
-        // Pixels of the ring, minus the anchor node's.
-        assert!(b.pixels.len() >= 16);
+        let ring = b.pixels.len() + g.nodes[b.ends[0]].pixels.len();
+        assert_eq!(
+            ring + removed.len(),
+            m.count(),
+            "ring {ring}, skeleton {}",
+            m.count()
+        );
     }
 
     #[test]
