@@ -117,22 +117,22 @@ fn lone_cells_have_no_interface_and_rouleau_order_follows_the_chain() {
     }
 }
 
+/// Issue 3's bound (error ≤ 0.1 µm + 5%) on sigmoid amplitude and bulge
+/// sagitta, over amplitudes and rotations, for at least 90% of the cases.
 #[test]
-#[ignore]
-fn debug_sweep() {
-    let mut worst: f64 = 0.0;
-    let mut fails = 0;
+fn amplitude_sweep_meets_the_issue_bound() {
+    let mut fails = Vec::new();
     let mut n = 0;
     for class in ["sigmoid", "bulge"] {
-        for (k, a) in [0.4f64, 0.8, 1.2, 1.6, 2.0].into_iter().enumerate() {
-            for (m, theta) in [0.0f64, 0.3, 0.6, 1.2, 2.0, -0.8].into_iter().enumerate() {
+        for (k, a) in [0.4f64, 1.0, 1.6].into_iter().enumerate() {
+            for (m, theta) in [0.0f64, 0.6, 2.0, -0.8].into_iter().enumerate() {
                 let img = doublet(class, a, 8.0, 2.0, 6.0, 12.0)
                     .placed(theta, [10.0, 12.0], [0.0, 0.0])
                     .render(80, 96, PX, 0.15, 30.0, (k * 10 + m) as u64);
                 let r = analyze_page(&img, PX, &AnalyzeSettings::default()).unwrap();
+                n += 1;
                 let Some(i) = r.aggregates.first().and_then(|a| a.interfaces.first()) else {
-                    println!("{class} {a} {theta}: no interface");
-                    fails += 1;
+                    fails.push(format!("{class} {a} {theta}: no interface"));
                     continue;
                 };
                 let got = if class == "sigmoid" {
@@ -140,15 +140,15 @@ fn debug_sweep() {
                 } else {
                     i.zone.sagitta_um
                 };
-                let err = (got - a).abs();
-                n += 1;
-                if err > 0.1 + 0.05 * a {
-                    fails += 1;
-                    println!("{class} a={a} θ={theta}: got {got:.3} ({:?})", i.zone.shape);
+                if (got - a).abs() > 0.1 + 0.05 * a {
+                    fails.push(format!("{class} a={a} θ={theta}: got {got:.3}"));
                 }
-                worst = worst.max(err);
             }
         }
     }
-    println!("n={n} fails={fails} worst={worst:.3}");
+    assert!(
+        fails.len() * 10 <= n,
+        "{} of {n} outside the bound: {fails:?}",
+        fails.len()
+    );
 }

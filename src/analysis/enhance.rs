@@ -3,15 +3,16 @@
 //! enhanced; DESIGN.md pipeline step 2).
 //!
 //! - [`subtract_background_plane`]: removes an illumination gradient by a
-//!   least-squares plane through the pixels, refitted once on the pixels at or
-//!   below the first plane (membranes are bright and sparse, so the refit sees
-//!   background only).
+//!   least-squares plane through a 1-in-16 subsample of the pixels, refitted
+//!   once on those at or below the first plane (membranes are bright and
+//!   sparse, so the refit sees background only).
 //! - [`gaussian_blur`]: separable Gaussian, kernel truncated at 3σ, edges
 //!   clamped. Written here rather than taken from `imageproc` because it runs
 //!   in place on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in
 //!   the hot path of the 3 ms budget.
-//! - [`stretch_to_u16`]: linear contrast stretch between two percentiles
-//!   (from a 4096-bin histogram) onto 0..=65535, the input of the 16-bit Otsu.
+//! - [`Stretch`]: linear contrast stretch between two percentiles (from a
+//!   4096-bin histogram of a 1-in-4 subsample) onto 0..=65535, the scale of
+//!   the 16-bit Otsu.
 
 use super::raster::Gray;
 
@@ -34,31 +35,37 @@ pub fn subtract_background_plane(img: &mut Gray) {
     }
 }
 
-/// Plane through all pixels, or (with `below`) through those at or below that plane.
+/// Subsampling stride (both axes) of the background fit: a plane has three
+/// parameters, and every 4th pixel of every 4th row is plenty.
+const PLANE_STRIDE: usize = 4;
+
+/// Plane through the (subsampled) pixels, or (with `below`) through those at
+/// or below that plane. Branch-free weights: the below/above test is a coin
+/// toss on noisy background and would defeat branch prediction.
 fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
     let mut m = nalgebra::Matrix3::<f64>::zeros();
     let mut r = nalgebra::Vector3::<f64>::zeros();
-    for y in 0..img.height {
+    let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
+    for y in (0..img.height).step_by(PLANE_STRIDE) {
         let row = &img.data[y * img.width..(y + 1) * img.width];
-        // Per-row sums keep this one cheap pass.
-        let (mut n, mut sx, mut sxx, mut sv, mut sxv) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for (x, &v) in row.iter().enumerate() {
-            let v = v as f64;
-            let xf = x as f64;
-            if let Some([a, b, c]) = below {
-                if !(v <= a + b * xf + c * y as f64) {
-                    continue;
-                }
-            } else if !v.is_finite() {
-                continue;
-            }
-            n += 1.0;
-            sx += xf;
-            sxx += xf * xf;
-            sv += v;
-            sxv += xf * v;
-        }
         let yf = y as f64;
+        let (mut n, mut sx, mut sxx, mut sv, mut sxv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for x in (0..img.width).step_by(PLANE_STRIDE) {
+            let v = row[x] as f64;
+            let xf = x as f64;
+            let limit = if below.is_some() {
+                a + b * xf + c * yf
+            } else {
+                f64::INFINITY
+            };
+            let w = ((v <= limit) & v.is_finite()) as u8 as f64;
+            let v = if v.is_finite() { v } else { 0.0 };
+            n += w;
+            sx += w * xf;
+            sxx += w * xf * xf;
+            sv += w * v;
+            sxv += w * xf * v;
+        }
         m[(0, 0)] += n;
         m[(0, 1)] += sx;
         m[(0, 2)] += n * yf;
@@ -121,53 +128,81 @@ pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
     }
 }
 
+/// A linear contrast stretch onto the 16-bit range: `v ↦ clamp((v − lo)·k, 0, 65535)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Stretch {
+    /// Intensity mapped to 0.
+    pub lo: f32,
+    /// Scale (65535 / (hi − lo)).
+    pub k: f32,
+}
+
+impl Stretch {
+    /// The stretch putting the `lo_pct` percentile at 0 and the `hi_pct`
+    /// percentile at 65535, percentiles from a 4096-bin histogram of every
+    /// other pixel of every other row. `None` for a constant image.
+    pub fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
+        let sample: Vec<f32> = (0..img.height)
+            .step_by(2)
+            .flat_map(|y| {
+                img.data[y * img.width..(y + 1) * img.width]
+                    .iter()
+                    .step_by(2)
+            })
+            .copied()
+            .filter(|v| v.is_finite())
+            .collect();
+        let (min, max) = sample
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
+                (a.min(v), b.max(v))
+            });
+        if !(max > min) {
+            return None;
+        }
+        const BINS: usize = 4096;
+        let scale = (BINS - 1) as f32 / (max - min);
+        let mut hist = vec![0usize; BINS];
+        for &v in &sample {
+            hist[((v - min) * scale) as usize] += 1;
+        }
+        let at = |pct: f64| -> f32 {
+            let target = (pct / 100.0 * sample.len() as f64) as usize;
+            let mut acc = 0;
+            for (i, &c) in hist.iter().enumerate() {
+                acc += c;
+                if acc > target {
+                    return min + i as f32 / scale;
+                }
+            }
+            max
+        };
+        let (lo, mut hi) = (at(lo_pct), at(hi_pct) + 1.0 / scale);
+        if !(hi > lo) {
+            hi = max;
+        }
+        (hi > lo).then(|| Stretch {
+            lo,
+            k: 65535.0 / (hi - lo),
+        })
+    }
+
+    /// The stretched value of `v` (non-finite values map to 0).
+    #[inline]
+    pub fn apply(&self, v: f32) -> u16 {
+        if v.is_finite() {
+            ((v - self.lo) * self.k).clamp(0.0, 65535.0) as u16
+        } else {
+            0
+        }
+    }
+}
+
 /// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
 /// percentile to 65535 (clamped). Returns `None` for a constant image.
 pub fn stretch_to_u16(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Vec<u16>> {
-    let (min, max) = img.range()?;
-    if !(max > min) {
-        return None;
-    }
-    const BINS: usize = 4096;
-    let scale = (BINS - 1) as f32 / (max - min);
-    let mut hist = vec![0usize; BINS];
-    for &v in &img.data {
-        if v.is_finite() {
-            hist[((v - min) * scale) as usize] += 1;
-        }
-    }
-    let total: usize = hist.iter().sum();
-    let at = |pct: f64| -> f32 {
-        let target = (pct / 100.0 * total as f64) as usize;
-        let mut acc = 0;
-        for (i, &c) in hist.iter().enumerate() {
-            acc += c;
-            if acc > target {
-                return min + i as f32 / scale;
-            }
-        }
-        max
-    };
-    let (lo, mut hi) = (at(lo_pct), at(hi_pct) + 1.0 / scale);
-    if !(hi > lo) {
-        hi = max;
-    }
-    if !(hi > lo) {
-        return None;
-    }
-    let k = 65535.0 / (hi - lo);
-    Some(
-        img.data
-            .iter()
-            .map(|&v| {
-                if v.is_finite() {
-                    ((v - lo) * k).clamp(0.0, 65535.0) as u16
-                } else {
-                    0
-                }
-            })
-            .collect(),
-    )
+    let s = Stretch::of(img, lo_pct, hi_pct)?;
+    Some(img.data.iter().map(|&v| s.apply(v)).collect())
 }
 
 #[cfg(test)]

@@ -16,13 +16,14 @@
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
 use super::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
-use super::enhance::{gaussian_blur, stretch_to_u16, subtract_background_plane};
+use super::enhance::{gaussian_blur, subtract_background_plane, Stretch};
 use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, remove_small_components};
 use super::raster::{Gray, Mask};
+use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{histogram_u16, level, Threshold};
+use super::threshold::{level, Threshold};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the image pipeline.
@@ -137,13 +138,20 @@ pub fn analyze_page(
     subtract_background_plane(&mut img);
     gaussian_blur(&mut img, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
-    let stretched = stretch_to_u16(&img, lo, hi).ok_or(PageError::Blank)?;
-    let hist = histogram_u16(&stretched);
+    let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
+    let mut hist = vec![0u64; 65536];
+    for &v in &img.data {
+        hist[stretch.apply(v) as usize] += 1;
+    }
     let level = level(settings.threshold, &hist).ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
-        data: stretched.iter().map(|&v| (v > level) as u8).collect(),
+        data: img
+            .data
+            .iter()
+            .map(|&v| (stretch.apply(v) > level) as u8)
+            .collect(),
     };
     let px2 = pixel_um * pixel_um;
     let comps = remove_small_components(
@@ -220,8 +228,8 @@ pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64
 
 /// Rounds of sliding the interface's ends along the fitted sine to the
 /// membranes leaving its junctions.
-const END_ROUNDS: usize = 6;
-/// Farthest an end may slide per round (pixels).
+const END_ROUNDS: usize = 8;
+/// Farthest an end may slide from its refined junction (pixels).
 const END_SLIDE_PX: f64 = 3.0;
 
 /// Measure one interface. Its ends start at the refined junctions; then,
@@ -255,14 +263,19 @@ fn measure_interface(
     if points.len() < 4 {
         return Some((result.0, result.1, points.iter().map(to_px).collect()));
     }
+    // The slides use the first fit's wavelength (one linear solve per round);
+    // the final measurement redoes the full fit.
+    let wavelength = result.0.wavelength_um;
+    let start = [points[0], points[points.len() - 1]];
     for _ in 0..END_ROUNDS {
-        let (zone, frame) = result;
-        let curve = |x: f64| {
-            let y = zone.amplitude_um
-                * (2.0 * std::f64::consts::PI * x / zone.wavelength_um + zone.phase_rad).sin()
-                + zone.offset_um;
-            frame.to_global([x, y])
+        let Some(frame) = Frame::of(&points, settings.frame) else {
+            break;
         };
+        let Some(fitter) = SineFitter::new(&frame.localize(&points)) else {
+            break;
+        };
+        let fit = fitter.fit_fixed(wavelength);
+        let curve = |x: f64| frame.to_global([x, fit.eval(x)]);
         let n = points.len();
         let mut moved: f64 = 0.0;
         for (k, lines) in lines_um.iter().enumerate() {
@@ -286,16 +299,20 @@ fn measure_interface(
                 )
             };
             let lo = lo.min(hi);
+            // Never farther than the slide reach from where the end started.
+            let s0 = start[k];
             let best = (0..=120)
                 .map(|i| curve(lo + (hi - lo) * i as f64 / 120.0))
-                .min_by(|a, b| lines_cost(*a, lines).total_cmp(&lines_cost(*b, lines)))?;
+                .filter(|p| (p[0] - s0[0]).hypot(p[1] - s0[1]) <= reach)
+                .min_by(|a, b| lines_cost(*a, lines).total_cmp(&lines_cost(*b, lines)))
+                .unwrap_or(points[end]);
             moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
             points[end] = best;
         }
-        result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
         if moved < 0.01 * pixel_um {
             break;
         }
     }
+    result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     Some((result.0, result.1, points.iter().map(to_px).collect()))
 }

@@ -54,6 +54,8 @@ pub struct SineFitter {
     x_mid: f64,
     scale: f64,
     sst: f64,
+    /// Σ y².
+    yy: f64,
 }
 
 impl SineFitter {
@@ -79,8 +81,10 @@ impl SineFitter {
         let y: Vec<f64> = points.iter().map(|p| p[1]).collect();
         let mean = y.iter().sum::<f64>() / y.len() as f64;
         let sst = y.iter().map(|v| (v - mean).powi(2)).sum();
+        let yy = y.iter().map(|v| v * v).sum();
         Some(SineFitter {
             u: points.iter().map(|p| (p[0] - x_mid) / scale).collect(),
+            yy,
             y,
             x_mid,
             scale,
@@ -148,33 +152,42 @@ impl SineFitter {
     }
 
     /// Coefficients (a, b, c) in the scaled frame and the residual sum of squares.
+    ///
+    /// One `sin_cos` per point; the residual comes from the normal equations,
+    /// SSR = Σy² − 2·cᵀr + cᵀMc, instead of a second pass over the points.
     fn solve(&self, wavelength: f64) -> ([f64; 3], f64) {
         let k = 2.0 * PI * self.scale / wavelength;
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
         for (&u, &y) in self.u.iter().zip(&self.y) {
-            let phi = [(k * u).sin(), (k * u).cos(), 1.0];
+            let (s, c) = (k * u).sin_cos();
+            let phi = [s, c, 1.0];
             for i in 0..3 {
                 r[i] += phi[i] * y;
-                for j in 0..3 {
+                for j in i..3 {
                     m[i][j] += phi[i] * phi[j];
                 }
             }
         }
-        let coef = solve3(m, r).unwrap_or_else(|| {
+        for i in 0..3 {
+            for j in 0..i {
+                m[i][j] = m[j][i];
+            }
+        }
+        let Some(coef) = solve3(m, r) else {
             // Degenerate basis (kx tiny everywhere): fall back to a constant.
             let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
-            [0.0, 0.0, mean]
-        });
-        let ssr = self
-            .u
-            .iter()
-            .zip(&self.y)
-            .map(|(&u, &y)| {
-                let f = coef[0] * (k * u).sin() + coef[1] * (k * u).cos() + coef[2];
-                (y - f).powi(2)
-            })
-            .sum();
+            let ssr = self.y.iter().map(|y| (y - mean).powi(2)).sum();
+            return ([0.0, 0.0, mean], ssr);
+        };
+        let mut quad = 0.0;
+        for i in 0..3 {
+            for j in 0..3 {
+                quad += coef[i] * m[i][j] * coef[j];
+            }
+        }
+        let cr: f64 = (0..3).map(|i| coef[i] * r[i]).sum();
+        let ssr = (self.yy - 2.0 * cr + quad).max(0.0);
         (coef, ssr)
     }
 

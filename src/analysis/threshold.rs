@@ -46,7 +46,9 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
         .sum();
     let (mut w0, mut sum0) = (0.0f64, 0.0f64);
     let mut best: Option<(f64, usize)> = None;
-    for (t, &c) in hist.iter().enumerate() {
+    let first = hist.iter().position(|&c| c > 0)?;
+    let last = hist.iter().rposition(|&c| c > 0)?;
+    for (t, &c) in hist.iter().enumerate().take(last + 1).skip(first) {
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
         let w1 = total - w0;
