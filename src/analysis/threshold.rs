@@ -49,6 +49,10 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
     let first = hist.iter().position(|&c| c > 0)?;
     let last = hist.iter().rposition(|&c| c > 0)?;
     for (t, &c) in hist.iter().enumerate().take(last + 1).skip(first) {
+        // An empty bin leaves both classes, and so the criterion, unchanged.
+        if c == 0 {
+            continue;
+        }
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
         let w1 = total - w0;
