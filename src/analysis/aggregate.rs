@@ -39,14 +39,14 @@ pub struct FoundInterface {
     /// Polyline from one junction to the other, [x, y] pixels; the end
     /// points are the refined junction positions ([`refine_junction`]).
     pub polyline_px: Vec<[f64; 2]>,
-    /// At each end, the lines (point, unit direction; pixels) fitted to the
-    /// other membranes leaving that junction: where the interface meets them
+    /// At each end, the parabolas (pixels) fitted to the other membranes
+    /// leaving that junction: where the interface meets them
     /// is the junction ([`super::pipeline`] slides the ends along the fitted sine to them).
     pub end_lines_px: [Vec<Line>; 2],
 }
 
-/// A line: a point on it and a unit direction.
-pub type Line = ([f64; 2], [f64; 2]);
+/// A membrane near a junction, as a parabola in its own frame (pixels).
+pub type Line = MembraneCurve;
 
 /// One aggregate (or lone cell) of the image.
 #[derive(Debug, Clone, PartialEq)]
@@ -187,11 +187,17 @@ fn describe_cells(
             sums[c].1 += ((i / lc.w) as i64 + lc.y0) as f64;
         }
     }
+    // A wall pixel is on a cell's outline when it touches the cell, diagonals
+    // included: the outermost pixels of a rim often touch the interior only
+    // diagonally, and leaving them out would shorten the measured diameter.
     let mut outlines: Vec<Vec<[f64; 2]>> = vec![Vec::new(); n_cells];
     for &p in comp {
         let (x, y) = ((p % width) as i64, (p / width) as i64);
-        let mut seen: [Option<usize>; 4] = [None; 4];
-        for (k, (dx, dy)) in [(1, 0), (-1, 0), (0, 1), (0, -1)].into_iter().enumerate() {
+        let mut seen: [Option<usize>; 8] = [None; 8];
+        for (k, (dx, dy)) in crate::analysis::raster::NEIGHBOURS_8
+            .into_iter()
+            .enumerate()
+        {
             if let Some(c) = cell_of_label[lc.label_at(x + dx, y + dy) as usize] {
                 if !seen.contains(&Some(c)) {
                     outlines[c].push([x as f64, y as f64]);
@@ -309,7 +315,7 @@ fn chain_branches(graph: &SkeletonGraph, ks: &[usize]) -> (Vec<[f64; 2]>, [usize
 /// branches towards each other, so those pixels are not used.
 const JUNCTION_INNER_PX: f64 = 2.0;
 /// Outer radius of that ring for the free membranes (fitted with lines).
-const JUNCTION_OUTER_PX: f64 = 6.0;
+const JUNCTION_OUTER_PX: f64 = 8.0;
 /// Outer radius for the interface itself (fitted with a parabola, since a
 /// sigmoid turns noticeably within a few pixels of its ends).
 const INTERFACE_OUTER_PX: f64 = 10.0;
@@ -386,16 +392,41 @@ pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option
     ((x[0] - c[0]).hypot(x[1] - c[1]) < MAX_JUNCTION_SHIFT_PX).then_some(x)
 }
 
-/// Sum of squared distances from `x` to `lines`.
+/// Sum of squared distances from `x` to the membrane curves (pixels).
 pub fn lines_cost(x: [f64; 2], lines: &[Line]) -> f64 {
-    lines
-        .iter()
-        .map(|(p, d)| {
-            let v = [x[0] - p[0], x[1] - p[1]];
-            let t = v[0] * d[0] + v[1] * d[1];
-            (v[0] - t * d[0]).powi(2) + (v[1] - t * d[1]).powi(2)
+    lines.iter().map(|c| c.offset(x).powi(2)).sum()
+}
+
+/// y = a + b t + c t² along the principal axis of a membrane's points near
+/// a junction (pixels): curved rims bend within a few pixels of the
+/// junction, and a straight line through them would meet the others too far out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MembraneCurve {
+    origin: [f64; 2],
+    axis: [f64; 2],
+    coef: [f64; 3],
+}
+
+impl MembraneCurve {
+    /// Fit to `pts` (at least 4).
+    pub fn fit(pts: &[[f64; 2]]) -> Option<Self> {
+        let p = Parabola::fit(pts, pts[0])?;
+        Some(MembraneCurve {
+            origin: p.origin,
+            axis: p.axis,
+            coef: p.coef,
         })
-        .sum()
+    }
+
+    /// Offset of `x` from the curve, measured across the curve's axis.
+    pub fn offset(&self, x: [f64; 2]) -> f64 {
+        let v = [x[0] - self.origin[0], x[1] - self.origin[1]];
+        let t = v[0] * self.axis[0] + v[1] * self.axis[1];
+        let y = -v[0] * self.axis[1] + v[1] * self.axis[0];
+        let f = self.coef[0] + self.coef[1] * t + self.coef[2] * t * t;
+        // Scale the vertical offset to a perpendicular distance.
+        (y - f) / (1.0 + (self.coef[1] + 2.0 * self.coef[2] * t).powi(2)).sqrt()
+    }
 }
 
 /// y = a + b t + c t² along the principal axis of the interface's end points.
@@ -479,8 +510,10 @@ pub fn branch_lines(
                 .take_while(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < JUNCTION_OUTER_PX)
                 .filter(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= JUNCTION_INNER_PX)
                 .collect();
-            if pts.len() >= 3 {
-                lines.push(fit_line(&pts));
+            if pts.len() >= 4 {
+                if let Some(c) = MembraneCurve::fit(&pts) {
+                    lines.push(c);
+                }
             }
         }
     }

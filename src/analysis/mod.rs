@@ -6,6 +6,7 @@ pub mod aggregate;
 pub mod batch;
 pub mod components;
 pub mod contact_zone;
+pub mod contour_contacts;
 pub mod enhance;
 pub mod focus;
 pub mod frame;

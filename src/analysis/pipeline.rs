@@ -2,7 +2,8 @@
 //! side", steps 2–5; paper S.I. "Contact zone contour extraction": isolate,
 //! threshold, skeletonize, fit a sine):
 //! background plane removed → Gaussian denoise → percentile stretch to
-//! 16 bits → global threshold (Otsu) → specks removed, small holes filled →
+//! 16 bits → global threshold (Otsu, floored at the background median +
+//! 3.5 robust σ, see [`super::threshold`]) → specks removed, small holes filled →
 //! thinning equal to scikit-image's `skeletonize` → skeleton graph, spurs
 //! pruned by length → cells, aggregates and interfaces → each interface (pixel
 //! centres in µm, junction to junction) measured by the shared
@@ -23,7 +24,7 @@ use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{level, Threshold};
+use super::threshold::{level_with_noise_floor, Threshold};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the image pipeline.
@@ -36,6 +37,8 @@ pub struct AnalyzeSettings {
     pub stretch_percentiles: [f64; 2],
     /// Global threshold method.
     pub threshold: Threshold,
+    /// The threshold is at least the background median plus this many robust σ.
+    pub noise_floor_sigmas: f64,
     /// Foreground components smaller than this are removed (µm²).
     pub min_component_um2: f64,
     /// Holes in the mask up to this size are filled (µm²).
@@ -58,6 +61,7 @@ impl Default for AnalyzeSettings {
             blur_sigma_px: 1.0,
             stretch_percentiles: [0.5, 99.9],
             threshold: Threshold::Otsu,
+            noise_floor_sigmas: 3.5,
             min_component_um2: 1.0,
             max_hole_um2: 0.3,
             prune_um: 1.0,
@@ -143,7 +147,8 @@ pub fn analyze_page(
     for &v in &img.data {
         hist[stretch.apply(v) as usize] += 1;
     }
-    let level = level(settings.threshold, &hist).ok_or(PageError::Blank)?;
+    let level = level_with_noise_floor(settings.threshold, &hist, settings.noise_floor_sigmas)
+        .ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
@@ -206,7 +211,9 @@ pub fn analyze_page(
 }
 
 /// Cell diameter seen by an interface: the extent of each cell's outline
-/// along the interface's chord, averaged over the two cells (pixels).
+/// along the interface's chord, the larger of the two cells (pixels). The
+/// larger, not the mean: a cell pressed against a smaller partner wraps its
+/// rim around the partner's and shows less than its own diameter.
 pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64> {
     let (a, b) = (interface.first()?, interface.last()?);
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
@@ -222,7 +229,7 @@ pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64
         });
         hi - lo
     };
-    let d = 0.5 * (extent(cells[0]) + extent(cells[1]));
+    let d = extent(cells[0]).max(extent(cells[1]));
     (d > 0.0).then_some(d)
 }
 
@@ -253,11 +260,7 @@ fn measure_interface(
         .map(|c| c.outline.iter().map(to_um).collect())
         .collect();
     let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
-    let lines_um: Vec<Vec<Line>> = f
-        .end_lines_px
-        .iter()
-        .map(|ls| ls.iter().map(|(p, d)| (to_um(p), *d)).collect())
-        .collect();
+    let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
     let mut result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
     if points.len() < 4 {
@@ -278,7 +281,7 @@ fn measure_interface(
         let curve = |x: f64| frame.to_global([x, fit.eval(x)]);
         let n = points.len();
         let mut moved: f64 = 0.0;
-        for (k, lines) in lines_um.iter().enumerate() {
+        for (k, lines) in lines_px.iter().enumerate() {
             if lines.len() < 2 {
                 continue;
             }
@@ -304,7 +307,7 @@ fn measure_interface(
             let best = (0..=120)
                 .map(|i| curve(lo + (hi - lo) * i as f64 / 120.0))
                 .filter(|p| (p[0] - s0[0]).hypot(p[1] - s0[1]) <= reach)
-                .min_by(|a, b| lines_cost(*a, lines).total_cmp(&lines_cost(*b, lines)))
+                .min_by(|a, b| lines_cost(to_px(a), lines).total_cmp(&lines_cost(to_px(b), lines)))
                 .unwrap_or(points[end]);
             moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
             points[end] = best;

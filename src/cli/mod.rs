@@ -4,7 +4,11 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod invert;
+mod progress;
+mod render;
 mod theory;
+mod values;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
 #[derive(Parser, Debug)]
@@ -20,6 +24,10 @@ enum Command {
     Analyze(Box<analyze::AnalyzeArgs>),
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
+    /// Interaction energies ε_ad from measured contact-zone amplitudes.
+    Invert(invert::InvertArgs),
+    /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
+    Render(Box<render::RenderArgs>),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -28,5 +36,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Analyze(args) => analyze::run(*args),
         Command::Theory(args) => theory::run(args),
+        Command::Invert(args) => invert::run(args),
+        Command::Render(args) => render::run(*args),
     }
 }

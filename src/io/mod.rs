@@ -4,3 +4,4 @@ pub mod atomic;
 pub mod contours;
 pub mod image_read;
 pub mod pixel_size;
+pub mod tiff_write;

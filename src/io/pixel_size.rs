@@ -79,6 +79,7 @@ pub fn unit_in_um(unit: &str) -> Option<f64> {
             Some(1.0)
         }
         "nm" | "nanometer" | "nanometre" => Some(1e-3),
+        "inch" | "in" => Some(25_400.0),
         "mm" | "millimeter" | "millimetre" => Some(1e3),
         "cm" => Some(1e4),
         "m" | "meter" | "metre" => Some(1e6),

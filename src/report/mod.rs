@@ -1,6 +1,10 @@
-//! Tables, overlays and plots written for people and other tools.
+//! Outputs for people and other tools: plots (PNG + SVG), tables and overlays.
 
 pub mod design_plots;
 pub mod design_summary;
+pub mod invert_outputs;
 pub mod overlay;
+pub mod plot;
 pub mod results_table;
+pub mod theory_figures;
+pub mod theory_table;
