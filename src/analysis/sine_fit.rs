@@ -148,12 +148,16 @@ impl SineFitter {
     }
 
     /// Coefficients (a, b, c) in the scaled frame and the residual sum of squares.
+    ///
+    /// Each point's sine and cosine are computed once and kept for the
+    /// residual pass (same arithmetic, so the same bits, as recomputing them).
     fn solve(&self, wavelength: f64) -> ([f64; 3], f64) {
         let k = 2.0 * PI * self.scale / wavelength;
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
-        for (&u, &y) in self.u.iter().zip(&self.y) {
-            let phi = [(k * u).sin(), (k * u).cos(), 1.0];
+        let basis: Vec<(f64, f64)> = self.u.iter().map(|&u| (k * u).sin_cos()).collect();
+        for (&(s, c), &y) in basis.iter().zip(&self.y) {
+            let phi = [s, c, 1.0];
             for i in 0..3 {
                 r[i] += phi[i] * y;
                 for j in 0..3 {
@@ -166,12 +170,11 @@ impl SineFitter {
             let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
             [0.0, 0.0, mean]
         });
-        let ssr = self
-            .u
+        let ssr = basis
             .iter()
             .zip(&self.y)
-            .map(|(&u, &y)| {
-                let f = coef[0] * (k * u).sin() + coef[1] * (k * u).cos() + coef[2];
+            .map(|(&(s, c), &y)| {
+                let f = coef[0] * s + coef[1] * c + coef[2];
                 (y - f).powi(2)
             })
             .sum();

@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod analyze;
 mod invert;
 mod progress;
 mod render;
@@ -19,6 +20,8 @@ struct Cli {
 
 #[derive(Subcommand, Debug)]
 enum Command {
+    /// Confocal images and stacks → contact zones, sine amplitudes, shape classes.
+    Analyze(Box<analyze::AnalyzeArgs>),
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
@@ -31,6 +34,7 @@ enum Command {
 pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
+        Command::Analyze(args) => analyze::run(*args),
         Command::Theory(args) => theory::run(args),
         Command::Invert(args) => invert::run(args),
         Command::Render(args) => render::run(*args),
