@@ -5,7 +5,7 @@ use super::values::parse_list;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::inverse::{
-    invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider,
+    invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider, InvertReport,
     InvertSettings, ResultKind, SolveSettings, TableProvider, TheoryProvider,
 };
 use rouleau::model::{AgentMapping, RbcModel};
@@ -79,6 +79,27 @@ pub struct InvertArgs {
 
 /// Run `rouleau invert`.
 pub fn run(args: InvertArgs) -> anyhow::Result<()> {
+    let report = execute(&args)?;
+    if args.json {
+        println!("{}", report_json(&report)?);
+    }
+    let failed = report
+        .rows
+        .iter()
+        .filter(|r| r.result == ResultKind::Error)
+        .count();
+    if failed > 0 {
+        bail!(
+            "{failed} of {} rows could not be inverted",
+            report.rows.len()
+        );
+    }
+    Ok(())
+}
+
+/// Invert, write the files asked for, print the one-line summary; the
+/// report is returned for callers (`rouleau run`) to print or check.
+pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
     let model = RbcModel::load_or_default(args.model.as_deref())?;
     let measure = AmplitudeMeasure::parse(&args.measure).with_context(|| {
         format!(
@@ -86,7 +107,7 @@ pub fn run(args: InvertArgs) -> anyhow::Result<()> {
             args.measure
         )
     })?;
-    let settings = settings(&args, &model)?;
+    let settings = settings(args, &model)?;
     let provider: Box<dyn CurveProvider> = match args.curve {
         CurveSource::Tables => {
             let tables = read_table_dir(&args.tables, measure, None).with_context(|| {
@@ -117,30 +138,20 @@ pub fn run(args: InvertArgs) -> anyhow::Result<()> {
         };
         write_bell_plot(&report, Some(&mapping), dir)?;
     }
-    if args.json {
-        println!("{}", report_json(&report)?);
-    }
     let count = |k: ResultKind| report.rows.iter().filter(|r| r.result == k).count();
-    let failed = count(ResultKind::Error);
     eprintln!(
         "{} rows: {} values, {} upper bounds, {} lower bounds, {} errors; {} groups",
         report.rows.len(),
         count(ResultKind::Value),
         count(ResultKind::UpperBound),
         count(ResultKind::LowerBound),
-        failed,
+        count(ResultKind::Error),
         report.groups.len()
     );
     for r in report.rows.iter().filter(|r| r.result == ResultKind::Error) {
         eprintln!("  row {}: {}", r.row, r.error.as_deref().unwrap_or("error"));
     }
-    if failed > 0 {
-        bail!(
-            "{failed} of {} rows could not be inverted",
-            report.rows.len()
-        );
-    }
-    Ok(())
+    Ok(report)
 }
 
 fn settings(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertSettings> {

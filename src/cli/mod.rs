@@ -7,6 +7,7 @@ mod analyze;
 mod invert;
 mod progress;
 mod render;
+mod run;
 mod theory;
 mod values;
 
@@ -22,6 +23,8 @@ struct Cli {
 enum Command {
     /// Confocal images and stacks → contact zones, sine amplitudes, shape classes.
     Analyze(Box<analyze::AnalyzeArgs>),
+    /// The end-to-end job: analyse a folder with its design.csv, invert, tables and plots.
+    Run(run::RunArgs),
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
@@ -36,6 +39,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Analyze(args) => analyze::run(*args),
         Command::Theory(args) => theory::run(args),
+        Command::Run(args) => run::run(args),
         Command::Invert(args) => invert::run(args),
         Command::Render(args) => render::run(*args),
     }

@@ -7,7 +7,9 @@
 //! `amplitude_min_um`/`amplitude_max_um` when the input has them, else
 //! ± `amplitude_error_um`) and (b) the τ dispersity (`tau_range`: symmetric
 //! pairs sampled across the range). A flat end contributes 0 (lower) and an
-//! amplitude beyond the curve an open upper end (`None`).
+//! amplitude beyond the curve an open upper end (`None`). A row that gives
+//! only a bound reports the loosest bound over the same range: a flat
+//! contact of a stiffer (larger-τ) cell allows a larger ε_ad.
 
 use super::curve::{AmplitudeCurve, TheoryCurve};
 use super::groups::{summarise_groups, Contribution, GroupSummary};
@@ -206,7 +208,12 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
     match invert_with_interval(m, a, &key, provider, s) {
         Ok((main, lo, hi)) => {
             out.result = main.kind;
-            out.eps_ad_uj_m2 = Some(main.eps_uj_m2);
+            // A bound is stated for the whole τ range and amplitude error: the loosest one.
+            out.eps_ad_uj_m2 = match main.kind {
+                ResultKind::UpperBound => Some(hi.unwrap_or(main.eps_uj_m2).max(main.eps_uj_m2)),
+                ResultKind::LowerBound => Some(lo.min(main.eps_uj_m2)),
+                _ => Some(main.eps_uj_m2),
+            };
             out.roots = main.roots;
             out.eps_low_uj_m2 = Some(lo);
             out.eps_high_uj_m2 = hi;

@@ -1,0 +1,82 @@
+//! The end-to-end job on the shipped concentration series (fixtures/dextran,
+//! rendered with the analytical model as forward model): render → analyze →
+//! invert recovers each concentration's ε_ad inside its reported range, and
+//! flat contacts give upper bounds above the true ε_ad.
+
+use std::collections::HashMap;
+use std::path::Path;
+use std::process::Command;
+
+#[test]
+fn run_recovers_the_series() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("rouleau-run-{}", std::process::id()));
+    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
+        .current_dir(root)
+        .args([
+            "run",
+            "fixtures/dextran",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    for f in [
+        "results.csv",
+        "summary.csv",
+        "energies.csv",
+        "energies_groups.csv",
+        "eps_vs_concentration.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let mut truth: HashMap<String, f64> = HashMap::new();
+    for r in csv::Reader::from_path(root.join("fixtures/dextran/truth.csv"))
+        .unwrap()
+        .deserialize::<HashMap<String, String>>()
+    {
+        let r = r.unwrap();
+        truth.insert(
+            r["concentration_mg_ml"].clone(),
+            r["eps_ad_uj_m2"].parse().unwrap(),
+        );
+    }
+    let num = |s: &str| s.parse::<f64>().ok();
+    let mut checked = 0;
+    for g in csv::Reader::from_path(out.join("energies_groups.csv"))
+        .unwrap()
+        .deserialize::<HashMap<String, String>>()
+    {
+        let g = g.unwrap();
+        let c: f64 = g["concentration_mg_ml"].parse().unwrap();
+        let t = *truth
+            .iter()
+            .find(|(k, _)| k.parse::<f64>().unwrap() == c)
+            .unwrap()
+            .1;
+        let n: usize = g["n"].parse().unwrap();
+        if n > 0 {
+            let lo = num(&g["eps_low_mean_uj_m2"]).unwrap();
+            let hi = num(&g["eps_high_mean_uj_m2"]).unwrap_or(f64::INFINITY);
+            assert!(
+                lo <= t && t <= hi,
+                "{c} mg/ml: truth {t} outside [{lo}, {hi}]"
+            );
+        }
+        if let Some(ub) = num(&g["upper_bound_mean_uj_m2"]) {
+            assert!(
+                t <= ub + 1e-9,
+                "{c} mg/ml: truth {t} above the upper bound {ub}"
+            );
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 5);
+    std::fs::remove_dir_all(&out).ok();
+}
