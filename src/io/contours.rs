@@ -62,14 +62,18 @@ pub fn read_contours(path: &Path) -> Result<Vec<CellContour>> {
 }
 
 /// Parse the CSV text; errors carry the 1-based data row.
-pub fn parse_contours(text: &str) -> std::result::Result<Vec<CellContour>, (Option<usize>, String)> {
-    let mut rdr = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+pub fn parse_contours(
+    text: &str,
+) -> std::result::Result<Vec<CellContour>, (Option<usize>, String)> {
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let headers = rdr.headers().map_err(|e| (None, e.to_string()))?.clone();
     let col = |name: &str| {
-        headers
-            .iter()
-            .position(|h| h == name)
-            .ok_or((None, format!("missing column `{name}` (need cell,x_um,y_um)")))
+        headers.iter().position(|h| h == name).ok_or((
+            None,
+            format!("missing column `{name}` (need cell,x_um,y_um)"),
+        ))
     };
     let (ci, xi, yi) = (col("cell")?, col("x_um")?, col("y_um")?);
     let mut cells: Vec<CellContour> = Vec::new();
@@ -84,9 +88,12 @@ pub fn parse_contours(text: &str) -> std::result::Result<Vec<CellContour>, (Opti
                 .ok_or((Some(row), format!("{name} = `{v}` is not a finite number")))
         };
         let cell_text = rec.get(ci).unwrap_or("");
-        let cell: usize = cell_text
-            .parse()
-            .map_err(|_| (Some(row), format!("cell = `{cell_text}` is not a cell index")))?;
+        let cell: usize = cell_text.parse().map_err(|_| {
+            (
+                Some(row),
+                format!("cell = `{cell_text}` is not a cell index"),
+            )
+        })?;
         let p = [field(xi, "x_um")?, field(yi, "y_um")?];
         match cells.last_mut() {
             Some(c) if c.cell == cell => c.points_um.push(p),
@@ -94,7 +101,10 @@ pub fn parse_contours(text: &str) -> std::result::Result<Vec<CellContour>, (Opti
                 if cells.iter().any(|c| c.cell == cell) {
                     return Err((Some(row), format!("rows of cell {cell} are not contiguous")));
                 }
-                cells.push(CellContour { cell, points_um: vec![p] });
+                cells.push(CellContour {
+                    cell,
+                    points_um: vec![p],
+                });
             }
         }
     }
@@ -103,10 +113,17 @@ pub fn parse_contours(text: &str) -> std::result::Result<Vec<CellContour>, (Opti
     }
     for c in &mut cells {
         if c.points_um.len() < 3 {
-            return Err((None, format!("cell {} has {} points; a closed outline needs at least 3", c.cell, c.points_um.len())));
+            return Err((
+                None,
+                format!(
+                    "cell {} has {} points; a closed outline needs at least 3",
+                    c.cell,
+                    c.points_um.len()
+                ),
+            ));
         }
         let a = c.signed_area_um2();
-        if !(a.abs() > 0.0) {
+        if a == 0.0 || a.is_nan() {
             return Err((None, format!("cell {} encloses no area", c.cell)));
         }
         if a < 0.0 {
@@ -122,11 +139,17 @@ mod tests {
 
     #[test]
     fn round_trip_and_orientation() {
-        let square_cw = CellContour { cell: 0, points_um: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]] };
+        let square_cw = CellContour {
+            cell: 0,
+            points_um: vec![[0.0, 0.0], [0.0, 1.0], [1.0, 1.0], [1.0, 0.0]],
+        };
         let text = contours_to_csv(&[square_cw]);
         let back = parse_contours(&text).unwrap();
         assert_eq!(back.len(), 1);
-        assert!((back[0].signed_area_um2() - 1.0).abs() < 1e-12, "reoriented to counter-clockwise");
+        assert!(
+            (back[0].signed_area_um2() - 1.0).abs() < 1e-12,
+            "reoriented to counter-clockwise"
+        );
     }
 
     #[test]

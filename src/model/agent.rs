@@ -87,7 +87,11 @@ impl AgentMapping {
         super::rbc::positive("peak_concentration_mg_ml", self.peak_concentration_mg_ml)?;
         for v in &self.variants {
             if !(v.eps_max_uj_m2.is_finite() && v.eps_max_uj_m2 >= 0.0) {
-                return Err(Error::invalid(&format!("variants.{}.eps_max_uj_m2", v.name), v.eps_max_uj_m2, "must be >= 0"));
+                return Err(Error::invalid(
+                    &format!("variants.{}.eps_max_uj_m2", v.name),
+                    v.eps_max_uj_m2,
+                    "must be >= 0",
+                ));
             }
         }
         self.variant(&self.default_variant).map(|_| ())
@@ -95,10 +99,17 @@ impl AgentMapping {
 
     /// The variant called `name`.
     pub fn variant(&self, name: &str) -> Result<&MappingVariant> {
-        self.variants.iter().find(|v| v.name == name).ok_or_else(|| {
-            let known: Vec<&str> = self.variants.iter().map(|v| v.name.as_str()).collect();
-            Error::invalid("variant", name, format!("known variants: {}", known.join(", ")))
-        })
+        self.variants
+            .iter()
+            .find(|v| v.name == name)
+            .ok_or_else(|| {
+                let known: Vec<&str> = self.variants.iter().map(|v| v.name.as_str()).collect();
+                Error::invalid(
+                    "variant",
+                    name,
+                    format!("known variants: {}", known.join(", ")),
+                )
+            })
     }
 
     /// ε_ad in µJ/m² at `concentration_mg_ml` for the variant `name`
@@ -106,7 +117,11 @@ impl AgentMapping {
     pub fn eps_ad_uj_m2(&self, name: &str, concentration_mg_ml: f64) -> Result<f64> {
         let v = self.variant(name)?;
         if !concentration_mg_ml.is_finite() || concentration_mg_ml < 0.0 {
-            return Err(Error::invalid("concentration_mg_ml", concentration_mg_ml, "must be >= 0"));
+            return Err(Error::invalid(
+                "concentration_mg_ml",
+                concentration_mg_ml,
+                "must be >= 0",
+            ));
         }
         let x = concentration_mg_ml / self.peak_concentration_mg_ml;
         let shape = if x <= 1.0 { x } else { (2.0 - x).max(0.0) };

@@ -11,7 +11,9 @@ mod agent;
 mod rbc;
 
 pub use agent::{AgentMapping, MappingVariant};
-pub use rbc::{AdhesionParams, CellParams, D0Reading, FluidParams, ImagingParams, RangeParams, RbcModel};
+pub use rbc::{
+    AdhesionParams, CellParams, D0Reading, FluidParams, ImagingParams, RangeParams, RbcModel,
+};
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -155,7 +155,10 @@ impl RbcModel {
         positive("adhesion.d0_nm", self.adhesion.d0_nm)?;
         positive("adhesion.initial_gap_nm", self.adhesion.initial_gap_nm)?;
         positive("fluid.viscosity_ratio", self.fluid.viscosity_ratio)?;
-        positive("fluid.outer_viscosity_pa_s", self.fluid.outer_viscosity_pa_s)?;
+        positive(
+            "fluid.outer_viscosity_pa_s",
+            self.fluid.outer_viscosity_pa_s,
+        )?;
         positive("imaging.pixel_um", self.imaging.pixel_um)?;
         ordered("ranges.tau", self.ranges.tau)?;
         ordered("ranges.eps_ad_uj_m2", self.ranges.eps_ad_uj_m2)?;
@@ -182,7 +185,11 @@ pub fn check_tau(name: &str, tau: f64) -> Result<()> {
     if tau.is_finite() && tau > 0.0 && tau < 1.0 {
         Ok(())
     } else {
-        Err(Error::invalid(name, tau, "a reduced area must lie in (0, 1)"))
+        Err(Error::invalid(
+            name,
+            tau,
+            "a reduced area must lie in (0, 1)",
+        ))
     }
 }
 

@@ -26,7 +26,8 @@ pub fn potential_minimum_ratio() -> f64 {
 
 /// ε_ad / (ε σ) = 48·5^(5/6)·6^(1/6) / (11·77^(5/6)) · π ≈ 1.89273.
 pub fn adhesion_factor() -> f64 {
-    48.0 * 5.0_f64.powf(5.0 / 6.0) * 6.0_f64.powf(1.0 / 6.0) / (11.0 * 77.0_f64.powf(5.0 / 6.0)) * PI
+    48.0 * 5.0_f64.powf(5.0 / 6.0) * 6.0_f64.powf(1.0 / 6.0) / (11.0 * 77.0_f64.powf(5.0 / 6.0))
+        * PI
 }
 
 /// The pair potential φ(r) = 4ε[(σ/r)¹² − (σ/r)⁶].
@@ -55,7 +56,11 @@ impl LjParams {
     /// distance `d0_m` read as `reading`.
     pub fn from_eps_ad(eps_ad_j_m2: f64, d0_m: f64, reading: D0Reading) -> Result<Self> {
         if !(eps_ad_j_m2.is_finite() && eps_ad_j_m2 >= 0.0) {
-            return Err(Error::invalid("eps_ad", eps_ad_j_m2, "must be a finite number >= 0"));
+            return Err(Error::invalid(
+                "eps_ad",
+                eps_ad_j_m2,
+                "must be a finite number >= 0",
+            ));
         }
         let sigma = sigma_from_d0(d0_m, reading)?;
         Ok(LjParams {
@@ -149,7 +154,10 @@ mod tests {
         assert!((d0 - zero_force_ratio()).abs() < 1e-7, "d0/sigma = {d0}");
         assert!((d0 - 1.06312).abs() < 1e-5);
         let factor = -line_energy(d0, eps, sigma);
-        assert!((factor - 1.89273).abs() < 1e-5, "eps_ad/(eps sigma) = {factor}");
+        assert!(
+            (factor - 1.89273).abs() < 1e-5,
+            "eps_ad/(eps sigma) = {factor}"
+        );
         assert!((factor - adhesion_factor()).abs() < 1e-9);
     }
 
@@ -172,7 +180,8 @@ mod tests {
         let (eps, sigma) = (2.0, 0.46);
         for &r in &[0.45, 0.5, 0.6, 0.9] {
             let h = 1e-7;
-            let fd = (pair_potential(r + h, eps, sigma) - pair_potential(r - h, eps, sigma)) / (2.0 * h);
+            let fd =
+                (pair_potential(r + h, eps, sigma) - pair_potential(r - h, eps, sigma)) / (2.0 * h);
             let an = pair_potential_derivative(r, eps, sigma);
             assert!((fd - an).abs() < 1e-5 * an.abs().max(1.0));
         }
