@@ -1,5 +1,10 @@
 //! The 2D vesicle simulator (paper, "Modelling and numerical methods").
+//!
+//! Numerical kernels here index several arrays in one loop; clippy's
+//! range-loop lint is off for the module for that reason.
+#![allow(clippy::needless_range_loop)]
 
+pub mod equilibrium;
 pub mod geometry;
 pub mod lennard_jones;
 pub mod shapes;

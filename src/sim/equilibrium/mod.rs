@@ -1,0 +1,188 @@
+//! The fast equilibrium path: equilibria are the minima of E_B (+ E_adh,
+//! next issue) at fixed area and perimeter of every cell (DESIGN.md,
+//! "Numerics that work for this"), so instead of integrating the Stokes
+//! relaxation to its end they are found directly by constrained Newton
+//! ([`sqp`]) on equilateral polygons ([`polygon`]).
+//!
+//! Accuracy: the polygon energy is second order in the side length, e(N) =
+//! e* + C/N² + …; [`FastCell::reduced_energy_extrapolated`] removes the
+//! leading term by Richardson extrapolation with a solve at N/2
+//! (4e(N) − e(N/2))/3 (fourth order), and [`FastCell::reduced_energy_spectral`]
+//! evaluates E_B spectrally on the trigonometric interpolant of the vertices.
+//!
+//! Free cells do not interact, so each is minimised on its own (in parallel
+//! with rayon; results do not depend on the thread count).
+
+pub mod polygon;
+pub mod sqp;
+
+use super::geometry::Curve;
+use crate::error::{Error, Result};
+pub use polygon::{angles_from_points, Assembly, Gauge, PolygonCell, PositionTerm};
+use rayon::prelude::*;
+pub use sqp::{minimise, ConstrainedProblem, SqpOptions, SqpResult};
+use std::f64::consts::PI;
+
+/// The result of relaxing one free cell on the fast path.
+#[derive(Debug, Clone)]
+pub struct FastCell {
+    /// Final vertices (SI, counter-clockwise, centroid where the initial one was).
+    pub curve: Curve,
+    /// Perimeter L (m), exact by construction.
+    pub perimeter: f64,
+    /// Area (m²), equal to the target to the constraint tolerance.
+    pub area: f64,
+    /// Discrete (polygon) reduced bending energy e = E_B L/κ_B.
+    pub reduced_energy_polygon: f64,
+    /// e evaluated spectrally on the interpolant through the vertices.
+    pub reduced_energy_spectral: f64,
+    /// Richardson-extrapolated e, when computed (see the module header).
+    pub reduced_energy_extrapolated: Option<f64>,
+    /// Newton iterations.
+    pub iterations: usize,
+    /// Converged to a minimum within the tolerances.
+    pub converged: bool,
+    /// Why the solver stopped.
+    pub stop_reason: String,
+}
+
+impl FastCell {
+    /// The best estimate of e: extrapolated when available, else the polygon's.
+    pub fn reduced_energy(&self) -> f64 {
+        self.reduced_energy_extrapolated
+            .unwrap_or(self.reduced_energy_polygon)
+    }
+
+    /// Bending energy E_B (J/m) for rigidity `kappa` (J), from [`FastCell::reduced_energy`].
+    pub fn bending_energy(&self, kappa: f64) -> f64 {
+        self.reduced_energy() * kappa / self.perimeter
+    }
+}
+
+/// Options of the fast path.
+#[derive(Debug, Clone, Copy)]
+pub struct FastOptions {
+    /// Newton tolerances and limits.
+    pub sqp: SqpOptions,
+    /// Also solve at N/2 and Richardson-extrapolate e.
+    pub extrapolate: bool,
+}
+
+impl Default for FastOptions {
+    fn default() -> Self {
+        FastOptions {
+            sqp: SqpOptions::default(),
+            extrapolate: true,
+        }
+    }
+}
+
+/// Relax one free cell, starting from `initial` (any N ≥ 16 points,
+/// counter-clockwise), to the bending-energy minimum at the initial curve's
+/// perimeter and area. `cell` names the cell in errors.
+pub fn relax_free_cell(initial: &Curve, cell: usize, opts: &FastOptions) -> Result<FastCell> {
+    relax_free_cell_to(initial, initial.perimeter(), initial.area(), cell, opts)
+}
+
+/// [`relax_free_cell`] with explicit targets: perimeter `perimeter` (m) and
+/// area `area` (m²); `initial` only seeds the shape.
+pub fn relax_free_cell_to(
+    initial: &Curve,
+    perimeter: f64,
+    area: f64,
+    cell: usize,
+    opts: &FastOptions,
+) -> Result<FastCell> {
+    let n = initial.len();
+    if !(perimeter.is_finite() && area > 0.0 && 4.0 * PI * area < perimeter * perimeter) {
+        return Err(Error::Simulation {
+            step: 0,
+            cell: Some(cell),
+            message: format!(
+                "no shape has perimeter {perimeter:e} m and area {area:e} m² (need 0 < 4πS < L²)"
+            ),
+        });
+    }
+    let fine = solve_polygon(initial, n, perimeter, area, cell, opts)?;
+    let mut out = fine;
+    if opts.extrapolate && n >= 32 && (n / 2).is_multiple_of(2) {
+        let coarse = solve_polygon(&out.curve, n / 2, perimeter, area, cell, opts)?;
+        out.reduced_energy_extrapolated =
+            Some((4.0 * out.reduced_energy_polygon - coarse.reduced_energy_polygon) / 3.0);
+        out.converged &= coarse.converged;
+    }
+    Ok(out)
+}
+
+/// Relax several free cells independently (in parallel).
+pub fn relax_free_cells(initial: &[Curve], opts: &FastOptions) -> Result<Vec<FastCell>> {
+    initial
+        .par_iter()
+        .enumerate()
+        .map(|(i, c)| relax_free_cell(c, i, opts))
+        .collect()
+}
+
+/// Minimise on an equilateral n-gon of perimeter `perimeter` and area `area`,
+/// started from `start` (resampled to n points by equal arclength).
+fn solve_polygon(
+    start: &Curve,
+    n: usize,
+    perimeter: f64,
+    area: f64,
+    cell: usize,
+    opts: &FastOptions,
+) -> Result<FastCell> {
+    let s = if start.len() == n {
+        start.clone()
+    } else {
+        start.resample(4 * n.max(start.len())).equal_arclength(n)
+    };
+    let centroid = s.centroid();
+    // Nondimensional: lengths in units of L, energies in units of κ_B.
+    let x: Vec<f64> = s.x.iter().map(|v| (v - centroid[0]) / perimeter).collect();
+    let y: Vec<f64> = s.y.iter().map(|v| (v - centroid[1]) / perimeter).collect();
+    let th = angles_from_points(&x, &y);
+    let cellspec = PolygonCell {
+        n,
+        side: 1.0 / n as f64,
+        area_target: area / (perimeter * perimeter),
+        kappa: 1.0,
+        fixed_base: Some([x[0], y[0]]),
+    };
+    let mut asm = Assembly::new(vec![cellspec], Gauge::PerCell);
+    let mut x0 = th;
+    x0.push(x[0]);
+    x0.push(y[0]);
+    asm.gauge_from(&x0);
+    let r = minimise(&asm, &x0, &opts.sqp);
+    if !r.value.is_finite() || r.x.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Simulation {
+            step: r.iterations,
+            cell: Some(cell),
+            message: format!("fast path failed: {}", r.stop_reason),
+        });
+    }
+    let pos = asm.positions(&r.x);
+    let mut curve = Curve::new(
+        pos[0].iter().map(|p| p[0] * perimeter).collect(),
+        pos[0].iter().map(|p| p[1] * perimeter).collect(),
+    );
+    let c = curve.centroid();
+    curve = curve.translated(centroid[0] - c[0], centroid[1] - c[1]);
+    let e_poly = asm.bending_energy(&r.x, 0);
+    Ok(FastCell {
+        reduced_energy_spectral: curve.reduced_bending_energy(),
+        perimeter,
+        area: asm.area(&r.x, 0) * perimeter * perimeter,
+        curve,
+        reduced_energy_polygon: e_poly,
+        reduced_energy_extrapolated: None,
+        iterations: r.iterations,
+        converged: r.converged,
+        stop_reason: r.stop_reason,
+    })
+}
+
+#[cfg(test)]
+mod tests;
