@@ -4,7 +4,10 @@
 //! range-loop lint is off for the module for that reason.
 #![allow(clippy::needless_range_loop)]
 
+pub mod bending;
 pub mod equilibrium;
 pub mod geometry;
 pub mod lennard_jones;
 pub mod shapes;
+pub mod stokes;
+pub mod tension;
