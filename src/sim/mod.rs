@@ -9,5 +9,6 @@ pub mod equilibrium;
 pub mod geometry;
 pub mod lennard_jones;
 pub mod shapes;
+pub mod stepper;
 pub mod stokes;
 pub mod tension;

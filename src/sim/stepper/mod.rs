@@ -1,0 +1,585 @@
+//! Stokes relaxation of inextensible vesicles: the semi-implicit scheme of
+//! Veerapaneni, Gueyffier, Zorin & Biros (J. Comput. Phys. 2009, §4):
+//!
+//! X^{n+1} − X^n = Δt [S^n(−κ B^n X^{n+1} + T^n σ^{n+1}) + u_ext^n],
+//! Div^n X^{n+1} = Div^n X^n,
+//!
+//! with S the self single layer, B = d⁴/ds⁴, T and Div the tension and
+//! divergence operators, all with geometry frozen at step n (`stokes`,
+//! `bending`, `tension`), one dense 3N × 3N LU per cell per step; the
+//! velocity that other cells induce (u_ext) is explicit. A 1e-10 multiple of
+//! the mean tension is added to the divergence rows: on a circle the tension
+//! is defined only up to a constant (a constant σ makes a uniform normal
+//! force, which moves no fluid), and this picks σ of zero mean there while
+//! leaving every other shape's constraint unchanged to 1e-10.
+//!
+//! After each accepted step: equal-arclength reparametrisation (spectral;
+//! this is the tangential reparametrisation keeping the points equispaced)
+//! with a weak anti-aliasing filter exp(−36 (|k|/(N/2))³⁶), then a correction
+//! by a normal displacement (a + b(c − c̄)) n that restores each cell's area
+//! and perimeter (Newton on a, b; the per-step corrections are reported).
+//!
+//! Step-size controller (after Quaife & Biros, J. Comput. Phys. 2016, who use
+//! the area and length errors as the local error estimate): err = the
+//! largest relative change of a cell's area or perimeter in one uncorrected
+//! step; a step with err > 10·tol is rejected; Δt ← Δt·clamp(0.9√(tol/err),
+//! 0.5, 2), at most `dt_max`.
+//!
+//! Equilibrium criterion: max |u| < `velocity_tol` and the relative energy
+//! decay rate −(dE/dt)/E < `energy_rate_tol` on the same step (both in the
+//! units below); else the time or step limit is reported as "not converged".
+//!
+//! Units: the solve is nondimensional — lengths in ℓ = R0 of the first cell,
+//! energies in its κ_B, time in µℓ³/κ_B, tension in κ_B/ℓ², velocity in
+//! κ_B/(µℓ²); the public API takes and returns SI.
+
+use super::bending::{bending_force, d4_matrix};
+use super::geometry::{Curve, Spectral};
+use super::stokes::{single_layer_eval, single_layer_matrix};
+use super::tension::{divergence_matrix, ds_matrix, tension_matrix};
+use crate::error::{Error, Result};
+use nalgebra::{DMatrix, DVector};
+use rayon::prelude::*;
+use rustfft::num_complex::Complex;
+use std::f64::consts::PI;
+
+/// Options of the Stokes relaxation (nondimensional, see the module header).
+#[derive(Debug, Clone, Copy)]
+pub struct StokesOptions {
+    /// First time step.
+    pub dt_initial: f64,
+    /// Largest time step.
+    pub dt_max: f64,
+    /// Target relative area/perimeter error per step.
+    pub step_tol: f64,
+    /// Equilibrium: max |u| below this.
+    pub velocity_tol: f64,
+    /// Equilibrium: relative energy decay rate below this.
+    pub energy_rate_tol: f64,
+    /// Step limit.
+    pub max_steps: usize,
+    /// Time limit.
+    pub max_time: f64,
+    /// Keep a snapshot every k accepted steps (0 = none).
+    pub snapshot_every: usize,
+}
+
+impl Default for StokesOptions {
+    fn default() -> Self {
+        StokesOptions {
+            dt_initial: 1e-2,
+            dt_max: 50.0,
+            step_tol: 1e-5,
+            velocity_tol: 1e-5,
+            energy_rate_tol: 1e-7,
+            max_steps: 4000,
+            max_time: 1e5,
+            snapshot_every: 0,
+        }
+    }
+}
+
+/// Progress of a run (for a progress line on stderr).
+#[derive(Debug, Clone, Copy)]
+pub struct Progress {
+    /// Accepted steps so far.
+    pub step: usize,
+    /// Physical time (s).
+    pub time_s: f64,
+    /// Current time step (s).
+    pub dt_s: f64,
+    /// Total bending energy (J/m).
+    pub energy_j_m: f64,
+    /// Max |u| (m/s).
+    pub velocity_m_s: f64,
+}
+
+/// Outcome of [`relax_stokes`], in SI.
+#[derive(Debug, Clone)]
+pub struct StokesRun {
+    /// Final shapes (m).
+    pub curves: Vec<Curve>,
+    /// Accepted steps.
+    pub steps: usize,
+    /// Rejected steps.
+    pub rejected_steps: usize,
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// Max |u| on the last step (m/s).
+    pub velocity_norm: f64,
+    /// Largest relative area drift of a cell, final vs initial.
+    pub area_drift: f64,
+    /// Largest relative perimeter drift of a cell, final vs initial.
+    pub perimeter_drift: f64,
+    /// Largest per-step relative area/perimeter correction applied.
+    pub max_step_correction: f64,
+    /// Reached the equilibrium criterion.
+    pub converged: bool,
+    /// Why the run stopped.
+    pub stop_reason: String,
+    /// (time s, total bending energy J/m) after each accepted step, starting at t = 0.
+    pub energy_history: Vec<(f64, f64)>,
+    /// Snapshots (step, time s, shapes) every `snapshot_every` steps.
+    pub snapshots: Vec<(usize, f64, Vec<Curve>)>,
+}
+
+struct Scales {
+    length: f64,
+    kappa: f64,
+    mu: f64,
+}
+
+impl Scales {
+    fn time(&self) -> f64 {
+        self.mu * self.length.powi(3) / self.kappa
+    }
+    fn velocity(&self) -> f64 {
+        self.length / self.time()
+    }
+}
+
+/// Relax free cells `initial` (SI) with rigidities `kappa` (J) in a fluid of
+/// viscosity `mu` (Pa·s) to equilibrium. `progress` is called after each
+/// accepted step.
+pub fn relax_stokes(
+    initial: &[Curve],
+    kappa: &[f64],
+    mu: f64,
+    opts: &StokesOptions,
+    progress: Option<&(dyn Fn(&Progress) + Sync)>,
+) -> Result<StokesRun> {
+    if initial.is_empty() || initial.len() != kappa.len() {
+        return Err(Error::invalid(
+            "cells",
+            initial.len(),
+            "need one rigidity per cell",
+        ));
+    }
+    let sc = Scales {
+        length: (initial[0].area() / PI).sqrt(),
+        kappa: kappa[0],
+        mu,
+    };
+    let mut curves: Vec<Curve> = initial.iter().map(|c| c.scaled(1.0 / sc.length)).collect();
+    let kap: Vec<f64> = kappa.iter().map(|k| k / sc.kappa).collect();
+    let a0: Vec<f64> = curves.iter().map(|c| c.area()).collect();
+    let l0: Vec<f64> = curves.iter().map(|c| c.perimeter()).collect();
+    // The force each cell's last implicit solve exerted, with the curve it sat on.
+    let mut sources: Vec<Option<Source>> = vec![None; curves.len()];
+    let energy = |cs: &[Curve]| {
+        cs.iter()
+            .zip(&kap)
+            .map(|(c, k)| c.bending_energy(*k))
+            .sum::<f64>()
+    };
+    let mut e_old = energy(&curves);
+    let mut run = StokesRun {
+        curves: Vec::new(),
+        steps: 0,
+        rejected_steps: 0,
+        time_s: 0.0,
+        velocity_norm: f64::NAN,
+        area_drift: 0.0,
+        perimeter_drift: 0.0,
+        max_step_correction: 0.0,
+        converged: false,
+        stop_reason: String::new(),
+        energy_history: vec![(0.0, e_old * sc.kappa / sc.length)],
+        snapshots: Vec::new(),
+    };
+    let (mut t, mut dt) = (0.0, opts.dt_initial);
+    let mut attempts = 0;
+    loop {
+        if run.steps >= opts.max_steps {
+            run.stop_reason = format!("not converged: step limit {} reached", opts.max_steps);
+            break;
+        }
+        if t >= opts.max_time {
+            run.stop_reason = format!(
+                "not converged: time limit {} reached",
+                opts.max_time * sc.time()
+            );
+            break;
+        }
+        attempts += 1;
+        if attempts > 4 * opts.max_steps + 100 {
+            run.stop_reason = "not converged: too many rejected steps".into();
+            break;
+        }
+        let new = coupled_step(&curves, &kap, dt, &mut sources, run.steps)?;
+        let mut err: f64 = 0.0;
+        for (i, o) in new.iter().enumerate() {
+            err = err.max(((o.curve.area() - curves[i].area()) / a0[i]).abs());
+            err = err.max(((o.curve.perimeter() - curves[i].perimeter()) / l0[i]).abs());
+        }
+        if !err.is_finite() {
+            return Err(Error::Simulation {
+                step: run.steps,
+                cell: None,
+                message: "non-finite shape after the implicit solve (blow-up)".into(),
+            });
+        }
+        if err > 10.0 * opts.step_tol && dt > 1e-12 {
+            dt *= (0.9 * (opts.step_tol / err).sqrt()).clamp(0.1, 0.5);
+            run.rejected_steps += 1;
+            continue;
+        }
+        let mut vmax: f64 = 0.0;
+        for (i, o) in new.iter().enumerate() {
+            let c = &o.curve;
+            for k in 0..c.len() {
+                let u = (c.x[k] - curves[i].x[k]).hypot(c.y[k] - curves[i].y[k]) / dt;
+                vmax = vmax.max(u);
+            }
+        }
+        for (i, o) in new.into_iter().enumerate() {
+            let (fixed, corr) = reparametrise_and_correct(&o.curve, a0[i], l0[i]).map_err(|m| {
+                Error::Simulation {
+                    step: run.steps,
+                    cell: Some(i),
+                    message: m,
+                }
+            })?;
+            run.max_step_correction = run.max_step_correction.max(corr);
+            curves[i] = fixed;
+        }
+        t += dt;
+        run.steps += 1;
+        let e_new = energy(&curves);
+        let rate = (e_old - e_new) / (dt * e_new);
+        e_old = e_new;
+        run.energy_history
+            .push((t * sc.time(), e_new * sc.kappa / sc.length));
+        run.velocity_norm = vmax * sc.velocity();
+        if opts.snapshot_every > 0 && run.steps.is_multiple_of(opts.snapshot_every) {
+            run.snapshots
+                .push((run.steps, t * sc.time(), to_si(&curves, sc.length)));
+        }
+        if let Some(p) = progress {
+            p(&Progress {
+                step: run.steps,
+                time_s: t * sc.time(),
+                dt_s: dt * sc.time(),
+                energy_j_m: e_new * sc.kappa / sc.length,
+                velocity_m_s: run.velocity_norm,
+            });
+        }
+        if vmax < opts.velocity_tol && rate.abs() < opts.energy_rate_tol {
+            run.converged = true;
+            run.stop_reason = format!(
+                "equilibrium: max|u| = {vmax:.2e} < {:.0e} and energy decay rate {rate:.1e} below {:.0e} (units κ/(µR0²), µR0³/κ)",
+                opts.velocity_tol, opts.energy_rate_tol
+            );
+            break;
+        }
+        dt = (dt * (0.9 * (opts.step_tol / err.max(1e-300)).sqrt()).clamp(0.5, 2.0))
+            .min(opts.dt_max);
+    }
+    for (i, c) in curves.iter().enumerate() {
+        run.area_drift = run.area_drift.max(((c.area() - a0[i]) / a0[i]).abs());
+        run.perimeter_drift = run
+            .perimeter_drift
+            .max(((c.perimeter() - l0[i]) / l0[i]).abs());
+    }
+    // Drifts against the caller's own initial curves (the correction targets).
+    run.curves = to_si(&curves, sc.length);
+    run.time_s = t * sc.time();
+    Ok(run)
+}
+
+fn to_si(curves: &[Curve], length: f64) -> Vec<Curve> {
+    curves.iter().map(|c| c.scaled(length)).collect()
+}
+
+/// A cell's membrane force density on its (pre-reparametrisation) points.
+#[derive(Clone)]
+struct Source {
+    curve: Curve,
+    fx: Vec<f64>,
+    fy: Vec<f64>,
+}
+
+/// Velocities that the other cells induce on each cell's points (explicit).
+/// The source force is the one the other cell's last implicit solve exerted
+/// (−κ B^n X^{n+1} + T^n σ^{n+1}); recomputing it from the new shape with a
+/// lagged σ makes the explicit coupling unstable at the large steps the
+/// implicit self-interaction allows. Before the first solve there is none.
+fn external_velocities(curves: &[Curve], sources: &[Option<Source>]) -> Vec<(Vec<f64>, Vec<f64>)> {
+    let n = curves.len();
+    (0..n)
+        .into_par_iter()
+        .map(|i| {
+            let m = curves[i].len();
+            let (mut ux, mut uy) = (vec![0.0; m], vec![0.0; m]);
+            for (_, src) in sources.iter().enumerate().filter(|&(j, _)| j != i) {
+                let Some(src) = src else { continue };
+                let (a, b) = single_layer_eval(
+                    &src.curve,
+                    &src.fx,
+                    &src.fy,
+                    &curves[i].x,
+                    &curves[i].y,
+                    1.0,
+                );
+                for k in 0..m {
+                    ux[k] += a[k];
+                    uy[k] += b[k];
+                }
+            }
+            (ux, uy)
+        })
+        .collect()
+}
+
+/// f = −κ X_ssss + (σ X_s)_s at the points.
+pub fn membrane_force(curve: &Curve, kappa: f64, sigma: &[f64]) -> (Vec<f64>, Vec<f64>) {
+    let sp = Spectral::new(curve.len());
+    let g = curve.geometry_with(&sp);
+    let (mut fx, mut fy) = bending_force(curve, &sp, &g, kappa);
+    let sx: Vec<f64> = (0..curve.len()).map(|k| sigma[k] * g.tx[k]).collect();
+    let sy: Vec<f64> = (0..curve.len()).map(|k| sigma[k] * g.ty[k]).collect();
+    let dx = curve.arclength_derivative(&sp, &g, &sx);
+    let dy = curve.arclength_derivative(&sp, &g, &sy);
+    for k in 0..curve.len() {
+        fx[k] += dx[k];
+        fy[k] += dy[k];
+    }
+    (fx, fy)
+}
+
+/// The result of one cell's implicit solve.
+#[derive(Debug, Clone)]
+pub struct StepOutcome {
+    /// X^{n+1}, on the parameter points of X^n.
+    pub curve: Curve,
+    /// σ^{n+1}.
+    pub sigma: Vec<f64>,
+    /// The implicit membrane force −κ B^n X^{n+1} + T^n σ^{n+1} at the points of X^n.
+    pub force: (Vec<f64>, Vec<f64>),
+}
+
+/// One cell's factored 3N × 3N system for one step (nondimensional, µ = 1).
+pub struct CellSystem {
+    n: usize,
+    lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    bb: DMatrix<f64>,
+    tm: DMatrix<f64>,
+    kappa: f64,
+    dt: f64,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    divx: DVector<f64>,
+}
+
+impl CellSystem {
+    /// Assemble and factor the system of `curve` (frozen geometry) for step `dt`.
+    pub fn assemble(curve: &Curve, kappa: f64, dt: f64) -> Self {
+        let n = curve.len();
+        let sp = Spectral::new(n);
+        let g = curve.geometry_with(&sp);
+        let s = single_layer_matrix(curve, &g, 1.0);
+        let ds = ds_matrix(&sp, &g);
+        let tm = tension_matrix(&ds, &g);
+        let div = divergence_matrix(&ds, &g);
+        let b = d4_matrix(&sp, curve.perimeter());
+        let mut bb = DMatrix::zeros(2 * n, 2 * n);
+        bb.view_mut((0, 0), (n, n)).copy_from(&b);
+        bb.view_mut((n, n), (n, n)).copy_from(&b);
+        let mut a = DMatrix::zeros(3 * n, 3 * n);
+        {
+            let mut tl = a.view_mut((0, 0), (2 * n, 2 * n));
+            tl.copy_from(&((&s * &bb) * (dt * kappa)));
+            for i in 0..2 * n {
+                tl[(i, i)] += 1.0;
+            }
+        }
+        a.view_mut((0, 2 * n), (2 * n, n))
+            .copy_from(&((&s * &tm) * (-dt)));
+        a.view_mut((2 * n, 0), (n, 2 * n)).copy_from(&div);
+        let reg = 1e-10 / n as f64;
+        for i in 0..n {
+            for j in 0..n {
+                a[(2 * n + i, 2 * n + j)] = -reg;
+            }
+        }
+        let xv = DVector::from_iterator(2 * n, curve.x.iter().chain(&curve.y).copied());
+        let divx = &div * &xv;
+        CellSystem {
+            n,
+            lu: a.lu(),
+            bb,
+            tm,
+            kappa,
+            dt,
+            x: curve.x.clone(),
+            y: curve.y.clone(),
+            divx,
+        }
+    }
+
+    /// Solve with the external velocity `uext` at the points.
+    pub fn solve(
+        &self,
+        uext: &(Vec<f64>, Vec<f64>),
+        step: usize,
+        cell: usize,
+    ) -> Result<StepOutcome> {
+        let n = self.n;
+        let mut rhs = DVector::zeros(3 * n);
+        for k in 0..n {
+            rhs[k] = self.x[k] + self.dt * uext.0[k];
+            rhs[n + k] = self.y[k] + self.dt * uext.1[k];
+            rhs[2 * n + k] = self.divx[k];
+        }
+        let bad = |m: &str| Error::Simulation {
+            step,
+            cell: Some(cell),
+            message: m.to_string(),
+        };
+        let sol = self
+            .lu
+            .solve(&rhs)
+            .ok_or_else(|| bad("singular implicit system"))?;
+        if sol.iter().any(|v| !v.is_finite()) {
+            return Err(bad("NaN in the implicit solve (blow-up)"));
+        }
+        let xn = sol.rows(0, 2 * n).into_owned();
+        let sig = sol.rows(2 * n, n).into_owned();
+        let f = (&self.bb * &xn) * (-self.kappa) + &self.tm * &sig;
+        Ok(StepOutcome {
+            curve: Curve::new(
+                xn.rows(0, n).iter().copied().collect(),
+                xn.rows(n, n).iter().copied().collect(),
+            ),
+            sigma: sig.iter().copied().collect(),
+            force: (
+                f.rows(0, n).iter().copied().collect(),
+                f.rows(n, n).iter().copied().collect(),
+            ),
+        })
+    }
+}
+
+/// Largest number of fixed-point sweeps of the inter-cell coupling per step.
+pub const COUPLING_SWEEPS: usize = 8;
+
+/// One step of all cells. The inter-cell velocity is explicit in the
+/// sense of Veerapaneni et al. (each cell's solve sees the others' force as
+/// a given right-hand side), but the step is repeated with the just-solved
+/// forces, reusing the factorisations, until the external velocities change
+/// by less than 1e-9 (relative) or [`COUPLING_SWEEPS`] sweeps: a Jacobi
+/// iteration on the coupled implicit system. Pure one-sweep explicit
+/// coupling with lagged forces was found unstable at the large steps the
+/// implicit self-interaction allows (energy creeping up).
+fn coupled_step(
+    curves: &[Curve],
+    kap: &[f64],
+    dt: f64,
+    sources: &mut [Option<Source>],
+    step: usize,
+) -> Result<Vec<StepOutcome>> {
+    let systems: Vec<CellSystem> = (0..curves.len())
+        .into_par_iter()
+        .map(|i| CellSystem::assemble(&curves[i], kap[i], dt))
+        .collect();
+    let sweeps = if curves.len() > 1 { COUPLING_SWEEPS } else { 1 };
+    let mut prev: Option<Vec<(Vec<f64>, Vec<f64>)>> = None;
+    let mut out = Vec::new();
+    for _ in 0..sweeps {
+        let uext = external_velocities(curves, sources);
+        let results: Vec<Result<StepOutcome>> = (0..curves.len())
+            .into_par_iter()
+            .map(|i| systems[i].solve(&uext[i], step, i))
+            .collect();
+        out = results.into_iter().collect::<Result<Vec<_>>>()?;
+        if curves.len() == 1 {
+            break;
+        }
+        for (i, o) in out.iter().enumerate() {
+            sources[i] = Some(Source {
+                curve: curves[i].clone(),
+                fx: o.force.0.clone(),
+                fy: o.force.1.clone(),
+            });
+        }
+        let change = prev.as_ref().map(|p| relative_change(p, &uext));
+        prev = Some(uext);
+        if change.is_some_and(|c| c < 1e-9) {
+            break;
+        }
+    }
+    Ok(out)
+}
+
+fn relative_change(a: &[(Vec<f64>, Vec<f64>)], b: &[(Vec<f64>, Vec<f64>)]) -> f64 {
+    let (mut d, mut s) = (0.0_f64, 0.0_f64);
+    for (p, q) in a.iter().zip(b) {
+        for k in 0..p.0.len() {
+            d = d.max((p.0[k] - q.0[k]).abs()).max((p.1[k] - q.1[k]).abs());
+            s = s.max(q.0[k].abs()).max(q.1[k].abs());
+        }
+    }
+    if s > 0.0 {
+        d / s
+    } else {
+        0.0
+    }
+}
+
+/// Equal-arclength reparametrisation, anti-aliasing filter, and the
+/// area/perimeter correction; returns the curve and the relative size of
+/// the correction.
+fn reparametrise_and_correct(
+    c: &Curve,
+    a0: f64,
+    l0: f64,
+) -> std::result::Result<(Curve, f64), String> {
+    if !c.is_finite() {
+        return Err("non-finite shape (blow-up)".into());
+    }
+    let n = c.len();
+    let eq = c.equal_arclength(n);
+    let sp = Spectral::new(n);
+    let filt = |k: i64| {
+        Complex::new(
+            (-36.0 * (k.abs() as f64 / (n as f64 / 2.0)).powi(36)).exp(),
+            0.0,
+        )
+    };
+    let mut cur = Curve::new(sp.apply_symbol(&eq.x, filt), sp.apply_symbol(&eq.y, filt));
+    let (a_start, l_start) = (cur.area(), cur.perimeter());
+    if a_start.is_nan() || a_start <= 0.0 {
+        return Err("cell area became non-positive (self-intersection or blow-up)".into());
+    }
+    for _ in 0..4 {
+        let g = cur.geometry_with(&sp);
+        let (a, l) = (cur.area(), cur.perimeter());
+        let (da, dl) = (a0 - a, l0 - l);
+        if da.abs() < 1e-15 * a0 && dl.abs() < 1e-15 * l0 {
+            break;
+        }
+        let h = 2.0 * PI / n as f64;
+        let cbar = 2.0 * PI / l;
+        let m2: f64 = (0..n)
+            .map(|k| g.curvature[k] * (g.curvature[k] - cbar) * g.speed[k] * h)
+            .sum();
+        let alpha = da / l;
+        let beta = if m2.abs() > 1e-12 * cbar * cbar * l {
+            (dl - 2.0 * PI * alpha) / m2
+        } else {
+            0.0
+        };
+        let disp: Vec<f64> = (0..n)
+            .map(|k| alpha + beta * (g.curvature[k] - cbar))
+            .collect();
+        cur = Curve::new(
+            (0..n).map(|k| cur.x[k] + disp[k] * g.nx[k]).collect(),
+            (0..n).map(|k| cur.y[k] + disp[k] * g.ny[k]).collect(),
+        );
+    }
+    let corr = ((a_start - a0) / a0).abs().max(((l_start - l0) / l0).abs());
+    Ok((cur, corr))
+}
+
+#[cfg(test)]
+mod tests;

@@ -1,0 +1,106 @@
+use super::*;
+use crate::sim::equilibrium::{relax_free_cell_to, FastOptions};
+use crate::sim::shapes;
+
+const R0: f64 = 3e-6;
+const KAPPA: f64 = 4e-19;
+const MU: f64 = 1e-3;
+
+#[test]
+fn circle_is_stationary() {
+    let t: Vec<f64> = (0..64).map(|j| 2.0 * PI * j as f64 / 64.0).collect();
+    let circle = Curve::new(
+        t.iter().map(|t| R0 * t.cos()).collect(),
+        t.iter().map(|t| R0 * t.sin()).collect(),
+    );
+    let nd = circle.scaled(1.0 / R0);
+    let zero = (vec![0.0; 64], vec![0.0; 64]);
+    let next = CellSystem::assemble(&nd, 1.0, 1.0)
+        .solve(&zero, 0, 0)
+        .unwrap();
+    let next = next.curve;
+    let umax = (0..64)
+        .map(|k| (next.x[k] - nd.x[k]).hypot(next.y[k] - nd.y[k]))
+        .fold(0.0, f64::max);
+    // Velocity scale of a unit-curvature bending force: κ/(µR0²) = 1 here;
+    // the 3N system's condition number is ~N⁴, so round-off is ~1e-11.
+    assert!(umax < 1e-9, "circle moved by {umax}");
+}
+
+#[test]
+fn ellipse_relaxes_like_fast_path() {
+    for &tau in &[0.65, 0.8] {
+        let n = 64;
+        let init = shapes::ellipse(tau, R0, n).unwrap();
+        let t0 = std::time::Instant::now();
+        let run = relax_stokes(
+            std::slice::from_ref(&init),
+            &[KAPPA],
+            MU,
+            &StokesOptions::default(),
+            None,
+        )
+        .unwrap();
+        let wall = t0.elapsed().as_secs_f64();
+        let e_stokes = run.curves[0].reduced_bending_energy();
+        let (l, a) = (init.perimeter(), init.area());
+        let fast = relax_free_cell_to(&init, l, a, 0, &FastOptions::default()).unwrap();
+        eprintln!(
+            "tau {tau}: stokes e {e_stokes:.6} fast {:.6} steps {} rejected {} t {:.3e} s drift {:.1e}/{:.1e} corr {:.1e} wall {wall:.2}s: {}",
+            fast.reduced_energy(),
+            run.steps,
+            run.rejected_steps,
+            run.time_s,
+            run.area_drift,
+            run.perimeter_drift,
+            run.max_step_correction,
+            run.stop_reason
+        );
+        assert!(run.converged, "{}", run.stop_reason);
+        assert!((e_stokes - fast.reduced_energy()).abs() < 1e-3 * e_stokes);
+        assert!(run.area_drift < 1e-6 && run.perimeter_drift < 1e-6);
+        let h = &run.energy_history;
+        for w in h.windows(2) {
+            assert!(
+                w[1].1 <= w[0].1 * (1.0 + 1e-12),
+                "energy rose at t = {}: {} → {}",
+                w[1].0,
+                w[0].1,
+                w[1].1
+            );
+        }
+    }
+}
+
+#[test]
+fn two_free_cells_relax_independently() {
+    let (tau, n) = (0.65, 64);
+    let one = shapes::ellipse(tau, R0, n).unwrap();
+    // Long axes along x, side by side along y, 1 µm surface gap.
+    let b = one.bounds();
+    let half = 0.5 * (b[3] - b[2]);
+    let pair = [
+        one.translated(0.0, -(half + 0.5e-6)),
+        one.translated(0.0, half + 0.5e-6),
+    ];
+    let single = relax_stokes(
+        std::slice::from_ref(&one),
+        &[KAPPA],
+        MU,
+        &StokesOptions::default(),
+        None,
+    )
+    .unwrap();
+    let run = relax_stokes(&pair, &[KAPPA, KAPPA], MU, &StokesOptions::default(), None).unwrap();
+    assert!(run.converged, "{}", run.stop_reason);
+    let e1 = single.curves[0].reduced_bending_energy();
+    for c in &run.curves {
+        let e = c.reduced_bending_energy();
+        assert!((e - e1).abs() < 1e-4 * e1, "{e} vs {e1}");
+    }
+    // No spurious attraction: the gap stays open (hydrodynamics may shift the cells a little).
+    let (lo, hi) = (run.curves[0].bounds(), run.curves[1].bounds());
+    let gap = hi[2] - lo[3];
+    eprintln!("gap {gap:e} (start 1e-6), e {e1}, steps {}", run.steps);
+    assert!(gap > 0.5e-6, "gap closed to {gap}");
+}
