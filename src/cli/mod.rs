@@ -3,6 +3,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod simulate;
 mod theory;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
@@ -17,6 +18,8 @@ struct Cli {
 enum Command {
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
+    /// Relax free cells to equilibrium (fast minimisation or Stokes dynamics): shapes, energies.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -24,5 +27,6 @@ pub fn run() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Theory(args) => theory::run(args),
+        Command::Simulate(args) => simulate::run(args),
     }
 }

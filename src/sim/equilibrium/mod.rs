@@ -185,4 +185,4 @@ fn solve_polygon(
 }
 
 #[cfg(test)]
-mod tests;
+pub(crate) mod tests;

@@ -49,7 +49,7 @@ fn shoot(q: [f64; 3], tau: f64) -> ([f64; 3], f64) {
 
 /// Newton on the three shooting unknowns (c(0), σ, p) with a
 /// finite-difference Jacobian. Returns e = E_B L/κ.
-fn shooting_reference(tau: f64, guess: [f64; 3]) -> f64 {
+pub(crate) fn shooting_reference(tau: f64, guess: [f64; 3]) -> f64 {
     let mut q = guess;
     for _ in 0..40 {
         let (r, _) = shoot(q, tau);
@@ -84,7 +84,7 @@ fn shooting_reference(tau: f64, guess: [f64; 3]) -> f64 {
 
 /// Initial guess for the shooting from a shape: c at the x-axis tip, and σ, p
 /// by least squares of the shape equation on its spectral curvature.
-fn guess_from(curve: &Curve) -> [f64; 3] {
+pub(crate) fn guess_from(curve: &Curve) -> [f64; 3] {
     let l = curve.perimeter();
     let c = curve.scaled(1.0 / l);
     let sp = crate::sim::geometry::Spectral::new(c.len());

@@ -27,9 +27,13 @@ fn circle_is_stationary() {
     assert!(umax < 1e-9, "circle moved by {umax}");
 }
 
+/// e(τ) by Stokes relaxation vs the fast path (0.1%) vs shooting on the
+/// shape equation (0.5%, at the initial curve's own τ, which differs from
+/// the requested one by the N = 64 resolution of the ellipse).
 #[test]
 fn ellipse_relaxes_like_fast_path() {
-    for &tau in &[0.65, 0.8] {
+    use crate::sim::equilibrium::tests::{guess_from, shooting_reference};
+    for &tau in &[0.4, 0.5, 0.65, 0.8, 0.95] {
         let n = 64;
         let init = shapes::ellipse(tau, R0, n).unwrap();
         let t0 = std::time::Instant::now();
@@ -57,7 +61,10 @@ fn ellipse_relaxes_like_fast_path() {
             run.stop_reason
         );
         assert!(run.converged, "{}", run.stop_reason);
-        assert!((e_stokes - fast.reduced_energy()).abs() < 1e-3 * e_stokes);
+        assert!((e_stokes - fast.reduced_energy()).abs() < 1e-4 * e_stokes);
+        let e_ref = shooting_reference(init.reduced_area(), guess_from(&run.curves[0]));
+        eprintln!("  shooting reference {e_ref:.6}");
+        assert!((e_stokes - e_ref).abs() < 1e-5 * e_ref);
         assert!(run.area_drift < 1e-6 && run.perimeter_drift < 1e-6);
         let h = &run.energy_history;
         for w in h.windows(2) {

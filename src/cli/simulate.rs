@@ -1,0 +1,169 @@
+//! `rouleau simulate`: relax free cells to equilibrium (fast path or Stokes
+//! dynamics) and write the shapes (CSV), a JSON summary and pictures.
+
+use anyhow::{bail, Context};
+use clap::{Args, ValueEnum};
+use rouleau::io::contours::{read_contours, write_contours};
+use rouleau::model::RbcModel;
+use rouleau::sim::plot::{write_plots, SimulationPlot};
+use rouleau::sim::simulate::{contours, simulate, Dynamics, InitialShape, SimulationParams};
+use rouleau::sim::stepper::Progress;
+use std::path::PathBuf;
+
+/// How the equilibrium is reached.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum DynamicsArg {
+    /// Direct constrained minimisation of the bending energy (fast).
+    Fast,
+    /// Boundary-integral Stokes relaxation (the paper's method).
+    Stokes,
+}
+
+/// Initial shape family.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ShapeArg {
+    /// Ellipse of the requested reduced area.
+    Ellipse,
+    /// Discocyte-like (biconcave) outline; reaches only τ ≈ 0.35–0.8.
+    Discocyte,
+}
+
+/// Arguments of `rouleau simulate`.
+#[derive(Args, Debug)]
+pub struct SimulateArgs {
+    /// Number of cells, placed side by side (flat faces facing) at the model's initial gap.
+    #[arg(long, default_value_t = 1)]
+    pub cells: usize,
+    /// Reduced area τ = 4πS/L²: one value for all cells or one per cell (comma-separated).
+    /// Default: the model's.
+    #[arg(long, value_delimiter = ',')]
+    pub tau: Vec<f64>,
+    /// Points per cell (even, FFT-friendly: 64, 128, 256, ...).
+    #[arg(long, default_value_t = 128)]
+    pub n: usize,
+    /// Model parameter file (TOML, like models/rbc.toml); default: built-in.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// fast: direct minimisation; stokes: boundary-integral relaxation.
+    #[arg(long, value_enum, default_value_t = DynamicsArg::Fast)]
+    pub dynamics: DynamicsArg,
+    /// Initial shape family (ignored with --contours).
+    #[arg(long, value_enum, default_value_t = ShapeArg::Ellipse)]
+    pub shape: ShapeArg,
+    /// Start from the outlines in this contour CSV (cell,x_um,y_um); their own τ is kept.
+    #[arg(long)]
+    pub contours: Option<PathBuf>,
+    /// Write the final contours (CSV, counter-clockwise, µm) here.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Print the JSON summary on stdout.
+    #[arg(long)]
+    pub json: bool,
+    /// Write simulation.svg and simulation.png (shapes, energy vs time) into this folder.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Stokes: keep the shapes every K steps, written next to --out as <stem>.stepK.csv.
+    #[arg(long)]
+    pub snapshot_every: Option<usize>,
+    /// Stokes: step limit.
+    #[arg(long, default_value_t = 4000)]
+    pub max_steps: usize,
+}
+
+/// Run `rouleau simulate`.
+pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let initial = match &args.contours {
+        Some(p) => InitialShape::Contours(read_contours(p)?),
+        None => match args.shape {
+            ShapeArg::Ellipse => InitialShape::Ellipse,
+            ShapeArg::Discocyte => InitialShape::Discocyte,
+        },
+    };
+    if args.snapshot_every.is_some() && args.out.is_none() {
+        bail!("--snapshot-every needs --out (snapshots are written next to it)");
+    }
+    let mut params = SimulationParams {
+        cells: args.cells,
+        tau: if args.tau.is_empty() {
+            vec![model.cell.tau]
+        } else {
+            args.tau.clone()
+        },
+        n: args.n,
+        dynamics: match args.dynamics {
+            DynamicsArg::Fast => Dynamics::Fast,
+            DynamicsArg::Stokes => Dynamics::Stokes,
+        },
+        initial,
+        ..Default::default()
+    };
+    params.stokes.max_steps = args.max_steps;
+    params.stokes.snapshot_every = args.snapshot_every.unwrap_or(0);
+    let bar = indicatif::ProgressBar::new_spinner();
+    let show = matches!(params.dynamics, Dynamics::Stokes);
+    let progress = |p: &Progress| {
+        if show && p.step.is_multiple_of(10) {
+            bar.set_message(format!(
+                "step {} t = {:.3e} s, dt = {:.1e} s, E = {:.5e} J/m, max|u| = {:.2e} m/s",
+                p.step, p.time_s, p.dt_s, p.energy_j_m, p.velocity_m_s
+            ));
+            bar.tick();
+        }
+    };
+    let out = simulate(&model, &params, Some(&progress)).context("simulate")?;
+    bar.finish_and_clear();
+    if let Some(path) = &args.out {
+        write_contours(path, &contours(&out.curves))?;
+        for (step, _, curves) in &out.snapshots {
+            let stem = path
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            let snap = path.with_file_name(format!("{stem}.step{step}.csv"));
+            write_contours(&snap, &contours(curves))?;
+        }
+    }
+    if let Some(dir) = &args.plot {
+        let s = &out.summary;
+        let title = format!(
+            "{} cell(s), {:?}, N = {}, e = {}",
+            s.cells.len(),
+            s.dynamics,
+            s.n,
+            s.cells
+                .iter()
+                .map(|c| format!("{:.4}", c.reduced_bending_energy))
+                .collect::<Vec<_>>()
+                .join(", ")
+        );
+        write_plots(
+            dir,
+            "simulation",
+            &SimulationPlot {
+                curves: &out.curves,
+                energy_history: &out.energy_history,
+                title,
+            },
+        )?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&out.summary)?);
+    } else {
+        let s = &out.summary;
+        for (i, c) in s.cells.iter().enumerate() {
+            println!(
+                "cell {i}: tau {:.4}  L {:.4} um  S {:.4} um2  E_B {:.5e} J/m  e = E_B L/kappa {:.6}",
+                c.tau, c.perimeter_um, c.area_um2, c.bending_energy_j_m, c.reduced_bending_energy
+            );
+        }
+        println!(
+            "{:?}: {} steps, t = {:.4e} s, drift area {:.1e} perimeter {:.1e}, {:.3} s wall; {}",
+            s.dynamics, s.steps, s.time_s, s.area_drift, s.perimeter_drift, s.wall_s, s.stop_reason
+        );
+    }
+    if !out.summary.converged {
+        bail!("not converged: {}", out.summary.stop_reason);
+    }
+    Ok(())
+}
