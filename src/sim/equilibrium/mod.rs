@@ -123,6 +123,98 @@ pub fn relax_free_cells(initial: &[Curve], opts: &FastOptions) -> Result<Vec<Fas
         .collect()
 }
 
+/// A cell of a coupled minimisation ([`relax_cells`]).
+#[derive(Debug, Clone)]
+pub struct CellTarget {
+    /// Starting shape (m), placed where it should start.
+    pub initial: Curve,
+    /// Target perimeter (m).
+    pub perimeter: f64,
+    /// Target area (m²).
+    pub area: f64,
+    /// Bending rigidity (J).
+    pub kappa: f64,
+}
+
+/// The result of [`relax_cells`].
+#[derive(Debug, Clone)]
+pub struct CoupledResult {
+    /// Final vertices of each cell (m).
+    pub curves: Vec<Curve>,
+    /// Discrete bending energy of each cell (J/m).
+    pub bending_energy: Vec<f64>,
+    /// Total energy, bending + terms (J/m).
+    pub total_energy: f64,
+    /// Solver outcome (iterations, convergence, reason).
+    pub solver: SqpResult,
+}
+
+/// Minimise the bending energy of several cells plus interaction `terms`
+/// together: each cell is an equilateral polygon with its own N, perimeter,
+/// area and κ; cell 0's base point is fixed (translation gauge) and the
+/// mean side angle over all cells is fixed (rotation gauge); the other cells
+/// translate freely, so `terms` must bind them (an adhesion does; without
+/// any term their translations are free directions and the solver reports
+/// no convergence). Internally lengths are in units of `length_scale` (m)
+/// and energies in units of `kappa_scale` (J); `terms` work in those units
+/// on [`Assembly::positions`]. This is the entry point for adhesion.
+pub fn relax_cells(
+    cells: &[CellTarget],
+    terms: Vec<Box<dyn PositionTerm>>,
+    length_scale: f64,
+    kappa_scale: f64,
+    opts: &SqpOptions,
+) -> Result<CoupledResult> {
+    let mut specs = Vec::new();
+    let mut x0 = Vec::new();
+    for (i, c) in cells.iter().enumerate() {
+        let n = c.initial.len();
+        let s = c.initial.resample(4 * n).equal_arclength(n);
+        let x: Vec<f64> = s.x.iter().map(|v| v / length_scale).collect();
+        let y: Vec<f64> = s.y.iter().map(|v| v / length_scale).collect();
+        specs.push(PolygonCell {
+            n,
+            side: c.perimeter / length_scale / n as f64,
+            area_target: c.area / (length_scale * length_scale),
+            kappa: c.kappa / kappa_scale,
+            fixed_base: if i == 0 { Some([x[0], y[0]]) } else { None },
+        });
+        x0.extend(angles_from_points(&x, &y));
+        x0.push(x[0]);
+        x0.push(y[0]);
+    }
+    let mut asm = Assembly::new(specs, Gauge::Global);
+    asm.gauge_from(&x0);
+    asm.terms = terms;
+    let r = minimise(&asm, &x0, opts);
+    if !r.value.is_finite() || r.x.iter().any(|v| !v.is_finite()) {
+        return Err(Error::Simulation {
+            step: r.iterations,
+            cell: None,
+            message: format!("coupled fast path failed: {}", r.stop_reason),
+        });
+    }
+    let pos = asm.positions(&r.x);
+    let curves = pos
+        .iter()
+        .map(|p| {
+            Curve::new(
+                p.iter().map(|q| q[0] * length_scale).collect(),
+                p.iter().map(|q| q[1] * length_scale).collect(),
+            )
+        })
+        .collect();
+    let e_unit = kappa_scale / length_scale;
+    Ok(CoupledResult {
+        curves,
+        bending_energy: (0..cells.len())
+            .map(|i| asm.bending_energy(&r.x, i) * e_unit)
+            .collect(),
+        total_energy: r.value * e_unit,
+        solver: r,
+    })
+}
+
 /// Minimise on an equilateral n-gon of perimeter `perimeter` and area `area`,
 /// started from `start` (resampled to n points by equal arclength).
 fn solve_polygon(

@@ -155,3 +155,83 @@ fn n_convergence_at_065() {
     eprintln!("e128 {e128} e256 {e256}");
     assert!((e128 - e256).abs() < 1e-4 * e256);
 }
+
+/// Weak anisotropic springs pulling every vertex of cell i towards the
+/// anchor a_i (nondimensional ½k((x − a_x)²/2 + (y − a_y)²)): binds the free
+/// translations and rotations of a coupled run (cells long along x).
+struct Tether(f64, Vec<[f64; 2]>);
+
+impl PositionTerm for Tether {
+    fn evaluate(
+        &self,
+        pos: &[Vec<[f64; 2]>],
+        mut grad: Option<&mut [Vec<[f64; 2]>]>,
+        mut hess: Option<&mut nalgebra::DMatrix<f64>>,
+    ) -> f64 {
+        let mut e = 0.0;
+        let mut idx = 0;
+        for (i, cell) in pos.iter().enumerate() {
+            for (k, q) in cell.iter().enumerate() {
+                let p = [q[0] - self.1[i][0], q[1] - self.1[i][1]];
+                e += 0.5 * self.0 * (0.5 * p[0] * p[0] + p[1] * p[1]);
+                if let Some(g) = grad.as_deref_mut() {
+                    g[i][k][0] += 0.5 * self.0 * p[0];
+                    g[i][k][1] += self.0 * p[1];
+                }
+                if let Some(h) = hess.as_deref_mut() {
+                    h[(idx, idx)] += 0.5 * self.0;
+                    h[(idx + 1, idx + 1)] += self.0;
+                }
+                idx += 2;
+            }
+        }
+        e
+    }
+}
+
+/// The coupled driver (global gauge, free translations, pulled-back terms)
+/// with a vanishingly weak tether reproduces the free-cell energies.
+#[test]
+fn coupled_cells_with_weak_tether_match_free_cells() {
+    let (l, a) = (2.0 * PI * 3e-6 / 0.65_f64.sqrt(), PI * 9e-12);
+    let base = shapes::ellipse(0.65, 3e-6, 64).unwrap();
+    let cells: Vec<CellTarget> = [-4e-6, 4e-6]
+        .iter()
+        .map(|&dy| CellTarget {
+            initial: base.translated(0.0, dy),
+            perimeter: l,
+            area: a,
+            kappa: 4e-19,
+        })
+        .collect();
+    let anchors = vec![[0.0, -4.0 / 3.0], [0.0, 4.0 / 3.0]];
+    let tether = Tether(1e-4, anchors);
+    let r = relax_cells(
+        &cells,
+        vec![Box::new(tether)],
+        3e-6,
+        4e-19,
+        &SqpOptions::default(),
+    )
+    .unwrap();
+    assert!(r.solver.converged, "{}", r.solver.stop_reason);
+    let free = relax_free_cell_to(
+        &base,
+        l,
+        a,
+        0,
+        &FastOptions {
+            extrapolate: false,
+            ..Default::default()
+        },
+    )
+    .unwrap();
+    for e in &r.bending_energy {
+        let e_red = e * l / 4e-19;
+        assert!(
+            (e_red - free.reduced_energy_polygon).abs() < 1e-4 * e_red,
+            "{e_red} vs {}",
+            free.reduced_energy_polygon
+        );
+    }
+}

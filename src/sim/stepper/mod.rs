@@ -385,16 +385,40 @@ impl CellSystem {
         let mut bb = DMatrix::zeros(2 * n, 2 * n);
         bb.view_mut((0, 0), (n, n)).copy_from(&b);
         bb.view_mut((n, n), (n, n)).copy_from(&b);
+        // S·blockdiag(B, B) and S·T by FFTs along the rows (B and D_α are
+        // circulant): O(N² log N) instead of two dense O(N³) products.
+        let q = 2.0 * PI / curve.perimeter();
+        let sb = right_multiply_circulant(&sp, &s, |k| Complex::new((q * k as f64).powi(4), 0.0));
+        let mut sw = s.clone();
+        for j in 0..n {
+            let w = 1.0 / g.speed[j];
+            sw.column_mut(j).scale_mut(w);
+            sw.column_mut(j + n).scale_mut(w);
+        }
+        let nn = n as i64;
+        let sd = right_multiply_circulant(&sp, &sw, |k| {
+            if 2 * k.abs() == nn {
+                Complex::new(0.0, 0.0)
+            } else {
+                Complex::new(0.0, k as f64)
+            }
+        });
+        let mut st = DMatrix::zeros(2 * n, n);
+        for j in 0..n {
+            for i in 0..2 * n {
+                st[(i, j)] = sd[(i, j)] * g.tx[j] + sd[(i, j + n)] * g.ty[j];
+            }
+        }
         let mut a = DMatrix::zeros(3 * n, 3 * n);
         {
             let mut tl = a.view_mut((0, 0), (2 * n, 2 * n));
-            tl.copy_from(&((&s * &bb) * (dt * kappa)));
+            tl.copy_from(&(sb * (dt * kappa)));
             for i in 0..2 * n {
                 tl[(i, i)] += 1.0;
             }
         }
-        a.view_mut((0, 2 * n), (2 * n, n))
-            .copy_from(&((&s * &tm) * (-dt)));
+        debug_assert!((&s * &tm - &st).amax() <= 1e-8 * st.amax().max(1.0));
+        a.view_mut((0, 2 * n), (2 * n, n)).copy_from(&(st * (-dt)));
         a.view_mut((2 * n, 0), (n, 2 * n)).copy_from(&div);
         let reg = 1e-10 / n as f64;
         for i in 0..n {
@@ -458,6 +482,38 @@ impl CellSystem {
             ),
         })
     }
+}
+
+/// M · blockdiag(C, C) for a matrix M with 2N columns and the circulant C
+/// of Fourier `symbol`: each row's two N-blocks are filtered by FFT
+/// (row · C = the circulant of the reversed symbol applied to the row; C is
+/// applied from the right, so the symbol is evaluated at −k).
+fn right_multiply_circulant(
+    sp: &Spectral,
+    m: &DMatrix<f64>,
+    symbol: impl Fn(i64) -> Complex<f64>,
+) -> DMatrix<f64> {
+    let n = sp.len();
+    let rows = m.nrows();
+    let mut out = DMatrix::zeros(rows, 2 * n);
+    let sym: Vec<Complex<f64>> = (0..n).map(|j| symbol(-sp.wavenumber(j))).collect();
+    let mut row = vec![0.0; n];
+    for i in 0..rows {
+        for blk in 0..2 {
+            for j in 0..n {
+                row[j] = m[(i, blk * n + j)];
+            }
+            let mut c = sp.forward(&row);
+            for (z, s) in c.iter_mut().zip(&sym) {
+                *z *= s;
+            }
+            let r = sp.inverse_real(c);
+            for j in 0..n {
+                out[(i, blk * n + j)] = r[j];
+            }
+        }
+    }
+    out
 }
 
 /// Largest number of fixed-point sweeps of the inter-cell coupling per step.

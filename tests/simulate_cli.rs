@@ -1,0 +1,95 @@
+//! `rouleau simulate` end to end: outputs, JSON keys, bad input.
+
+use std::process::Command;
+
+fn rouleau() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rouleau"))
+}
+
+#[test]
+fn writes_json_csv_and_plots() {
+    let dir = std::env::temp_dir().join(format!("rouleau-sim-cli-{}", std::process::id()));
+    let csv = dir.join("shape.csv");
+    let out = rouleau()
+        .args([
+            "simulate", "--cells", "2", "--tau", "0.65", "--n", "64", "--json",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .arg("--plot")
+        .arg(&dir)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    for key in [
+        "n",
+        "steps",
+        "time_s",
+        "velocity_norm",
+        "area_drift",
+        "perimeter_drift",
+        "converged",
+        "stop_reason",
+        "wall_s",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    let cells = v["cells"].as_array().unwrap();
+    assert_eq!(cells.len(), 2);
+    for c in cells {
+        for key in [
+            "tau",
+            "perimeter_um",
+            "area_um2",
+            "bending_energy_j_m",
+            "reduced_bending_energy",
+        ] {
+            assert!(c.get(key).is_some(), "missing cells[].{key}");
+        }
+        assert!((c["tau"].as_f64().unwrap() - 0.65).abs() < 1e-9);
+    }
+    let contours = rouleau::io::contours::read_contours(&csv).unwrap();
+    assert_eq!(contours.len(), 2);
+    assert!(contours[0].points_um.len() == 64);
+    // read_contours reverses clockwise input; check the file itself is counter-clockwise.
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let pts: Vec<[f64; 2]> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.starts_with("0,"))
+        .map(|l| {
+            let f: Vec<f64> = l.split(',').skip(1).map(|x| x.parse().unwrap()).collect();
+            [f[0], f[1]]
+        })
+        .collect();
+    let c0 = rouleau::io::contours::CellContour {
+        cell: 0,
+        points_um: pts,
+    };
+    assert!(c0.signed_area_um2() > 0.0);
+    assert!(dir.join("simulation.svg").exists() && dir.join("simulation.png").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn bad_input_fails_cleanly() {
+    for args in [
+        vec!["simulate", "--tau", "1.5"],
+        vec!["simulate", "--tau", "0"],
+        vec!["simulate", "--n", "127"],
+        vec!["simulate", "--n", "8"],
+        vec!["simulate", "--shape", "discocyte", "--tau", "0.95"],
+        vec!["simulate", "--tau", "nan"],
+    ] {
+        let out = rouleau().args(&args).output().unwrap();
+        assert!(!out.status.success(), "{args:?} should fail");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains("error"), "{args:?}: {err}");
+        assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
+    }
+}
