@@ -93,3 +93,32 @@ fn bad_input_fails_cleanly() {
         assert!(!err.contains("panicked"), "{args:?} panicked: {err}");
     }
 }
+
+#[test]
+fn stokes_snapshots_are_written() {
+    let dir = std::env::temp_dir().join(format!("rouleau-sim-snap-{}", std::process::id()));
+    let csv = dir.join("run.csv");
+    let out = rouleau()
+        .args([
+            "simulate",
+            "--dynamics",
+            "stokes",
+            "--n",
+            "32",
+            "--tau",
+            "0.8",
+            "--snapshot-every",
+            "5",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(csv.exists() && dir.join("run.step5.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -111,3 +111,34 @@ fn two_free_cells_relax_independently() {
     eprintln!("gap {gap:e} (start 1e-6), e {e1}, steps {}", run.steps);
     assert!(gap > 0.5e-6, "gap closed to {gap}");
 }
+#[test]
+fn blow_up_is_reported_with_the_step() {
+    let mut c = shapes::ellipse(0.8, R0, 32).unwrap();
+    c.x[5] = f64::NAN;
+    match relax_stokes(&[c], &[KAPPA], MU, &StokesOptions::default(), None) {
+        Err(Error::Simulation { step, message, .. }) => {
+            assert_eq!(step, 0);
+            assert!(
+                message.contains("NaN") || message.contains("non-finite"),
+                "{message}"
+            );
+        }
+        other => panic!("expected a simulation error, got {other:?}"),
+    }
+}
+
+#[test]
+fn step_limit_is_reported_as_not_converged() {
+    let c = shapes::ellipse(0.65, R0, 32).unwrap();
+    let opts = StokesOptions {
+        max_steps: 5,
+        ..Default::default()
+    };
+    let run = relax_stokes(&[c], &[KAPPA], MU, &opts, None).unwrap();
+    assert!(!run.converged);
+    assert!(
+        run.stop_reason.starts_with("not converged: step limit"),
+        "{}",
+        run.stop_reason
+    );
+}
