@@ -151,7 +151,7 @@ pub struct CoupledResult {
 
 /// Minimise the bending energy of several cells plus interaction `terms`
 /// together: each cell is an equilateral polygon with its own N, perimeter,
-/// area and κ; cell 0's base point is fixed (translation gauge) and the
+/// area and κ; cell 0's vertex mean is fixed (translation gauge) and the
 /// mean side angle over all cells is fixed (rotation gauge); the other cells
 /// translate freely, so `terms` must bind them (an adhesion does; without
 /// any term their translations are free directions and the solver reports
@@ -177,7 +177,14 @@ pub fn relax_cells(
             side: c.perimeter / length_scale / n as f64,
             area_target: c.area / (length_scale * length_scale),
             kappa: c.kappa / kappa_scale,
-            fixed_base: if i == 0 { Some([x[0], y[0]]) } else { None },
+            fixed_centre: if i == 0 {
+                Some([
+                    x.iter().sum::<f64>() / n as f64,
+                    y.iter().sum::<f64>() / n as f64,
+                ])
+            } else {
+                None
+            },
         });
         x0.extend(angles_from_points(&x, &y));
         x0.push(x[0]);
@@ -227,6 +234,12 @@ fn solve_polygon(
 ) -> Result<FastCell> {
     let s = if start.len() == n {
         start.clone()
+    } else if start.len() == 2 * n {
+        // Every other vertex of an equilateral polygon: still equispaced.
+        Curve::new(
+            start.x.iter().step_by(2).copied().collect(),
+            start.y.iter().step_by(2).copied().collect(),
+        )
     } else {
         start.resample(4 * n.max(start.len())).equal_arclength(n)
     };
@@ -240,7 +253,10 @@ fn solve_polygon(
         side: 1.0 / n as f64,
         area_target: area / (perimeter * perimeter),
         kappa: 1.0,
-        fixed_base: Some([x[0], y[0]]),
+        fixed_centre: Some([
+            x.iter().sum::<f64>() / n as f64,
+            y.iter().sum::<f64>() / n as f64,
+        ]),
     };
     let mut asm = Assembly::new(vec![cellspec], Gauge::PerCell);
     let mut x0 = th;

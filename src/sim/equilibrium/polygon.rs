@@ -4,7 +4,14 @@
 //! Cell i has N_i sides of fixed length h_i = L_i/N_i and side angles θ_k
 //! (edge e_k = h(cos θ_k, sin θ_k)), plus a base point T_i: vertex
 //! X_k = T + Σ_{j<k} e_j. Perimeter and point spacing are exact by
-//! construction; closure Σe_k = 0, the area and a gauge are constraints.
+//! construction; closure Σe_k = 0, the area and gauges are constraints.
+//! Besides the rigid motions, an equilateral polygon has one soft mode of
+//! its own: sliding all vertices along the curve changes the energy only by
+//! a discretisation-small amount, which leaves the reduced Hessian nearly
+//! singular (and the Newton iteration in its expensive negative-curvature
+//! branch). It is pinned by a "slide" constraint per cell: vertex 0 stays on
+//! the ray from the vertex mean M = (1/N)Σ X_k fixed at the start,
+//! (X_0 − M) × u = 0. Translations are fixed, where wanted, through M.
 //! Discrete bending energy (the discrete elastica; second-order accurate):
 //! E_B = κ/(2h) Σ_k φ_k², φ_k = θ_k − θ_{k−1} (the turning angle at vertex
 //! k; φ_0 carries the +2π of a counter-clockwise loop).
@@ -33,8 +40,8 @@ pub struct PolygonCell {
     pub area_target: f64,
     /// Bending rigidity in units of κ_ref.
     pub kappa: f64,
-    /// When set, the base point is held fixed here (removes the translation gauge).
-    pub fixed_base: Option<[f64; 2]>,
+    /// When set, the vertex mean (1/N)Σ X_k is held here (translation gauge).
+    pub fixed_centre: Option<[f64; 2]>,
 }
 
 /// How the rotation symmetry is removed.
@@ -69,6 +76,8 @@ pub struct Assembly {
     pub gauge_targets: Vec<f64>,
     /// Interaction terms.
     pub terms: Vec<Box<dyn PositionTerm>>,
+    /// Per cell: the unit ray direction u of the slide constraint.
+    pub rays: Vec<[f64; 2]>,
     var_offset: Vec<usize>,
     pos_offset: Vec<usize>,
 }
@@ -90,19 +99,49 @@ impl Assembly {
         } else {
             1
         };
+        let ncells = cells.len();
         Assembly {
             cells,
             gauge,
             gauge_targets: vec![0.0; ng],
             terms: Vec::new(),
+            rays: vec![[1.0, 0.0]; ncells],
             var_offset,
             pos_offset,
         }
     }
 
-    /// Set the gauge targets to the mean angles of `x`.
+    /// Set the gauge targets (mean angles, slide rays) from the state `x`.
     pub fn gauge_from(&mut self, x: &[f64]) {
         self.gauge_targets = self.gauge_values(x);
+        for i in 0..self.cells.len() {
+            let d = self.slide_vector(x, i);
+            let norm = d[0].hypot(d[1]);
+            self.rays[i] = if norm > 0.0 {
+                [d[0] / norm, d[1] / norm]
+            } else {
+                [1.0, 0.0]
+            };
+        }
+    }
+
+    /// X_0 − M = −Σ_j w_j e_j with w_j = (N − 1 − j)/N.
+    fn slide_vector(&self, x: &[f64], i: usize) -> [f64; 2] {
+        let c = &self.cells[i];
+        let mut d = [0.0, 0.0];
+        for (j, t) in self.angles(x, i).iter().enumerate() {
+            let w = (c.n - 1 - j) as f64 / c.n as f64;
+            d[0] -= w * c.side * t.cos();
+            d[1] -= w * c.side * t.sin();
+        }
+        d
+    }
+
+    /// The vertex mean M of cell `i`.
+    pub fn vertex_mean(&self, x: &[f64], i: usize) -> [f64; 2] {
+        let d = self.slide_vector(x, i);
+        let t = self.base(x, i);
+        [t[0] - d[0], t[1] - d[1]]
     }
 
     /// Offset of cell `i`'s variables in the stacked vector.
@@ -188,8 +227,8 @@ impl Assembly {
     }
 
     fn constraints_per_cell(&self, i: usize) -> usize {
-        3 + usize::from(self.gauge == Gauge::PerCell)
-            + if self.cells[i].fixed_base.is_some() {
+        4 + usize::from(self.gauge == Gauge::PerCell)
+            + if self.cells[i].fixed_centre.is_some() {
                 2
             } else {
                 0
@@ -355,13 +394,16 @@ impl ConstrainedProblem for Assembly {
             c.push(cell.side * th.iter().map(|t| t.cos()).sum::<f64>());
             c.push(cell.side * th.iter().map(|t| t.sin()).sum::<f64>());
             c.push(self.area(x, i) - cell.area_target);
+            let d = self.slide_vector(x, i);
+            let u = self.rays[i];
+            c.push(d[0] * u[1] - d[1] * u[0]);
             if self.gauge == Gauge::PerCell {
                 c.push(g[i] - self.gauge_targets[i]);
             }
-            if let Some(b) = cell.fixed_base {
-                let t = self.base(x, i);
-                c.push(t[0] - b[0]);
-                c.push(t[1] - b[1]);
+            if let Some(b) = cell.fixed_centre {
+                let m = self.vertex_mean(x, i);
+                c.push(m[0] - b[0]);
+                c.push(m[1] - b[1]);
             }
         }
         if self.gauge == Gauge::Global {
@@ -389,14 +431,26 @@ impl ConstrainedProblem for Assembly {
                 ];
                 jt[(o + k, col + 2)] = 0.5 * (e[k][0] * w[0] + e[k][1] * w[1]);
             }
-            col += 3;
+            let u = self.rays[i];
+            for j in 0..cell.n {
+                let w = (cell.n - 1 - j) as f64 / cell.n as f64 * h;
+                let (sj, cj) = th[j].sin_cos();
+                jt[(o + j, col + 3)] = w * (sj * u[1] + cj * u[0]);
+            }
+            col += 4;
             if self.gauge == Gauge::PerCell {
                 for k in 0..cell.n {
                     jt[(o + k, col)] = 1.0 / cell.n as f64;
                 }
                 col += 1;
             }
-            if cell.fixed_base.is_some() {
+            if cell.fixed_centre.is_some() {
+                for j in 0..cell.n {
+                    let w = (cell.n - 1 - j) as f64 / cell.n as f64 * h;
+                    let (sj, cj) = th[j].sin_cos();
+                    jt[(o + j, col)] = -w * sj;
+                    jt[(o + j, col + 1)] = w * cj;
+                }
                 jt[(o + cell.n, col)] = 1.0;
                 jt[(o + cell.n + 1, col + 1)] = 1.0;
                 col += 2;
@@ -438,6 +492,23 @@ impl ConstrainedProblem for Assembly {
                     hess[(o + m, o + nn)] += v;
                     hess[(o + nn, o + m)] += v;
                 }
+            }
+            // slide: ∂²g/∂θ_j² = w_j h (cos θ_j u_y − sin θ_j u_x)
+            let ls = lambda[col + 3];
+            let u = self.rays[i];
+            let nc = if self.gauge == Gauge::PerCell {
+                col + 5
+            } else {
+                col + 4
+            };
+            for j in 0..cell.n {
+                let w = (cell.n - 1 - j) as f64 / cell.n as f64 * h;
+                let (sj, cj) = sc[j];
+                let mut v = ls * w * (cj * u[1] - sj * u[0]);
+                if cell.fixed_centre.is_some() {
+                    v += lambda[nc] * (-w * cj) + lambda[nc + 1] * (-w * sj);
+                }
+                hess[(o + j, o + j)] += v;
             }
             col += self.constraints_per_cell(i);
         }
@@ -527,14 +598,14 @@ mod tests {
                 side: 0.5,
                 area_target: 1.0,
                 kappa: 1.0,
-                fixed_base: None,
+                fixed_centre: None,
             },
             PolygonCell {
                 n: 10,
                 side: 0.6,
                 area_target: 1.0,
                 kappa: 2.0,
-                fixed_base: Some([3.0, 0.0]),
+                fixed_centre: Some([3.0, 0.0]),
             },
         ];
         let mut a = Assembly::new(cells, Gauge::Global);

@@ -314,6 +314,26 @@ fn reduced_step(
     if let Some(ch) = w.clone().cholesky() {
         return (ch.solve(rhs), true);
     }
+    let scale0 = w
+        .diagonal()
+        .iter()
+        .fold(0.0_f64, |a, &d| a.max(d.abs()))
+        .max(1e-300);
+    if rg >= 1e3 * grad_tol.max(1e-12) {
+        // Away from stationarity: Levenberg shifts retried by Cholesky
+        // (much cheaper than an eigen-decomposition).
+        let mut mu = 1e-3 * scale0;
+        for _ in 0..30 {
+            let mut shifted = w.clone();
+            for i in 0..w.nrows() {
+                shifted[(i, i)] += mu;
+            }
+            if let Some(ch) = shifted.cholesky() {
+                return (ch.solve(rhs), false);
+            }
+            mu *= 4.0;
+        }
+    }
     let eig = w.clone().symmetric_eigen();
     let (imin, lmin) = eig
         .eigenvalues
