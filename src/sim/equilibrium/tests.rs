@@ -204,7 +204,8 @@ fn coupled_cells_with_weak_tether_match_free_cells() {
             kappa: 4e-19,
         })
         .collect();
-    let anchors = vec![[0.0, -4.0 / 3.0], [0.0, 4.0 / 3.0]];
+    // Cell 1 has to travel 4 µm to its anchor (cell 0 is held by the gauge).
+    let anchors = vec![[0.0, 0.0], [0.0, 0.0]];
     let tether = Tether(1e-4, anchors);
     let r = relax_cells(
         &cells,
