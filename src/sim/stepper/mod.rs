@@ -583,9 +583,10 @@ fn relative_change(a: &[(Vec<f64>, Vec<f64>)], b: &[(Vec<f64>, Vec<f64>)]) -> f6
 }
 
 /// Equal-arclength reparametrisation, anti-aliasing filter, and the
-/// area/perimeter correction; returns the curve and the relative size of
-/// the correction.
-fn reparametrise_and_correct(
+/// area/perimeter correction to `a0`, `l0` (any length unit); returns the
+/// curve and the relative size of the correction. Errors say why (blow-up,
+/// non-positive area).
+pub fn reparametrise_and_correct(
     c: &Curve,
     a0: f64,
     l0: f64,
