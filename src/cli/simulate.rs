@@ -68,6 +68,9 @@ pub struct SimulateArgs {
     /// Stokes: step limit.
     #[arg(long, default_value_t = 4000)]
     pub max_steps: usize,
+    /// Stokes: target relative area/perimeter error per step (the step-size controller's tolerance).
+    #[arg(long, default_value_t = 1e-5)]
+    pub step_tol: f64,
 }
 
 /// Run `rouleau simulate`.
@@ -99,6 +102,10 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         ..Default::default()
     };
     params.stokes.max_steps = args.max_steps;
+    if !(args.step_tol.is_finite() && args.step_tol > 0.0 && args.step_tol < 1e-2) {
+        bail!("--step-tol {} must lie in (0, 1e-2)", args.step_tol);
+    }
+    params.stokes.step_tol = args.step_tol;
     params.stokes.snapshot_every = args.snapshot_every.unwrap_or(0);
     let bar = indicatif::ProgressBar::new_spinner();
     let show = matches!(params.dynamics, Dynamics::Stokes);
