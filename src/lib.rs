@@ -7,7 +7,7 @@
 //! The library is split by part:
 //! - [`model`]: versioned physical parameter sets (`models/*.toml`);
 //! - [`theory`]: the paper's analytical buckling model (Supplementary, "Analytical model");
-//! - [`sim`]: the 2D vesicle simulator (Lennard-Jones conversions so far);
+//! - [`sim`]: the 2D vesicle simulator (spectral geometry, fast equilibrium path, Stokes relaxation; Lennard-Jones conversions);
 //! - [`report`]: plots and tables written for people and other tools;
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
