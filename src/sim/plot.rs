@@ -130,7 +130,10 @@ fn draw_energy<DB: DrawingBackend>(
         .map_err(|e| e.to_string())?;
         return Ok(());
     }
-    let t_max = history.last().map(|h| h.0).unwrap_or(1.0).max(1e-12);
+    // Log time axis: relaxation runs over decades; the t = 0 point is left out.
+    let pts: Vec<(f64, f64)> = history.iter().copied().filter(|h| h.0 > 0.0).collect();
+    let t_min = pts.first().map(|h| h.0).unwrap_or(1e-6);
+    let t_max = pts.last().map(|h| h.0).unwrap_or(1.0).max(t_min * 10.0);
     let (lo, hi) = history
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |a, h| {
@@ -139,16 +142,16 @@ fn draw_energy<DB: DrawingBackend>(
     let pad = 0.05 * (hi - lo).max(1e-3 * hi.abs());
     let mut chart = ChartBuilder::on(area)
         .margin(10)
-        .caption("bending energy (J/m) vs time (s)", (FONT, 14))
+        .caption("bending energy (J/m) vs time (s, log)", (FONT, 14))
         .x_label_area_size(30)
         .y_label_area_size(80)
-        .build_cartesian_2d(0.0..t_max, (lo - pad)..(hi + pad))
+        .build_cartesian_2d((t_min..t_max).log_scale(), (lo - pad)..(hi + pad))
         .map_err(|e| e.to_string())?;
     chart
         .configure_mesh()
         .label_style((FONT, 11))
         .y_label_formatter(&|v| format!("{v:.3e}"))
-        .x_label_formatter(&|v| format!("{v:.2}"))
+        .x_label_formatter(&|v| format!("{v:.0e}"))
         .draw()
         .map_err(|e| e.to_string())?;
     chart
