@@ -148,6 +148,31 @@ pub fn relax_stokes(
     opts: &StokesOptions,
     progress: Option<&(dyn Fn(&Progress) + Sync)>,
 ) -> Result<StokesRun> {
+    relax_stokes_with_force(initial, kappa, mu, opts, progress, None)
+}
+
+/// An extra membrane force treated explicitly (e.g. the Lennard-Jones
+/// adhesion of the next issue), in the solver's nondimensional units (see
+/// the module header): lengths in ℓ = R0 of cell 0, energies in its κ_B.
+pub trait ExplicitForce: Sync {
+    /// Force density on every point of every cell for the shapes `curves`,
+    /// and the energy it derives from (added to the energy budget).
+    fn evaluate(&self, curves: &[Curve]) -> (Vec<ForceDensity>, f64);
+}
+
+/// A force density (f_x, f_y) at a cell's points.
+pub type ForceDensity = (Vec<f64>, Vec<f64>);
+
+/// [`relax_stokes`] with an extra explicit force: each cell's velocity gains
+/// S_ii f_extra,i, and the other cells see f_extra,i as part of its force.
+pub fn relax_stokes_with_force(
+    initial: &[Curve],
+    kappa: &[f64],
+    mu: f64,
+    opts: &StokesOptions,
+    progress: Option<&(dyn Fn(&Progress) + Sync)>,
+    extra: Option<&dyn ExplicitForce>,
+) -> Result<StokesRun> {
     if initial.is_empty() || initial.len() != kappa.len() {
         return Err(Error::invalid(
             "cells",
@@ -167,10 +192,8 @@ pub fn relax_stokes(
     // The force each cell's last implicit solve exerted, with the curve it sat on.
     let mut sources: Vec<Option<Source>> = vec![None; curves.len()];
     let energy = |cs: &[Curve]| {
-        cs.iter()
-            .zip(&kap)
-            .map(|(c, k)| c.bending_energy(*k))
-            .sum::<f64>()
+        let eb: f64 = cs.iter().zip(&kap).map(|(c, k)| c.bending_energy(*k)).sum();
+        eb + extra.map(|x| x.evaluate(cs).1).unwrap_or(0.0)
     };
     let mut e_old = energy(&curves);
     let mut run = StokesRun {
@@ -206,7 +229,7 @@ pub fn relax_stokes(
             run.stop_reason = "not converged: too many rejected steps".into();
             break;
         }
-        let new = coupled_step(&curves, &kap, dt, &mut sources, run.steps)?;
+        let new = coupled_step(&curves, &kap, dt, &mut sources, run.steps, extra)?;
         let mut err: f64 = 0.0;
         for (i, o) in new.iter().enumerate() {
             err = err.max(((o.curve.area() - curves[i].area()) / a0[i]).abs());
@@ -362,6 +385,7 @@ pub struct StepOutcome {
 pub struct CellSystem {
     n: usize,
     lu: nalgebra::LU<f64, nalgebra::Dyn, nalgebra::Dyn>,
+    s: DMatrix<f64>,
     bb: DMatrix<f64>,
     tm: DMatrix<f64>,
     kappa: f64,
@@ -431,6 +455,7 @@ impl CellSystem {
         CellSystem {
             n,
             lu: a.lu(),
+            s,
             bb,
             tm,
             kappa,
@@ -448,12 +473,31 @@ impl CellSystem {
         step: usize,
         cell: usize,
     ) -> Result<StepOutcome> {
+        self.solve_with_force(uext, None, step, cell)
+    }
+
+    /// Solve with the external velocity `uext` and an explicit extra force
+    /// density on this cell (its own velocity S·f_extra joins the right-hand side).
+    pub fn solve_with_force(
+        &self,
+        uext: &(Vec<f64>, Vec<f64>),
+        extra: Option<&(Vec<f64>, Vec<f64>)>,
+        step: usize,
+        cell: usize,
+    ) -> Result<StepOutcome> {
         let n = self.n;
         let mut rhs = DVector::zeros(3 * n);
         for k in 0..n {
             rhs[k] = self.x[k] + self.dt * uext.0[k];
             rhs[n + k] = self.y[k] + self.dt * uext.1[k];
             rhs[2 * n + k] = self.divx[k];
+        }
+        if let Some(f) = extra {
+            let (ux, uy) = super::stokes::apply(&self.s, &f.0, &f.1);
+            for k in 0..n {
+                rhs[k] += self.dt * ux[k];
+                rhs[n + k] += self.dt * uy[k];
+            }
         }
         let bad = |m: &str| Error::Simulation {
             step,
@@ -533,7 +577,9 @@ fn coupled_step(
     dt: f64,
     sources: &mut [Option<Source>],
     step: usize,
+    extra: Option<&dyn ExplicitForce>,
 ) -> Result<Vec<StepOutcome>> {
+    let forces = extra.map(|x| x.evaluate(curves).0);
     let systems: Vec<CellSystem> = (0..curves.len())
         .into_par_iter()
         .map(|i| CellSystem::assemble(&curves[i], kap[i], dt))
@@ -545,17 +591,24 @@ fn coupled_step(
         let uext = external_velocities(curves, sources);
         let results: Vec<Result<StepOutcome>> = (0..curves.len())
             .into_par_iter()
-            .map(|i| systems[i].solve(&uext[i], step, i))
+            .map(|i| systems[i].solve_with_force(&uext[i], forces.as_ref().map(|f| &f[i]), step, i))
             .collect();
         out = results.into_iter().collect::<Result<Vec<_>>>()?;
         if curves.len() == 1 {
             break;
         }
         for (i, o) in out.iter().enumerate() {
+            let (mut fx, mut fy) = (o.force.0.clone(), o.force.1.clone());
+            if let Some(f) = &forces {
+                for k in 0..fx.len() {
+                    fx[k] += f[i].0[k];
+                    fy[k] += f[i].1[k];
+                }
+            }
             sources[i] = Some(Source {
                 curve: curves[i].clone(),
-                fx: o.force.0.clone(),
-                fy: o.force.1.clone(),
+                fx,
+                fy,
             });
         }
         let change = prev.as_ref().map(|p| relative_change(p, &uext));

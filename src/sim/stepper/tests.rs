@@ -142,3 +142,81 @@ fn step_limit_is_reported_as_not_converged() {
         run.stop_reason
     );
 }
+
+/// A uniform pressure on the membrane (f = −p n) moves no fluid (∮G·n ds = 0),
+/// so an explicit extra force of that kind leaves the relaxation unchanged;
+/// its energy p·S is constant at fixed area.
+struct Pressure(f64);
+
+impl ExplicitForce for Pressure {
+    fn evaluate(&self, curves: &[Curve]) -> (Vec<ForceDensity>, f64) {
+        let f = curves
+            .iter()
+            .map(|c| {
+                let g = c.geometry();
+                (
+                    g.nx.iter().map(|v| -self.0 * v).collect(),
+                    g.ny.iter().map(|v| -self.0 * v).collect(),
+                )
+            })
+            .collect();
+        (f, self.0 * curves.iter().map(|c| c.area()).sum::<f64>())
+    }
+}
+
+#[test]
+fn explicit_pressure_does_not_change_the_relaxation() {
+    let init = shapes::ellipse(0.8, R0, 32).unwrap();
+    let one = std::slice::from_ref(&init);
+    let plain = relax_stokes(one, &[KAPPA], MU, &StokesOptions::default(), None).unwrap();
+    let p = Pressure(5.0);
+    let with =
+        relax_stokes_with_force(one, &[KAPPA], MU, &StokesOptions::default(), None, Some(&p))
+            .unwrap();
+    assert!(with.converged, "{}", with.stop_reason);
+    let (a, b) = (
+        plain.curves[0].reduced_bending_energy(),
+        with.curves[0].reduced_bending_energy(),
+    );
+    assert!((a - b).abs() < 1e-8 * a, "{a} vs {b}");
+}
+
+/// A uniform force density F e_x on a circle of radius R0 translates it at
+/// u = R(½ − ln R)F/(2µ) (the k = 0 eigenvalue of the single layer, see
+/// `stokes`), i.e. F/4 in the solver's units (R = 1); note the 2D Stokes
+/// paradox: with a net force the log depends on the length unit, which
+/// cancels only when the forces on all cells sum to zero (as adhesion's do).
+struct Push(f64);
+
+impl ExplicitForce for Push {
+    fn evaluate(&self, curves: &[Curve]) -> (Vec<ForceDensity>, f64) {
+        let f = curves
+            .iter()
+            .map(|c| (vec![self.0; c.len()], vec![0.0; c.len()]))
+            .collect();
+        (f, 0.0)
+    }
+}
+
+#[test]
+fn explicit_uniform_force_translates_a_circle() {
+    let t: Vec<f64> = (0..32).map(|j| 2.0 * PI * j as f64 / 32.0).collect();
+    let circle = Curve::new(
+        t.iter().map(|t| R0 * t.cos()).collect(),
+        t.iter().map(|t| R0 * t.sin()).collect(),
+    );
+    let opts = StokesOptions {
+        max_steps: 5,
+        ..Default::default()
+    };
+    let run =
+        relax_stokes_with_force(&[circle], &[KAPPA], MU, &opts, None, Some(&Push(0.01))).unwrap();
+    let t_nd = run.time_s / (MU * R0.powi(3) / KAPPA);
+    let moved = run.curves[0].centroid()[0] / R0;
+    assert!(
+        (moved - 0.01 / 4.0 * t_nd).abs() < 1e-6 * moved.abs().max(1e-12) + 1e-12,
+        "{moved} vs {}",
+        0.0025 * t_nd
+    );
+    assert!(moved > 0.0);
+}
