@@ -8,6 +8,7 @@ mod invert;
 mod progress;
 mod render;
 mod run;
+mod simulate;
 mod theory;
 mod values;
 
@@ -31,6 +32,8 @@ enum Command {
     Invert(invert::InvertArgs),
     /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
     Render(Box<render::RenderArgs>),
+    /// Relax free cells to equilibrium (fast minimisation or Stokes dynamics): shapes, energies.
+    Simulate(simulate::SimulateArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -42,5 +45,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Run(args) => run::run(args),
         Command::Invert(args) => invert::run(args),
         Command::Render(args) => render::run(*args),
+        Command::Simulate(args) => simulate::run(args),
     }
 }

@@ -123,7 +123,7 @@ pub fn parse_contours(
             ));
         }
         let a = c.signed_area_um2();
-        if !(a.abs() > 0.0) {
+        if a == 0.0 || a.is_nan() {
             return Err((None, format!("cell {} encloses no area", c.cell)));
         }
         if a < 0.0 {

@@ -1,3 +1,16 @@
 //! The 2D vesicle simulator (paper, "Modelling and numerical methods").
+//!
+//! Numerical kernels here index several arrays in one loop; clippy's
+//! range-loop lint is off for the module for that reason.
+#![allow(clippy::needless_range_loop)]
 
+pub mod bending;
+pub mod equilibrium;
+pub mod geometry;
 pub mod lennard_jones;
+pub mod plot;
+pub mod shapes;
+pub mod simulate;
+pub mod stepper;
+pub mod stokes;
+pub mod tension;
