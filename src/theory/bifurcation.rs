@@ -16,6 +16,13 @@ use std::f64::consts::PI;
 /// Errors where the model has no threshold: τ ≥ 3/4 (the adhesion term then
 /// stabilises the flat contact: no buckling) and τ ≤ 1 − (8/9)² (the flat
 /// contact is unstable even without adhesion).
+///
+/// ```
+/// // The paper's check values (Supplementary, "Analytical model").
+/// assert!((rouleau::theory::beta_c(0.60).unwrap() - 2959.1).abs() < 0.1);
+/// assert!((rouleau::theory::beta_c(0.65).unwrap() - 4772.3).abs() < 0.1);
+/// assert!(rouleau::theory::beta_c(0.8).is_err());
+/// ```
 pub fn beta_c(tau: f64) -> Result<f64> {
     crate::model::check_tau("tau", tau)?;
     let (c, b) = Order4::beta_parts(tau);
