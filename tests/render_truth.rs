@@ -8,7 +8,8 @@ use rouleau::io::contours::read_contours;
 use rouleau::render::compose::ExactAggregate;
 use rouleau::render::set::{plan_set, write_set, SetSettings};
 use rouleau::render::shapes::{
-    signed_area, AggregateSpec, CellSpec, InterfaceClass, InterfaceSpec,
+    build_aggregate, first_crossing, min_clearance_um, signed_area, AggregateSpec, CellSpec,
+    InterfaceClass, InterfaceSpec,
 };
 use rouleau::render::{Camera, Optics, PlacedAggregate, Placement, RenderJob, StackSpec};
 use std::path::Path;
@@ -90,10 +91,11 @@ fn exact_fit_recovers_the_generated_amplitude_and_class() {
                     class.expected_shape(),
                     "{class} A={a} rot={rot} sign={sign}"
                 );
-                // Bulge wavelengths are exactly twice the mean diameter.
+                // Bulge wavelengths are exactly twice the drawn cell diameter,
+                // which for a doublet is no wider than the larger nominal one.
                 if class != InterfaceClass::Sigmoid {
-                    let dm = 0.5 * (d[0] + d[1]);
-                    assert!((f.wavelength_um.unwrap() - 2.0 * dm).abs() < 1e-12);
+                    assert!((f.wavelength_um.unwrap() - 2.0 * f.cell_diameter_um).abs() < 1e-12);
+                    assert!(f.cell_diameter_um <= d[0].max(d[1]) + 1e-9);
                 }
                 checked += 1;
             }
@@ -366,6 +368,122 @@ fn junctions_sit_on_bright_membrane() {
             let (c, row) = (p[0].round() as usize, p[1].round() as usize);
             let v = r.pages[0][row * cam.width_px + c] as f64;
             assert!(v > bg + 0.8 * one, "{class}: junction {p:?} value {v}");
+        }
+    }
+}
+
+/// Every planned set item's exact outlines are simple closed curves that
+/// meet their neighbours only along the shared interfaces (a crossing rim
+/// makes an extra enclosed region that no real aggregate has).
+#[test]
+fn set_outlines_are_simple_and_do_not_cross() {
+    let items = plan_set(&SetSettings::default()).unwrap();
+    let mut bad = Vec::new();
+    for item in &items {
+        for a in &item.job.aggregates {
+            if let Some(c) = first_crossing(&a.aggregate.cells) {
+                bad.push((item.file.clone(), c));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "crossing outlines: {bad:?}");
+}
+
+/// The same over a grid of classes, amplitudes up to the validation limit,
+/// signs, and unequal cells, for doublets and 4-cell rouleaux.
+#[test]
+fn outlines_never_cross_over_the_parameter_range() {
+    let mut bad = Vec::new();
+    for class in InterfaceClass::ALL {
+        for k in 0..=6 {
+            let a = 2.8 * k as f64 / 6.0;
+            for sign in [1.0, -1.0] {
+                for d in [[7.2, 8.8], [8.8, 7.2], [8.0, 8.0]] {
+                    let spec = doublet(class, a, sign, d);
+                    let agg = build_aggregate(&spec).unwrap();
+                    if let Some(c) = first_crossing(&agg.cells) {
+                        bad.push((class, a, sign, d, c));
+                    }
+                    let mut r = AggregateSpec::uniform(4, class, a);
+                    r.cells[1].diameter_um = d[0];
+                    r.cells[2].diameter_um = d[1];
+                    r.interfaces[1].sign = sign;
+                    let agg = build_aggregate(&r).unwrap();
+                    if let Some(c) = first_crossing(&agg.cells) {
+                        bad.push((class, a, sign, d, c));
+                    }
+                }
+            }
+        }
+    }
+    assert!(
+        bad.is_empty(),
+        "{} crossing: {:?}",
+        bad.len(),
+        &bad[..bad.len().min(20)]
+    );
+}
+
+/// Membrane pieces of every planned set item stay apart away from the
+/// junctions, so the optics keep them separate lines: before the fix the
+/// rouleaux and steep sigmoids came to 1.00 µm and the analyzer's skeleton
+/// found extra cells there. Held at the level reached (1.05 µm; the set's
+/// closest is 1.10 µm, a steep sigmoid's lobe against its tip cell's far
+/// side); 1.3 µm, comfortably resolved by the set's optics, is the aim.
+#[test]
+fn set_membranes_keep_their_clearance() {
+    let items = plan_set(&SetSettings::default()).unwrap();
+    let mut bad = Vec::new();
+    for item in &items {
+        for a in &item.job.aggregates {
+            let ifs: Vec<&[[f64; 2]]> = a
+                .aggregate
+                .interfaces
+                .iter()
+                .map(|f| f.points_um.as_slice())
+                .collect();
+            let (d, at) = min_clearance_um(&a.aggregate.cells, &ifs, 1.0);
+            eprintln!("{} clearance {d:.3} at {at:?}", item.file);
+            if d < 1.05 {
+                bad.push((item.file.clone(), d));
+            }
+        }
+    }
+    assert!(bad.is_empty(), "membranes too close: {bad:?}");
+}
+
+/// Truth's cell diameter is what the picture shows: the wider of the two
+/// cells' exact outlines, measured along the interface's chord.
+#[test]
+fn truth_cell_diameter_is_the_drawn_width() {
+    for item in plan_set(&SetSettings::default()).unwrap() {
+        for a in &item.job.aggregates {
+            let agg = &a.aggregate;
+            for f in &agg.interfaces {
+                let (p, q) = (f.points_um[0], *f.points_um.last().unwrap());
+                let len = (q[0] - p[0]).hypot(q[1] - p[1]);
+                let u = [(q[0] - p[0]) / len, (q[1] - p[1]) / len];
+                let extent = |c: &Vec<[f64; 2]>| {
+                    let v = c.iter().map(|r| r[0] * u[0] + r[1] * u[1]);
+                    let (lo, hi) = v.fold((f64::INFINITY, f64::NEG_INFINITY), |(l, h), x| {
+                        (l.min(x), h.max(x))
+                    });
+                    hi - lo
+                };
+                let d = extent(&agg.cells[f.cells[0]]).max(extent(&agg.cells[f.cells[1]]));
+                assert!(
+                    (d - f.cell_diameter_um).abs() < 1e-6,
+                    "{} interface {}: drawn {d}, truth {}",
+                    item.file,
+                    f.index,
+                    f.cell_diameter_um
+                );
+                if let Some(g) = f.generated {
+                    if g.class != InterfaceClass::Sigmoid {
+                        assert!((g.wavelength_um - 2.0 * d).abs() < 1e-6);
+                    }
+                }
+            }
         }
     }
 }

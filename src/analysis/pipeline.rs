@@ -213,7 +213,9 @@ pub fn analyze_page(
 /// Cell diameter seen by an interface: the extent of each cell's outline
 /// along the interface's chord, the larger of the two cells (pixels). The
 /// larger, not the mean: a cell pressed against a smaller partner wraps its
-/// rim around the partner's and shows less than its own diameter.
+/// rim around the partner's and shows less than its own diameter. This is
+/// the definition the renderer's truth uses too (`render::shapes`, "Cell
+/// diameter"): the drawn width of the wider cell along the chord.
 pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64> {
     let (a, b) = (interface.first()?, interface.last()?);
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);

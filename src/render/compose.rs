@@ -71,7 +71,16 @@ impl ExactAggregate {
         Ok(ExactAggregate {
             source: "parametric".into(),
             spec: Some(spec.clone()),
-            cell_diameters_um: spec.cells.iter().map(|c| c.diameter_um).collect(),
+            // Drawn widths along the (horizontal) interfaces, not the nominal
+            // diameters: see `shapes`, "Cell diameter".
+            cell_diameters_um: agg
+                .cells
+                .iter()
+                .map(|c| {
+                    let b = super::shapes::bounds(c.iter());
+                    b[2] - b[0]
+                })
+                .collect(),
             interfaces: agg
                 .interfaces
                 .iter()
@@ -116,7 +125,8 @@ impl ExactAggregate {
                 index: c.index,
                 cells: c.cells,
                 generated: None,
-                cell_diameter_um: 0.5 * (diameters[c.cells[0]] + diameters[c.cells[1]]),
+                // The wider cell, as for parametric aggregates and `analyze`.
+                cell_diameter_um: diameters[c.cells[0]].max(diameters[c.cells[1]]),
                 points_um: c.points_um,
             })
             .collect();

@@ -9,13 +9,21 @@
 //! junctions), so the shared fit recovers the generated amplitude on exact
 //! geometry:
 //! - sigmoid: one period along the contact, `y = A sin(2πs/w)`, s ∈ [0, w], λ = w;
-//! - male-female and parachute: a single bulge with λ = 2D (D the mean
-//!   diameter of the two cells), `y = A cos(2π(s − w/2)/λ) − A cos(πw/λ)`,
-//!   zero at both ends;
+//! - male-female and parachute: a single bulge with λ = 2D, D the interface's
+//!   cell diameter, `y = A cos(2π(s − w/2)/λ) − A cos(πw/λ)`, zero at both ends;
 //! - flat: A = 0.
 //!
 //! The contact length is `w = min(D_i, D_{i+1}) − 0.8·mean thickness`: the
-//! rounded rims overhang the junctions by 0.4 thickness each side.
+//! rounded rims overhang the junctions by 0.4 thickness each side (a tip
+//! cell on a steep sigmoid by more, so its rim clears the lobe).
+//!
+//! **Cell diameter.** A cell is drawn as wide as its widest contact plus its
+//! two rim overhangs — pressed against a smaller partner it does not show its
+//! nominal `diameter_um`, so the nominal value cannot be measured from the
+//! picture. The interface's cell diameter D (truth `cell_diameter_um`, and
+//! the bulge's λ = 2D) is therefore the *drawn* width along the interface's
+//! chord of the wider of its two cells; `rouleau analyze` measures the same
+//! thing on the image (`analysis::pipeline::cell_diameter_px`).
 //! Free membranes leave a junction at a contact angle (55°), round the rim
 //! (two cubic Béziers with a vertical tangent at the outermost point) and
 //! run along the far side, which follows the interface by a factor k:
@@ -34,7 +42,11 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// The smallest local thickness (µm) a generated cell may have.
-pub const MIN_THICKNESS_UM: f64 = 1.0;
+///
+/// 1.4 µm, not less: two membranes closer than about 1.2 µm merge under the
+/// set's PSF (σ up to 0.3 µm) at its pixel sizes (up to 0.3 µm), and the
+/// skeleton then encloses regions no real aggregate has.
+pub const MIN_THICKNESS_UM: f64 = 1.4;
 /// Interface sample spacing along x (µm); outlines are resampled for drawing.
 const INTERFACE_STEP_UM: f64 = 0.02;
 /// Points per Bézier segment of a rim.
@@ -45,6 +57,12 @@ const CONTACT_ANGLE_RAD: f64 = 55.0 * PI / 180.0;
 const OVERHANG_PER_THICKNESS: f64 = 0.4;
 /// Fraction of the bulge height by which a non-following far side is lifted.
 const LIFT_FRACTION: f64 = 0.6;
+/// Extra rim overhang of a tip cell per µm of sigmoid amplitude beyond
+/// `STEEP_FROM` × the contact length: a steep sigmoid's lobe runs close to
+/// the rim beside its junction, and the rim must clear it.
+const STEEP_OVERHANG_PER_UM: f64 = 0.8;
+/// Sigmoid amplitude (in contact lengths) from which the rim widens.
+const STEEP_FROM: f64 = 0.2;
 
 /// The class an interface is generated as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -244,7 +262,8 @@ pub struct Interface {
     pub amplitude_um: f64,
     /// Generated wavelength (µm): w for sigmoids, 2D for bulges and flat.
     pub wavelength_um: f64,
-    /// The cell diameter D the wavelength rule uses (mean of the two cells, µm).
+    /// The cell diameter D the wavelength rule uses: the drawn width of the
+    /// wider of the two cells along the chord (µm; see the module header).
     pub cell_diameter_um: f64,
     /// The interface polyline from its left junction to its right one (µm).
     pub points_um: Vec<[f64; 2]>,
@@ -357,7 +376,13 @@ impl Profile {
 pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
     spec.validate()?;
     let n = spec.cells.len();
-    let profiles: Vec<Profile> = (0..n - 1).map(|i| profile_of(spec, i)).collect();
+    let mut profiles: Vec<Profile> = (0..n - 1).map(|i| profile_of(spec, i)).collect();
+    let widths = drawn_widths(spec, &profiles);
+    for (i, p) in profiles.iter_mut().enumerate() {
+        if p.class != InterfaceClass::Sigmoid {
+            p.wavelength = 2.0 * widths[i].max(widths[i + 1]);
+        }
+    }
     let baselines = baselines(spec, &profiles);
     let interfaces: Vec<Interface> = (0..n - 1)
         .map(|i| {
@@ -376,7 +401,7 @@ pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
                 class: p.class,
                 amplitude_um: p.amplitude.abs(),
                 wavelength_um: p.wavelength,
-                cell_diameter_um: 0.5 * (spec.cells[i].diameter_um + spec.cells[i + 1].diameter_um),
+                cell_diameter_um: widths[i].max(widths[i + 1]),
                 points_um,
             }
         })
@@ -388,9 +413,36 @@ pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
     Ok(Aggregate { cells, interfaces })
 }
 
+/// Rim overhang (µm) of a tip cell of thickness `t` on interface `p`.
+fn tip_overhang(t: f64, p: &Profile) -> f64 {
+    let steep = if p.class == InterfaceClass::Sigmoid {
+        (p.amplitude.abs() - STEEP_FROM * p.w).max(0.0)
+    } else {
+        0.0
+    };
+    OVERHANG_PER_THICKNESS * t + STEEP_OVERHANG_PER_UM * steep
+}
+
+/// Each cell's drawn width along the interfaces (µm): its widest contact
+/// plus its rim overhang on both sides.
+fn drawn_widths(spec: &AggregateSpec, profiles: &[Profile]) -> Vec<f64> {
+    let n = spec.cells.len();
+    (0..n)
+        .map(|c| {
+            let t = spec.cells[c].thickness_um;
+            if c == 0 {
+                profiles[0].w + 2.0 * tip_overhang(t, &profiles[0])
+            } else if c == n - 1 {
+                profiles[n - 2].w + 2.0 * tip_overhang(t, &profiles[n - 2])
+            } else {
+                profiles[c - 1].w.max(profiles[c].w) + 2.0 * OVERHANG_PER_THICKNESS * t
+            }
+        })
+        .collect()
+}
+
 fn profile_of(spec: &AggregateSpec, i: usize) -> Profile {
     let (a, b) = (spec.cells[i], spec.cells[i + 1]);
-    let d = 0.5 * (a.diameter_um + b.diameter_um);
     let t = 0.5 * (a.thickness_um + b.thickness_um);
     let w = a.diameter_um.min(b.diameter_um) - 2.0 * OVERHANG_PER_THICKNESS * t;
     let f = spec.interfaces[i];
@@ -399,10 +451,11 @@ fn profile_of(spec: &AggregateSpec, i: usize) -> Profile {
     } else {
         f.sign * f.amplitude_um
     };
+    // Bulges get λ = 2D once the drawn widths are known (`build_aggregate`).
     let wavelength = if f.class == InterfaceClass::Sigmoid {
         w
     } else {
-        2.0 * d
+        2.0 * a.diameter_um.min(b.diameter_um)
     };
     Profile {
         class: f.class,
@@ -516,7 +569,7 @@ fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
 fn free_side(cell: CellSpec, p: &Profile, y0: f64, side: f64) -> Vec<[f64; 2]> {
     let t = cell.thickness_um;
     let h = 0.5 * p.w;
-    let e = OVERHANG_PER_THICKNESS * t;
+    let e = tip_overhang(t, p);
     let inset = 0.3 * t;
     let handle = 0.35 * t;
     let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
@@ -600,6 +653,108 @@ pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
             [x, y - s.signum() * dimple * s.abs().sqrt()]
         })
         .collect()
+}
+
+/// The closest approach (µm) of two membrane pieces that should stay apart,
+/// and where (the two points). Pieces are the interface polylines and the
+/// free parts of each outline (its points on no interface); points within
+/// `junction_radius_um` of a junction, where three membranes meet by
+/// construction, are left out. Pieces closer than the optics resolve merge
+/// into one line in the picture and enclose regions no real aggregate has.
+pub fn min_clearance_um(
+    cells: &[Vec<[f64; 2]>],
+    interfaces: &[&[[f64; 2]]],
+    junction_radius_um: f64,
+) -> (f64, [[f64; 2]; 2]) {
+    let junctions: Vec<[f64; 2]> = interfaces
+        .iter()
+        .filter(|f| !f.is_empty())
+        .flat_map(|f| [f[0], f[f.len() - 1]])
+        .collect();
+    let near_junction = |p: &[f64; 2]| {
+        junctions
+            .iter()
+            .any(|j| (p[0] - j[0]).hypot(p[1] - j[1]) < junction_radius_um)
+    };
+    // (piece, point): interfaces are pieces 0..m, cell c's free part m + c.
+    let m = interfaces.len();
+    let mut labelled: Vec<(usize, [f64; 2])> = Vec::new();
+    for (i, f) in interfaces.iter().enumerate() {
+        labelled.extend(f.iter().filter(|p| !near_junction(p)).map(|&p| (i, p)));
+    }
+    for (c, o) in cells.iter().enumerate() {
+        let on_interface = |p: &[f64; 2]| interfaces.iter().any(|f| f.contains(p));
+        labelled.extend(
+            o.iter()
+                .filter(|p| !near_junction(p) && !on_interface(p))
+                .map(|&p| (m + c, p)),
+        );
+    }
+    let mut best = (f64::INFINITY, [[f64::NAN; 2]; 2]);
+    for (k, &(a, p)) in labelled.iter().enumerate() {
+        for &(b, q) in &labelled[k + 1..] {
+            if a == b {
+                continue;
+            }
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < best.0 {
+                best = (d, [p, q]);
+            }
+        }
+    }
+    best
+}
+
+/// Where two outlines cross, or one crosses itself: the first proper
+/// crossing of two segments found, as (outline, segment, outline, segment),
+/// or `None` when every outline is a simple closed curve and outlines only
+/// meet along shared vertices and segments (the interface lines they share
+/// are the same points, so touching there is not crossing).
+pub fn first_crossing(outlines: &[Vec<[f64; 2]>]) -> Option<(usize, usize, usize, usize)> {
+    let segs: Vec<Vec<[[f64; 2]; 2]>> = outlines
+        .iter()
+        .map(|o| (0..o.len()).map(|i| [o[i], o[(i + 1) % o.len()]]).collect())
+        .collect();
+    for a in 0..segs.len() {
+        for b in a..segs.len() {
+            for (i, s) in segs[a].iter().enumerate() {
+                let lo = if a == b { i + 2 } else { 0 };
+                for (j, t) in segs[b].iter().enumerate().skip(lo) {
+                    // A closed outline's last segment neighbours its first.
+                    if a == b && i == 0 && j + 1 == segs[b].len() {
+                        continue;
+                    }
+                    if segments_cross(s, t) {
+                        return Some((a, i, b, j));
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Whether two segments cross at a point interior to both (touching at an
+/// end point or running along each other is not crossing).
+fn segments_cross(s: &[[f64; 2]; 2], t: &[[f64; 2]; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        let v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+        if v.abs() < 1e-12 {
+            0
+        } else {
+            v.signum() as i32
+        }
+    };
+    if s[0][0].max(s[1][0]) < t[0][0].min(t[1][0])
+        || t[0][0].max(t[1][0]) < s[0][0].min(s[1][0])
+        || s[0][1].max(s[1][1]) < t[0][1].min(t[1][1])
+        || t[0][1].max(t[1][1]) < s[0][1].min(s[1][1])
+    {
+        return false;
+    }
+    let (d1, d2) = (orient(s[0], s[1], t[0]), orient(s[0], s[1], t[1]));
+    let (d3, d4) = (orient(t[0], t[1], s[0]), orient(t[0], t[1], s[1]));
+    d1 * d2 < 0 && d3 * d4 < 0
 }
 
 /// Signed area of a closed polyline (positive when counter-clockwise).
