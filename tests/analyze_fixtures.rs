@@ -216,24 +216,25 @@ fn fixture_set_acceptance_met() {
     assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
     assert_eq!(r.best_page.0, r.best_page.1, "best page {:?}", r.best_page);
     assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
+    assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
     // Not yet at the issue's level: held at the level reached (see the ignored test).
     assert!(
         frac(r.doublets_found) >= 0.90,
         "doublets found {:?}",
         r.doublets_found
     );
-    assert!(frac(r.found) >= 0.85, "found {:?}", r.found);
-    assert!(frac(r.sigmoid) >= 0.50, "sigmoid {:?}", r.sigmoid);
-    assert!(frac(r.bulge) >= 0.70, "bulge {:?}", r.bulge);
+    assert!(frac(r.found) >= 0.90, "found {:?}", r.found);
+    assert!(frac(r.bulge) >= 0.80, "bulge {:?}", r.bulge);
 }
 
 #[test]
 // Reached on the set regenerated after the renderer fixes (membrane
-// clearance, drawn cell diameter): found 58/65, sigmoid 6/11, bulge 17/23.
-// Still short: interfaces of rouleaux and steep sigmoids whose membranes come
-// within ~1.1-1.2 µm of each other (not yet resolved by the skeleton), and
-// sigmoid amplitudes in faint images, where junctions land 1-3 px off.
-#[ignore = "not met yet: found 58/65, sigmoid 6/11, bulge 17/23 (see the comment)"]
+// clearance, rims at the contact angle to the interface, drawn cell
+// diameter): found 59/65, bulge 19/23 (sigmoid 12/12 is met, asserted above).
+// Still short: the interfaces of the steepest sigmoid doublets, whose lobe
+// comes within 1.1 µm of the tip cell's far side, and bulges in faint
+// images, where junctions land 1-3 px off and move the sagitta.
+#[ignore = "not met yet: found 59/65, bulge 19/23 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);

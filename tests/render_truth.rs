@@ -427,9 +427,10 @@ fn outlines_never_cross_over_the_parameter_range() {
 /// Membrane pieces of every planned set item stay apart away from the
 /// junctions, so the optics keep them separate lines: before the fix the
 /// rouleaux and steep sigmoids came to 1.00 µm and the analyzer's skeleton
-/// found extra cells there. Held at the level reached (1.05 µm; the set's
-/// closest is 1.10 µm, a steep sigmoid's lobe against its tip cell's far
-/// side); 1.3 µm, comfortably resolved by the set's optics, is the aim.
+/// found extra cells there. Held near the level reached (1.05 µm; the set's
+/// closest, 1.10–1.12 µm, is a steep sigmoid's lobe against its tip cell's
+/// far side in img_005 and img_015); 1.3 µm, comfortably resolved by the
+/// set's optics, is the aim.
 #[test]
 fn set_membranes_keep_their_clearance() {
     let items = plan_set(&SetSettings::default()).unwrap();

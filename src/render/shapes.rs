@@ -14,8 +14,7 @@
 //! - flat: A = 0.
 //!
 //! The contact length is `w = min(D_i, D_{i+1}) − 0.8·mean thickness`: the
-//! rounded rims overhang the junctions by 0.4 thickness each side (a tip
-//! cell on a steep sigmoid by more, so its rim clears the lobe).
+//! rounded rims overhang the junctions by 0.4 thickness each side.
 //!
 //! **Cell diameter.** A cell is drawn as wide as its widest contact plus its
 //! two rim overhangs — pressed against a smaller partner it does not show its
@@ -24,7 +23,8 @@
 //! the bulge's λ = 2D) is therefore the *drawn* width along the interface's
 //! chord of the wider of its two cells; `rouleau analyze` measures the same
 //! thing on the image (`analysis::pipeline::cell_diameter_px`).
-//! Free membranes leave a junction at a contact angle (55°), round the rim
+//! Free membranes leave a junction at a contact angle (55°) to the
+//! interface's tangent there (so steep interfaces keep wide wedges), round the rim
 //! (two cubic Béziers with a vertical tangent at the outermost point) and
 //! run along the far side, which follows the interface by a factor k:
 //! sigmoid 0.4 (cells laterally sheared), male-female 0 (flat far sides),
@@ -57,12 +57,6 @@ const CONTACT_ANGLE_RAD: f64 = 55.0 * PI / 180.0;
 const OVERHANG_PER_THICKNESS: f64 = 0.4;
 /// Fraction of the bulge height by which a non-following far side is lifted.
 const LIFT_FRACTION: f64 = 0.6;
-/// Extra rim overhang of a tip cell per µm of sigmoid amplitude beyond
-/// `STEEP_FROM` × the contact length: a steep sigmoid's lobe runs close to
-/// the rim beside its junction, and the rim must clear it.
-const STEEP_OVERHANG_PER_UM: f64 = 0.8;
-/// Sigmoid amplitude (in contact lengths) from which the rim widens.
-const STEEP_FROM: f64 = 0.2;
 
 /// The class an interface is generated as.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -364,6 +358,15 @@ impl Profile {
         }
     }
 
+    /// Slopes dy/dx at the left and right junctions.
+    fn end_slopes(&self) -> [f64; 2] {
+        let (h, d) = (0.5 * self.w, 1e-6);
+        [
+            (self.y(-h + d) - self.y(-h)) / d,
+            (self.y(h) - self.y(h - d)) / d,
+        ]
+    }
+
     /// Largest value of `side · y` over the contact (≥ 0).
     fn max_toward(&self, side: f64) -> f64 {
         (0..=200)
@@ -413,16 +416,6 @@ pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
     Ok(Aggregate { cells, interfaces })
 }
 
-/// Rim overhang (µm) of a tip cell of thickness `t` on interface `p`.
-fn tip_overhang(t: f64, p: &Profile) -> f64 {
-    let steep = if p.class == InterfaceClass::Sigmoid {
-        (p.amplitude.abs() - STEEP_FROM * p.w).max(0.0)
-    } else {
-        0.0
-    };
-    OVERHANG_PER_THICKNESS * t + STEEP_OVERHANG_PER_UM * steep
-}
-
 /// Each cell's drawn width along the interfaces (µm): its widest contact
 /// plus its rim overhang on both sides.
 fn drawn_widths(spec: &AggregateSpec, profiles: &[Profile]) -> Vec<f64> {
@@ -431,9 +424,9 @@ fn drawn_widths(spec: &AggregateSpec, profiles: &[Profile]) -> Vec<f64> {
         .map(|c| {
             let t = spec.cells[c].thickness_um;
             if c == 0 {
-                profiles[0].w + 2.0 * tip_overhang(t, &profiles[0])
+                profiles[0].w + 2.0 * OVERHANG_PER_THICKNESS * t
             } else if c == n - 1 {
-                profiles[n - 2].w + 2.0 * tip_overhang(t, &profiles[n - 2])
+                profiles[n - 2].w + 2.0 * OVERHANG_PER_THICKNESS * t
             } else {
                 profiles[c - 1].w.max(profiles[c].w) + 2.0 * OVERHANG_PER_THICKNESS * t
             }
@@ -519,37 +512,51 @@ fn cell_outline(
         out.extend(free.iter().skip(1).take(free.len() - 2));
     } else {
         let (lo, hi) = (&interfaces[c - 1], &interfaces[c]);
+        let (s_lo, s_hi) = (profiles[c - 1].end_slopes(), profiles[c].end_slopes());
         let thickness = cell.thickness_um;
         out.extend(lo.points_um.iter());
         let right = rim(
-            *lo.points_um.last().unwrap(),
-            *hi.points_um.last().unwrap(),
+            [*lo.points_um.last().unwrap(), *hi.points_um.last().unwrap()],
+            [s_lo[1], s_hi[1]],
             1.0,
             thickness,
         );
         out.extend(right.iter().skip(1).take(right.len() - 2));
         out.extend(hi.points_um.iter().rev());
-        let left = rim(lo.points_um[0], hi.points_um[0], -1.0, thickness);
+        let left = rim(
+            [lo.points_um[0], hi.points_um[0]],
+            [s_lo[0], s_hi[0]],
+            -1.0,
+            thickness,
+        );
         out.extend(left.iter().rev().skip(1).take(left.len() - 2));
     }
     out
 }
 
 /// A side rim between a lower junction `a` and an upper junction `b` of the
-/// same cell (`dir` = +1 right, −1 left): leaves each junction at the
-/// contact angle and passes the outermost point with a vertical tangent.
-fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
+/// same cell (`dir` = +1 right, −1 left), where the interfaces have slopes
+/// `slopes` (dy/dx): leaves each junction at the contact angle to its
+/// interface's tangent and passes the outermost point with a vertical tangent.
+fn rim(ends: [[f64; 2]; 2], slopes: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
+    let [a, b] = ends;
     let e = OVERHANG_PER_THICKNESS * thickness;
     let outer = [
         dir * (dir * a[0]).max(dir * b[0]) + dir * e,
         0.5 * (a[1] + b[1]),
     ];
     let handle = 0.35 * thickness;
-    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
+    // In the frame mirrored to `dir` and flipped to the cell's side of each
+    // interface (above the lower one, below the upper one).
+    let alpha_a = CONTACT_ANGLE_RAD + (dir * slopes[0]).atan();
+    let alpha_b = CONTACT_ANGLE_RAD + (-dir * slopes[1]).atan();
     let k = 0.55 * 0.5 * (b[1] - a[1]);
     let mut pts = bezier(
         a,
-        [a[0] + dir * handle * ca, a[1] + handle * sa],
+        [
+            a[0] + dir * handle * alpha_a.cos(),
+            a[1] + handle * alpha_a.sin(),
+        ],
         [outer[0], outer[1] - k],
         outer,
     );
@@ -557,7 +564,10 @@ fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
     pts.extend(bezier(
         outer,
         [outer[0], outer[1] + k],
-        [b[0] + dir * handle * ca, b[1] - handle * sa],
+        [
+            b[0] + dir * handle * alpha_b.cos(),
+            b[1] - handle * alpha_b.sin(),
+        ],
         b,
     ));
     pts
@@ -569,33 +579,44 @@ fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
 fn free_side(cell: CellSpec, p: &Profile, y0: f64, side: f64) -> Vec<[f64; 2]> {
     let t = cell.thickness_um;
     let h = 0.5 * p.w;
-    let e = tip_overhang(t, p);
+    let e = OVERHANG_PER_THICKNESS * t;
     let inset = 0.3 * t;
     let handle = 0.35 * t;
-    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
     let k = follow_factor(p.class, p, side);
     let lift = LIFT_FRACTION * (1.0 - k) * p.max_toward(side);
     let top_half = h - inset;
-    // Straight frame: the interface is y = 0, the far side at y = t.
-    let mut straight: Vec<[f64; 2]> = Vec::new();
-    let outer = [h + e, 0.5 * t];
-    let mut seg = bezier(
-        [h, 0.0],
-        [h + handle * ca, handle * sa],
-        [outer[0], outer[1] - 0.55 * 0.5 * t],
-        outer,
-    );
-    seg.pop();
-    straight.extend(seg);
-    let seg = bezier(
-        outer,
-        [outer[0], outer[1] + 0.55 * 0.5 * t],
-        [top_half + 0.55 * (e + inset), t],
-        [top_half, t],
-    );
-    straight.extend(seg);
-    // The left rim is the right one mirrored, run from the top down to the junction.
-    let left: Vec<[f64; 2]> = straight.iter().rev().map(|q| [-q[0], q[1]]).collect();
+    // Straight frame: the interface is y = 0, the far side at y = t. A rim
+    // from the right junction to the top; it leaves at the contact angle to
+    // the interface's own tangent there (slope `m` in this frame), so a
+    // steep interface does not squeeze the cell into a thin wedge.
+    let half = |m: f64| {
+        let alpha = CONTACT_ANGLE_RAD + m.atan();
+        let (ca, sa) = (alpha.cos(), alpha.sin());
+        let outer = [h + e, 0.5 * t];
+        let mut pts = bezier(
+            [h, 0.0],
+            [h + handle * ca, handle * sa],
+            [outer[0], outer[1] - 0.55 * 0.5 * t],
+            outer,
+        );
+        pts.pop();
+        pts.extend(bezier(
+            outer,
+            [outer[0], outer[1] + 0.55 * 0.5 * t],
+            [top_half + 0.55 * (e + inset), t],
+            [top_half, t],
+        ));
+        pts
+    };
+    let [m_left, m_right] = p.end_slopes();
+    let mut straight = half(side * m_right);
+    // The left rim is built like the right one in the mirrored frame, run
+    // from the top down to the junction.
+    let left: Vec<[f64; 2]> = half(-side * m_left)
+        .iter()
+        .rev()
+        .map(|q| [-q[0], q[1]])
+        .collect();
     straight.pop();
     let m = ((2.0 * top_half / INTERFACE_STEP_UM).ceil() as usize).max(32);
     for i in 0..m {
