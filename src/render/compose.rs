@@ -41,7 +41,8 @@ pub struct ExactInterface {
     pub cells: [usize; 2],
     /// What it was generated as (none for simulated contours).
     pub generated: Option<Generated>,
-    /// Cell diameter for the wavelength rule (µm).
+    /// Cell diameter for the wavelength rule (µm): the wider cell's drawn
+    /// width along the chord (`shapes`, "Cell diameter").
     pub cell_diameter_um: f64,
     /// Interface polyline from junction to junction (µm).
     pub points_um: Vec<[f64; 2]>,

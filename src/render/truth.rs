@@ -47,7 +47,9 @@ pub struct InterfaceTruth {
     pub amplitude_um: Option<f64>,
     /// Generated wavelength (µm; absent for simulated contours).
     pub wavelength_um: Option<f64>,
-    /// Cell diameter the wavelength rule uses (µm).
+    /// Cell diameter the wavelength rule uses (µm): the drawn width of the
+    /// wider of the two cells along the interface's chord (`shapes`, "Cell
+    /// diameter"), what `analyze` measures as `cell_diameter_um`.
     pub cell_diameter_um: f64,
     /// The two junctions [[x, y], [x, y]] in pixels, in the order of the interface polyline.
     pub junctions_px: [[f64; 2]; 2],
