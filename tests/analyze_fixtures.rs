@@ -216,19 +216,25 @@ fn fixture_set_acceptance_met() {
     assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
     assert_eq!(r.best_page.0, r.best_page.1, "best page {:?}", r.best_page);
     assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
+    assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
     // Not yet at the issue's level: held at the level reached (see the ignored test).
     assert!(
         frac(r.doublets_found) >= 0.90,
         "doublets found {:?}",
         r.doublets_found
     );
-    assert!(frac(r.found) >= 0.80, "found {:?}", r.found);
-    assert!(frac(r.sigmoid) >= 0.75, "sigmoid {:?}", r.sigmoid);
-    assert!(frac(r.bulge) >= 0.40, "bulge {:?}", r.bulge);
+    assert!(frac(r.found) >= 0.90, "found {:?}", r.found);
+    assert!(frac(r.bulge) >= 0.80, "bulge {:?}", r.bulge);
 }
 
 #[test]
-#[ignore = "not met yet: interfaces found in rouleaux and bulge amplitudes (see the report)"]
+// Reached on the set regenerated after the renderer fixes (membrane
+// clearance, rims at the contact angle to the interface, drawn cell
+// diameter): found 59/65, bulge 19/23 (sigmoid 12/12 is met, asserted above).
+// Still short: the interfaces of the steepest sigmoid doublets, whose lobe
+// comes within 1.1 µm of the tip cell's far side, and bulges in faint
+// images, where junctions land 1-3 px off and move the sagitta.
+#[ignore = "not met yet: found 59/65, bulge 19/23 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);

@@ -9,14 +9,22 @@
 //! junctions), so the shared fit recovers the generated amplitude on exact
 //! geometry:
 //! - sigmoid: one period along the contact, `y = A sin(2πs/w)`, s ∈ [0, w], λ = w;
-//! - male-female and parachute: a single bulge with λ = 2D (D the mean
-//!   diameter of the two cells), `y = A cos(2π(s − w/2)/λ) − A cos(πw/λ)`,
-//!   zero at both ends;
+//! - male-female and parachute: a single bulge with λ = 2D, D the interface's
+//!   cell diameter, `y = A cos(2π(s − w/2)/λ) − A cos(πw/λ)`, zero at both ends;
 //! - flat: A = 0.
 //!
 //! The contact length is `w = min(D_i, D_{i+1}) − 0.8·mean thickness`: the
 //! rounded rims overhang the junctions by 0.4 thickness each side.
-//! Free membranes leave a junction at a contact angle (55°), round the rim
+//!
+//! **Cell diameter.** A cell is drawn as wide as its widest contact plus its
+//! two rim overhangs — pressed against a smaller partner it does not show its
+//! nominal `diameter_um`, so the nominal value cannot be measured from the
+//! picture. The interface's cell diameter D (truth `cell_diameter_um`, and
+//! the bulge's λ = 2D) is therefore the *drawn* width along the interface's
+//! chord of the wider of its two cells; `rouleau analyze` measures the same
+//! thing on the image (`analysis::pipeline::cell_diameter_px`).
+//! Free membranes leave a junction at a contact angle (55°) to the
+//! interface's tangent there (so steep interfaces keep wide wedges), round the rim
 //! (two cubic Béziers with a vertical tangent at the outermost point) and
 //! run along the far side, which follows the interface by a factor k:
 //! sigmoid 0.4 (cells laterally sheared), male-female 0 (flat far sides),
@@ -34,7 +42,11 @@ use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
 /// The smallest local thickness (µm) a generated cell may have.
-pub const MIN_THICKNESS_UM: f64 = 1.0;
+///
+/// 1.4 µm, not less: two membranes closer than about 1.2 µm merge under the
+/// set's PSF (σ up to 0.3 µm) at its pixel sizes (up to 0.3 µm), and the
+/// skeleton then encloses regions no real aggregate has.
+pub const MIN_THICKNESS_UM: f64 = 1.4;
 /// Interface sample spacing along x (µm); outlines are resampled for drawing.
 const INTERFACE_STEP_UM: f64 = 0.02;
 /// Points per Bézier segment of a rim.
@@ -244,7 +256,8 @@ pub struct Interface {
     pub amplitude_um: f64,
     /// Generated wavelength (µm): w for sigmoids, 2D for bulges and flat.
     pub wavelength_um: f64,
-    /// The cell diameter D the wavelength rule uses (mean of the two cells, µm).
+    /// The cell diameter D the wavelength rule uses: the drawn width of the
+    /// wider of the two cells along the chord (µm; see the module header).
     pub cell_diameter_um: f64,
     /// The interface polyline from its left junction to its right one (µm).
     pub points_um: Vec<[f64; 2]>,
@@ -345,6 +358,15 @@ impl Profile {
         }
     }
 
+    /// Slopes dy/dx at the left and right junctions.
+    fn end_slopes(&self) -> [f64; 2] {
+        let (h, d) = (0.5 * self.w, 1e-6);
+        [
+            (self.y(-h + d) - self.y(-h)) / d,
+            (self.y(h) - self.y(h - d)) / d,
+        ]
+    }
+
     /// Largest value of `side · y` over the contact (≥ 0).
     fn max_toward(&self, side: f64) -> f64 {
         (0..=200)
@@ -357,7 +379,13 @@ impl Profile {
 pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
     spec.validate()?;
     let n = spec.cells.len();
-    let profiles: Vec<Profile> = (0..n - 1).map(|i| profile_of(spec, i)).collect();
+    let mut profiles: Vec<Profile> = (0..n - 1).map(|i| profile_of(spec, i)).collect();
+    let widths = drawn_widths(spec, &profiles);
+    for (i, p) in profiles.iter_mut().enumerate() {
+        if p.class != InterfaceClass::Sigmoid {
+            p.wavelength = 2.0 * widths[i].max(widths[i + 1]);
+        }
+    }
     let baselines = baselines(spec, &profiles);
     let interfaces: Vec<Interface> = (0..n - 1)
         .map(|i| {
@@ -376,7 +404,7 @@ pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
                 class: p.class,
                 amplitude_um: p.amplitude.abs(),
                 wavelength_um: p.wavelength,
-                cell_diameter_um: 0.5 * (spec.cells[i].diameter_um + spec.cells[i + 1].diameter_um),
+                cell_diameter_um: widths[i].max(widths[i + 1]),
                 points_um,
             }
         })
@@ -388,9 +416,26 @@ pub fn build_aggregate(spec: &AggregateSpec) -> Result<Aggregate> {
     Ok(Aggregate { cells, interfaces })
 }
 
+/// Each cell's drawn width along the interfaces (µm): its widest contact
+/// plus its rim overhang on both sides.
+fn drawn_widths(spec: &AggregateSpec, profiles: &[Profile]) -> Vec<f64> {
+    let n = spec.cells.len();
+    (0..n)
+        .map(|c| {
+            let t = spec.cells[c].thickness_um;
+            if c == 0 {
+                profiles[0].w + 2.0 * OVERHANG_PER_THICKNESS * t
+            } else if c == n - 1 {
+                profiles[n - 2].w + 2.0 * OVERHANG_PER_THICKNESS * t
+            } else {
+                profiles[c - 1].w.max(profiles[c].w) + 2.0 * OVERHANG_PER_THICKNESS * t
+            }
+        })
+        .collect()
+}
+
 fn profile_of(spec: &AggregateSpec, i: usize) -> Profile {
     let (a, b) = (spec.cells[i], spec.cells[i + 1]);
-    let d = 0.5 * (a.diameter_um + b.diameter_um);
     let t = 0.5 * (a.thickness_um + b.thickness_um);
     let w = a.diameter_um.min(b.diameter_um) - 2.0 * OVERHANG_PER_THICKNESS * t;
     let f = spec.interfaces[i];
@@ -399,10 +444,11 @@ fn profile_of(spec: &AggregateSpec, i: usize) -> Profile {
     } else {
         f.sign * f.amplitude_um
     };
+    // Bulges get λ = 2D once the drawn widths are known (`build_aggregate`).
     let wavelength = if f.class == InterfaceClass::Sigmoid {
         w
     } else {
-        2.0 * d
+        2.0 * a.diameter_um.min(b.diameter_um)
     };
     Profile {
         class: f.class,
@@ -466,37 +512,51 @@ fn cell_outline(
         out.extend(free.iter().skip(1).take(free.len() - 2));
     } else {
         let (lo, hi) = (&interfaces[c - 1], &interfaces[c]);
+        let (s_lo, s_hi) = (profiles[c - 1].end_slopes(), profiles[c].end_slopes());
         let thickness = cell.thickness_um;
         out.extend(lo.points_um.iter());
         let right = rim(
-            *lo.points_um.last().unwrap(),
-            *hi.points_um.last().unwrap(),
+            [*lo.points_um.last().unwrap(), *hi.points_um.last().unwrap()],
+            [s_lo[1], s_hi[1]],
             1.0,
             thickness,
         );
         out.extend(right.iter().skip(1).take(right.len() - 2));
         out.extend(hi.points_um.iter().rev());
-        let left = rim(lo.points_um[0], hi.points_um[0], -1.0, thickness);
+        let left = rim(
+            [lo.points_um[0], hi.points_um[0]],
+            [s_lo[0], s_hi[0]],
+            -1.0,
+            thickness,
+        );
         out.extend(left.iter().rev().skip(1).take(left.len() - 2));
     }
     out
 }
 
 /// A side rim between a lower junction `a` and an upper junction `b` of the
-/// same cell (`dir` = +1 right, −1 left): leaves each junction at the
-/// contact angle and passes the outermost point with a vertical tangent.
-fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
+/// same cell (`dir` = +1 right, −1 left), where the interfaces have slopes
+/// `slopes` (dy/dx): leaves each junction at the contact angle to its
+/// interface's tangent and passes the outermost point with a vertical tangent.
+fn rim(ends: [[f64; 2]; 2], slopes: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
+    let [a, b] = ends;
     let e = OVERHANG_PER_THICKNESS * thickness;
     let outer = [
         dir * (dir * a[0]).max(dir * b[0]) + dir * e,
         0.5 * (a[1] + b[1]),
     ];
     let handle = 0.35 * thickness;
-    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
+    // In the frame mirrored to `dir` and flipped to the cell's side of each
+    // interface (above the lower one, below the upper one).
+    let alpha_a = CONTACT_ANGLE_RAD + (dir * slopes[0]).atan();
+    let alpha_b = CONTACT_ANGLE_RAD + (-dir * slopes[1]).atan();
     let k = 0.55 * 0.5 * (b[1] - a[1]);
     let mut pts = bezier(
         a,
-        [a[0] + dir * handle * ca, a[1] + handle * sa],
+        [
+            a[0] + dir * handle * alpha_a.cos(),
+            a[1] + handle * alpha_a.sin(),
+        ],
         [outer[0], outer[1] - k],
         outer,
     );
@@ -504,7 +564,10 @@ fn rim(a: [f64; 2], b: [f64; 2], dir: f64, thickness: f64) -> Vec<[f64; 2]> {
     pts.extend(bezier(
         outer,
         [outer[0], outer[1] + k],
-        [b[0] + dir * handle * ca, b[1] - handle * sa],
+        [
+            b[0] + dir * handle * alpha_b.cos(),
+            b[1] - handle * alpha_b.sin(),
+        ],
         b,
     ));
     pts
@@ -519,30 +582,41 @@ fn free_side(cell: CellSpec, p: &Profile, y0: f64, side: f64) -> Vec<[f64; 2]> {
     let e = OVERHANG_PER_THICKNESS * t;
     let inset = 0.3 * t;
     let handle = 0.35 * t;
-    let (ca, sa) = (CONTACT_ANGLE_RAD.cos(), CONTACT_ANGLE_RAD.sin());
     let k = follow_factor(p.class, p, side);
     let lift = LIFT_FRACTION * (1.0 - k) * p.max_toward(side);
     let top_half = h - inset;
-    // Straight frame: the interface is y = 0, the far side at y = t.
-    let mut straight: Vec<[f64; 2]> = Vec::new();
-    let outer = [h + e, 0.5 * t];
-    let mut seg = bezier(
-        [h, 0.0],
-        [h + handle * ca, handle * sa],
-        [outer[0], outer[1] - 0.55 * 0.5 * t],
-        outer,
-    );
-    seg.pop();
-    straight.extend(seg);
-    let seg = bezier(
-        outer,
-        [outer[0], outer[1] + 0.55 * 0.5 * t],
-        [top_half + 0.55 * (e + inset), t],
-        [top_half, t],
-    );
-    straight.extend(seg);
-    // The left rim is the right one mirrored, run from the top down to the junction.
-    let left: Vec<[f64; 2]> = straight.iter().rev().map(|q| [-q[0], q[1]]).collect();
+    // Straight frame: the interface is y = 0, the far side at y = t. A rim
+    // from the right junction to the top; it leaves at the contact angle to
+    // the interface's own tangent there (slope `m` in this frame), so a
+    // steep interface does not squeeze the cell into a thin wedge.
+    let half = |m: f64| {
+        let alpha = CONTACT_ANGLE_RAD + m.atan();
+        let (ca, sa) = (alpha.cos(), alpha.sin());
+        let outer = [h + e, 0.5 * t];
+        let mut pts = bezier(
+            [h, 0.0],
+            [h + handle * ca, handle * sa],
+            [outer[0], outer[1] - 0.55 * 0.5 * t],
+            outer,
+        );
+        pts.pop();
+        pts.extend(bezier(
+            outer,
+            [outer[0], outer[1] + 0.55 * 0.5 * t],
+            [top_half + 0.55 * (e + inset), t],
+            [top_half, t],
+        ));
+        pts
+    };
+    let [m_left, m_right] = p.end_slopes();
+    let mut straight = half(side * m_right);
+    // The left rim is built like the right one in the mirrored frame, run
+    // from the top down to the junction.
+    let left: Vec<[f64; 2]> = half(-side * m_left)
+        .iter()
+        .rev()
+        .map(|q| [-q[0], q[1]])
+        .collect();
     straight.pop();
     let m = ((2.0 * top_half / INTERFACE_STEP_UM).ceil() as usize).max(32);
     for i in 0..m {
@@ -600,6 +674,108 @@ pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
             [x, y - s.signum() * dimple * s.abs().sqrt()]
         })
         .collect()
+}
+
+/// The closest approach (µm) of two membrane pieces that should stay apart,
+/// and where (the two points). Pieces are the interface polylines and the
+/// free parts of each outline (its points on no interface); points within
+/// `junction_radius_um` of a junction, where three membranes meet by
+/// construction, are left out. Pieces closer than the optics resolve merge
+/// into one line in the picture and enclose regions no real aggregate has.
+pub fn min_clearance_um(
+    cells: &[Vec<[f64; 2]>],
+    interfaces: &[&[[f64; 2]]],
+    junction_radius_um: f64,
+) -> (f64, [[f64; 2]; 2]) {
+    let junctions: Vec<[f64; 2]> = interfaces
+        .iter()
+        .filter(|f| !f.is_empty())
+        .flat_map(|f| [f[0], f[f.len() - 1]])
+        .collect();
+    let near_junction = |p: &[f64; 2]| {
+        junctions
+            .iter()
+            .any(|j| (p[0] - j[0]).hypot(p[1] - j[1]) < junction_radius_um)
+    };
+    // (piece, point): interfaces are pieces 0..m, cell c's free part m + c.
+    let m = interfaces.len();
+    let mut labelled: Vec<(usize, [f64; 2])> = Vec::new();
+    for (i, f) in interfaces.iter().enumerate() {
+        labelled.extend(f.iter().filter(|p| !near_junction(p)).map(|&p| (i, p)));
+    }
+    for (c, o) in cells.iter().enumerate() {
+        let on_interface = |p: &[f64; 2]| interfaces.iter().any(|f| f.contains(p));
+        labelled.extend(
+            o.iter()
+                .filter(|p| !near_junction(p) && !on_interface(p))
+                .map(|&p| (m + c, p)),
+        );
+    }
+    let mut best = (f64::INFINITY, [[f64::NAN; 2]; 2]);
+    for (k, &(a, p)) in labelled.iter().enumerate() {
+        for &(b, q) in &labelled[k + 1..] {
+            if a == b {
+                continue;
+            }
+            let d = (p[0] - q[0]).hypot(p[1] - q[1]);
+            if d < best.0 {
+                best = (d, [p, q]);
+            }
+        }
+    }
+    best
+}
+
+/// Where two outlines cross, or one crosses itself: the first proper
+/// crossing of two segments found, as (outline, segment, outline, segment),
+/// or `None` when every outline is a simple closed curve and outlines only
+/// meet along shared vertices and segments (the interface lines they share
+/// are the same points, so touching there is not crossing).
+pub fn first_crossing(outlines: &[Vec<[f64; 2]>]) -> Option<(usize, usize, usize, usize)> {
+    let segs: Vec<Vec<[[f64; 2]; 2]>> = outlines
+        .iter()
+        .map(|o| (0..o.len()).map(|i| [o[i], o[(i + 1) % o.len()]]).collect())
+        .collect();
+    for a in 0..segs.len() {
+        for b in a..segs.len() {
+            for (i, s) in segs[a].iter().enumerate() {
+                let lo = if a == b { i + 2 } else { 0 };
+                for (j, t) in segs[b].iter().enumerate().skip(lo) {
+                    // A closed outline's last segment neighbours its first.
+                    if a == b && i == 0 && j + 1 == segs[b].len() {
+                        continue;
+                    }
+                    if segments_cross(s, t) {
+                        return Some((a, i, b, j));
+                    }
+                }
+            }
+        }
+    }
+    None
+}
+
+/// Whether two segments cross at a point interior to both (touching at an
+/// end point or running along each other is not crossing).
+fn segments_cross(s: &[[f64; 2]; 2], t: &[[f64; 2]; 2]) -> bool {
+    let orient = |p: [f64; 2], q: [f64; 2], r: [f64; 2]| {
+        let v = (q[0] - p[0]) * (r[1] - p[1]) - (q[1] - p[1]) * (r[0] - p[0]);
+        if v.abs() < 1e-12 {
+            0
+        } else {
+            v.signum() as i32
+        }
+    };
+    if s[0][0].max(s[1][0]) < t[0][0].min(t[1][0])
+        || t[0][0].max(t[1][0]) < s[0][0].min(s[1][0])
+        || s[0][1].max(s[1][1]) < t[0][1].min(t[1][1])
+        || t[0][1].max(t[1][1]) < s[0][1].min(s[1][1])
+    {
+        return false;
+    }
+    let (d1, d2) = (orient(s[0], s[1], t[0]), orient(s[0], s[1], t[1]));
+    let (d3, d4) = (orient(t[0], t[1], s[0]), orient(t[0], t[1], s[1]));
+    d1 * d2 < 0 && d3 * d4 < 0
 }
 
 /// Signed area of a closed polyline (positive when counter-clockwise).
