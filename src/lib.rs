@@ -8,13 +8,21 @@
 //! - [`model`]: versioned physical parameter sets (`models/*.toml`);
 //! - [`theory`]: the paper's analytical buckling model (Supplementary, "Analytical model");
 //! - [`sim`]: the 2D vesicle simulator (Lennard-Jones conversions so far);
+//! - [`render`]: synthetic confocal images of doublets and rouleaux with known truth;
 //! - [`report`]: plots and tables written for people and other tools;
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
+// `!(x > 0.0)` is deliberate: it rejects NaN as well as non-positive values.
+#![allow(clippy::neg_cmp_op_on_partial_ord)]
+// Index loops read more clearly than iterator chains in the small dense linear algebra here.
+#![allow(clippy::needless_range_loop)]
 
+pub mod analysis;
 pub mod error;
+pub mod inverse;
 pub mod io;
 pub mod model;
+pub mod render;
 pub mod report;
 pub mod sim;
 pub mod theory;

@@ -3,8 +3,12 @@
 
 use clap::{Parser, Subcommand};
 
+mod invert;
+mod progress;
+mod render;
 mod simulate;
 mod theory;
+mod values;
 
 /// rouleau: RBC doublets and rouleaux — contact zones, buckling, interaction energies.
 #[derive(Parser, Debug)]
@@ -20,6 +24,10 @@ enum Command {
     Theory(theory::TheoryArgs),
     /// Relax free cells to equilibrium (fast minimisation or Stokes dynamics): shapes, energies.
     Simulate(simulate::SimulateArgs),
+    /// Interaction energies ε_ad from measured contact-zone amplitudes.
+    Invert(invert::InvertArgs),
+    /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
+    Render(Box<render::RenderArgs>),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -28,5 +36,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Theory(args) => theory::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Invert(args) => invert::run(args),
+        Command::Render(args) => render::run(*args),
     }
 }
