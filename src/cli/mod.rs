@@ -7,6 +7,7 @@ mod invert;
 mod progress;
 mod render;
 mod simulate;
+mod sweep;
 mod theory;
 mod values;
 
@@ -24,6 +25,8 @@ enum Command {
     Theory(theory::TheoryArgs),
     /// Relax free cells to equilibrium (fast minimisation or Stokes dynamics): shapes, energies.
     Simulate(simulate::SimulateArgs),
+    /// Adhering aggregates over a range of ε_ad (amplitude tables, hysteresis).
+    Sweep(sweep::SweepArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
     Invert(invert::InvertArgs),
     /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
@@ -36,6 +39,7 @@ pub fn run() -> anyhow::Result<()> {
     match cli.command {
         Command::Theory(args) => theory::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Sweep(args) => sweep::run(args),
         Command::Invert(args) => invert::run(args),
         Command::Render(args) => render::run(*args),
     }

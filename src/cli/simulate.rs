@@ -5,6 +5,7 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::io::contours::{read_contours, write_contours};
 use rouleau::model::RbcModel;
+use rouleau::sim::aggregate::{relax_aggregate, AggregateParams, Start};
 use rouleau::sim::plot::{write_plots, SimulationPlot};
 use rouleau::sim::simulate::{contours, simulate, Dynamics, InitialShape, SimulationParams};
 use rouleau::sim::stepper::Progress;
@@ -68,11 +69,115 @@ pub struct SimulateArgs {
     /// Stokes: step limit.
     #[arg(long, default_value_t = 4000)]
     pub max_steps: usize,
+    /// Adhesion energy ε_ad (µJ/m²): relax an adhering aggregate (fast path).
+    #[arg(long)]
+    pub eps_uj_m2: Option<f64>,
+    /// κ_B / model κ_B, one value or one per cell (with --eps-uj-m2).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub kappa_scale: Vec<f64>,
+    /// Initial state of an aggregate (with --eps-uj-m2).
+    #[arg(long, value_enum, default_value_t = StartArg::Paper)]
+    pub start: StartArg,
+    /// Seed of the aggregate's initial perturbation.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// Initial state of an adhering aggregate.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum StartArg {
+    /// Flat contact, no perturbation.
+    Flat,
+    /// S-shaped initial deformation.
+    Buckled,
+    /// Side by side at the initial gap with a small seeded perturbation.
+    Paper,
+}
+
+/// The adhering-aggregate branch of `rouleau simulate`.
+fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Result<()> {
+    if matches!(args.dynamics, DynamicsArg::Stokes) {
+        bail!("--eps-uj-m2 runs on the fast path only (the Stokes path has no adhesion yet)");
+    }
+    let params = AggregateParams {
+        cells: args.cells,
+        tau: if args.tau.is_empty() {
+            vec![model.cell.tau]
+        } else {
+            args.tau.clone()
+        },
+        kappa_scale: args.kappa_scale.clone(),
+        n: args.n,
+        eps_ad_uj_m2: eps,
+        start: match args.start {
+            StartArg::Flat => Start::Flat,
+            StartArg::Buckled => Start::Buckled,
+            StartArg::Paper => Start::Paper,
+        },
+        seed: args.seed,
+        contours: match &args.contours {
+            Some(p) => Some(read_contours(p)?),
+            None => None,
+        },
+        ..Default::default()
+    };
+    let r = relax_aggregate(model, &params).context("simulate")?;
+    if let Some(path) = &args.out {
+        write_contours(path, &contours(&r.curves))?;
+    }
+    if let Some(dir) = &args.plot {
+        let title = format!(
+            "{} cells, eps_ad = {} uJ/m2, N = {}, E = {:.4e} J/m",
+            r.cells.len(),
+            eps,
+            r.n,
+            r.energy_j_m
+        );
+        write_plots(
+            dir,
+            "simulation",
+            &SimulationPlot {
+                curves: &r.curves,
+                energy_history: &[],
+                title,
+            },
+        )?;
+    }
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        for (i, c) in r.cells.iter().enumerate() {
+            println!(
+                "cell {i}: tau {:.4}  L {:.4} um  S {:.4} um2  E_B {:.5e} J/m",
+                c.tau, c.perimeter_um, c.area_um2, c.bending_energy_j_m
+            );
+        }
+        for f in &r.interfaces {
+            println!(
+                "interface {} cells {:?}: {} (flat {}), A = {:.4} um (fixed {:.4}, range {:.4}-{:.4}), sagitta {:.4} um, lambda {:.3} um, contact {:.3} um, gap {:.4} um",
+                f.index, f.cells, f.shape, f.flat, f.amplitude_um, f.amplitude_fixed_um,
+                f.amplitude_min_um, f.amplitude_max_um, f.sagitta_um, f.wavelength_um,
+                f.contact_length_um, f.gap_um
+            );
+        }
+        println!(
+            "E = {:.6e} J/m (bending {:.6e}, adhesion {:.6e}); drift area {:.1e} perimeter {:.1e}; {} iterations; {}",
+            r.energy_j_m, r.bending_energy_j_m, r.adhesion_energy_j_m, r.area_drift,
+            r.perimeter_drift, r.iterations, r.stop_reason
+        );
+    }
+    if !r.converged {
+        bail!("not converged: {}", r.stop_reason);
+    }
+    Ok(())
 }
 
 /// Run `rouleau simulate`.
 pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
     let model = RbcModel::load_or_default(args.model.as_deref())?;
+    if let Some(eps) = args.eps_uj_m2 {
+        return run_aggregate(&args, &model, eps);
+    }
     let initial = match &args.contours {
         Some(p) => InitialShape::Contours(read_contours(p)?),
         None => match args.shape {

@@ -4,7 +4,10 @@
 //! range-loop lint is off for the module for that reason.
 #![allow(clippy::needless_range_loop)]
 
+pub mod adhesion;
+pub mod aggregate;
 pub mod bending;
+pub mod contact;
 pub mod equilibrium;
 pub mod geometry;
 pub mod lennard_jones;
@@ -13,4 +16,5 @@ pub mod shapes;
 pub mod simulate;
 pub mod stepper;
 pub mod stokes;
+pub mod sweep;
 pub mod tension;

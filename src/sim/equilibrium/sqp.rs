@@ -173,7 +173,7 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
     let mut lambda = vec![0.0; m];
     let mut grad = DVector::zeros(n);
     let mut hess = DMatrix::zeros(n, n);
-    let mut rho = 1.0_f64;
+    let mut rho;
     let mut value = f64::NAN;
     let mut rg = f64::INFINITY;
     let mut cv = f64::INFINITY;
@@ -247,12 +247,35 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
             d *= opts.max_step / dmax;
         }
         let lmax = lambda_new.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
-        rho = rho.max(2.0 * lmax + 1e-6);
+        // Penalty from the current multipliers (not a running maximum: one
+        // stiff early step must not throttle every later one).
+        rho = 2.0 * lmax + 1e-6;
         let c1: f64 = c.iter().map(|v| v.abs()).sum();
         let slope = grad.dot(&d) - rho * c1;
         let m0 = value + rho * c1;
         let mut alpha = 1.0;
         let near = rg < 1e3 * opts.grad_tol && cv < 1e3 * opts.constraint_tol.max(1e-10);
+        let accept =
+            |mt: f64, alpha: f64| mt.is_finite() && mt <= m0 + 1e-4 * alpha * slope.min(0.0);
+        if !near {
+            // Second-order correction (Nocedal & Wright §15.6) against the
+            // Maratos effect of stiff interaction terms: a rejected full step
+            // is retried with a range-space step back onto the constraints.
+            let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + b).collect();
+            if !accept(merit(p, &xt, rho), 1.0) {
+                if let Some(py2) = qr.r.tr_solve_upper_triangular(&(-p.constraints(&xt))) {
+                    let mut dc = DVector::zeros(n);
+                    dc.rows_mut(0, m).copy_from(&py2);
+                    qr.apply_q(&mut dc);
+                    let xs: Vec<f64> = xt.iter().zip(dc.iter()).map(|(a, b)| a + b).collect();
+                    if accept(merit(p, &xs, rho), 1.0) {
+                        x = xs;
+                        lambda.copy_from_slice(&lambda_new);
+                        continue;
+                    }
+                }
+            }
+        }
         loop {
             let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + alpha * b).collect();
             let mt = merit(p, &xt, rho);

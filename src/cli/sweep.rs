@@ -1,0 +1,130 @@
+//! `rouleau sweep`: aggregate equilibria over a range of ε_ad (paper Fig. 4b),
+//! independent points in parallel or continuations up/down in ε_ad, to a
+//! CSV (one row per ε_ad per interface per branch) and an amplitude plot;
+//! `--shard i/k` for job arrays, `--merge` to join shards.
+
+use super::values::parse_list;
+use anyhow::{bail, Context};
+use clap::{Args, ValueEnum};
+use rouleau::model::RbcModel;
+use rouleau::sim::aggregate::{AggregateParams, Start};
+use rouleau::sim::sweep::{merge, plot_amplitudes, run_sweep, shard, write_csv, Continuation};
+use std::path::PathBuf;
+
+/// Continuation mode.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum ContinuationArg {
+    /// Every point from the paper's start, in parallel.
+    None,
+    /// Upwards in ε_ad, warm-started.
+    Up,
+    /// Downwards from a buckled start.
+    Down,
+    /// Both branches.
+    Both,
+}
+
+/// Arguments of `rouleau sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Reduced areas of the cells (one or one per cell).
+    #[arg(long, value_delimiter = ',', default_value = "0.65,0.65")]
+    pub tau: Vec<f64>,
+    /// κ_B scale per cell (one or one per cell).
+    #[arg(long, value_delimiter = ',', default_value = "1")]
+    pub kappa_scale: Vec<f64>,
+    /// ε_ad values (µJ/m²): list and/or start:stop:step.
+    #[arg(long, default_value = "0:8.23:0.25")]
+    pub eps_uj_m2: String,
+    /// Number of cells.
+    #[arg(long, default_value_t = 2)]
+    pub cells: usize,
+    /// Points per cell.
+    #[arg(long, default_value_t = 128)]
+    pub n: usize,
+    /// Continuation mode.
+    #[arg(long, value_enum, default_value_t = ContinuationArg::None)]
+    pub continuation: ContinuationArg,
+    /// Run only shard i of k (`i/k`, 0-based) of the ε_ad list.
+    #[arg(long)]
+    pub shard: Option<String>,
+    /// Seed of the initial perturbation.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+    /// Model parameter file.
+    #[arg(long)]
+    pub model: Option<PathBuf>,
+    /// Output CSV.
+    #[arg(long, default_value = "sweep.csv")]
+    pub out: PathBuf,
+    /// Write amplitude.png/.svg (amplitude vs ε_ad) here.
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Merge these shard CSVs into --out instead of simulating.
+    #[arg(long, num_args = 1..)]
+    pub merge: Vec<PathBuf>,
+    /// No progress bar.
+    #[arg(long)]
+    pub quiet: bool,
+}
+
+/// Run `rouleau sweep`.
+pub fn run(args: SweepArgs) -> anyhow::Result<()> {
+    if !args.merge.is_empty() {
+        let rows = merge(&args.merge)?;
+        write_csv(&args.out, &rows)?;
+        eprintln!("merged {} rows into {}", rows.len(), args.out.display());
+        return Ok(());
+    }
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let mut eps = parse_list(&args.eps_uj_m2).map_err(|e| anyhow::anyhow!("--eps-uj-m2: {e}"))?;
+    if let Some(s) = &args.shard {
+        let (i, k) = s
+            .split_once('/')
+            .and_then(|(a, b)| Some((a.parse().ok()?, b.parse().ok()?)))
+            .with_context(|| format!("--shard {s}: expected i/k"))?;
+        eps = shard(&eps, i, k)?;
+    }
+    if eps.is_empty() {
+        bail!("no ε_ad values to run");
+    }
+    let base = AggregateParams {
+        cells: args.cells,
+        tau: args.tau.clone(),
+        kappa_scale: args.kappa_scale.clone(),
+        n: args.n,
+        seed: args.seed,
+        start: Start::Paper,
+        ..Default::default()
+    };
+    let mode = match args.continuation {
+        ContinuationArg::None => Continuation::Independent,
+        ContinuationArg::Up => Continuation::Up,
+        ContinuationArg::Down => Continuation::Down,
+        ContinuationArg::Both => Continuation::Both,
+    };
+    let total = eps.len()
+        * if matches!(mode, Continuation::Both) {
+            2
+        } else {
+            1
+        };
+    let bar = super::progress::bar(total as u64, "sweep", args.quiet);
+    let tick = || bar.inc(1);
+    let rows = run_sweep(&model, &base, &eps, mode, &tick).context("sweep")?;
+    bar.finish_and_clear();
+    write_csv(&args.out, &rows)?;
+    if let Some(dir) = &args.plot {
+        std::fs::create_dir_all(dir)?;
+        let title = format!("tau {:?}, N = {}", args.tau, args.n);
+        plot_amplitudes(&rows, &dir.join("amplitude"), &title)?;
+    }
+    let bad = rows.iter().filter(|r| !r.converged).count();
+    eprintln!(
+        "{} rows to {} ({} not converged)",
+        rows.len(),
+        args.out.display(),
+        bad
+    );
+    Ok(())
+}

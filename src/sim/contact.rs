@@ -1,0 +1,104 @@
+//! Contact zones of simulated aggregates, measured exactly like imaged ones
+//! (DESIGN.md, "Measuring a contact zone"; paper, Methods "Imaging of the
+//! interfacial shape").
+//!
+//! Interfaces come from [`crate::analysis::contour_contacts::find_contacts`]:
+//! the part of one membrane within the cut-off of its neighbour (default
+//! 1.0 µm ≈ 2·d0: the adhering zone plus the start of the rims), midline of
+//! the two membranes, ordered from one tip of the aggregate. Each is
+//! measured by [`crate::analysis::contact_zone::measure_contact_zone`], the
+//! same sine fit and classifier as the image pipeline; the cell diameter
+//! is the mean of the two cells' extents along the interface chord.
+
+use super::geometry::Curve;
+use crate::analysis::contact_zone::{measure_contact_zone, MeasureSettings};
+use crate::analysis::contour_contacts::{find_contacts, ContactSettings};
+use serde::{Deserialize, Serialize};
+
+/// One measured interface (the same names as `rouleau analyze`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct InterfaceSummary {
+    /// Position along the aggregate, 0 at a tip.
+    pub index: usize,
+    /// The two cells, the one nearer the start tip first.
+    pub cells: [usize; 2],
+    /// The paper's windowed (bulge) or free (sigmoid) sine amplitude (µm).
+    pub amplitude_um: f64,
+    /// Amplitude with λ pinned at twice the cell diameter (bulges) (µm).
+    pub amplitude_fixed_um: f64,
+    /// Smallest amplitude over the wavelength window (µm).
+    pub amplitude_min_um: f64,
+    /// Largest amplitude over the wavelength window (µm).
+    pub amplitude_max_um: f64,
+    /// Largest distance of the interface from its chord (µm).
+    pub sagitta_um: f64,
+    /// Fitted wavelength (µm).
+    pub wavelength_um: f64,
+    /// Shape class (`sigmoid`, `male-female`, `parachute`).
+    pub shape: String,
+    /// Whether the interface is flat.
+    pub flat: bool,
+    /// Arclength of the interface (µm).
+    pub contact_length_um: f64,
+    /// Mean membrane–membrane distance along the interface (µm).
+    pub gap_um: f64,
+}
+
+/// Points of a curve (m) in µm.
+pub fn points_um(c: &Curve) -> Vec<[f64; 2]> {
+    c.x.iter()
+        .zip(&c.y)
+        .map(|(x, y)| [x * 1e6, y * 1e6])
+        .collect()
+}
+
+/// Extent of `cell` along the unit direction `u` (µm).
+fn extent_along(cell: &[[f64; 2]], u: [f64; 2]) -> f64 {
+    let (lo, hi) = cell
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), p| {
+            let s = p[0] * u[0] + p[1] * u[1];
+            (lo.min(s), hi.max(s))
+        });
+    hi - lo
+}
+
+/// Find, order and measure the interfaces of `curves` (m). Interfaces that
+/// cannot be measured (too short) are left out.
+pub fn measure_interfaces(
+    curves: &[Curve],
+    contact: &ContactSettings,
+    measure: &MeasureSettings,
+) -> Vec<InterfaceSummary> {
+    let cells: Vec<Vec<[f64; 2]>> = curves.iter().map(points_um).collect();
+    let refs: Vec<&[[f64; 2]]> = cells.iter().map(|c| c.as_slice()).collect();
+    find_contacts(&refs, contact)
+        .into_iter()
+        .filter_map(|c| {
+            let [j0, j1] = c.junctions_um;
+            let len = (j1[0] - j0[0]).hypot(j1[1] - j0[1]);
+            if len <= 0.0 {
+                return None;
+            }
+            let u = [(j1[0] - j0[0]) / len, (j1[1] - j0[1]) / len];
+            let diameter =
+                0.5 * (extent_along(&cells[c.cells[0]], u) + extent_along(&cells[c.cells[1]], u));
+            let pair = [refs[c.cells[0]], refs[c.cells[1]]];
+            let (z, _) = measure_contact_zone(&c.points_um, &pair, diameter, measure).ok()?;
+            Some(InterfaceSummary {
+                index: c.index,
+                cells: c.cells,
+                amplitude_um: z.amplitude_um,
+                amplitude_fixed_um: z.amplitude_fixed_um,
+                amplitude_min_um: z.amplitude_min_um,
+                amplitude_max_um: z.amplitude_max_um,
+                sagitta_um: z.sagitta_um,
+                wavelength_um: z.wavelength_um,
+                shape: z.shape.as_str().to_string(),
+                flat: z.flat,
+                contact_length_um: z.contact_length_um,
+                gap_um: c.gap_mean_um,
+            })
+        })
+        .collect()
+}

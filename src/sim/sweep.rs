@@ -1,0 +1,302 @@
+//! Sweeps of aggregate equilibria over ε_ad (paper, Fig. 4b): independent
+//! points in parallel (rayon), or continuations warm-started from the
+//! neighbouring ε_ad, upwards (from the paper's start at the lowest ε_ad)
+//! and downwards (from a buckled start at the highest), to expose
+//! hysteresis (issue: "Hysteresis, honestly").
+//!
+//! The CSV has one row per ε_ad per interface per branch, with the columns
+//! `src/inverse/table.rs` reads. Branch names: `independent`, `up`, `down`.
+//! Determinism: each point depends only on its parameters (and, on a
+//! continuation, on the previous point of the same branch), so results are
+//! identical at any thread count; rows are sorted (branch, ε_ad, interface).
+
+use super::aggregate::{relax_aggregate, AggregateParams, AggregateResult, Start};
+use super::simulate::contours;
+use crate::error::{Error, Result};
+use crate::io::atomic::write_atomic;
+use crate::model::RbcModel;
+use crate::report::plot::{write_figure, Figure, Panel, Series, SeriesKind};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// How the points of a sweep are started.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Continuation {
+    /// Every point from the paper's start, in parallel.
+    Independent,
+    /// Upwards in ε_ad, each from the previous equilibrium.
+    Up,
+    /// Downwards from a buckled start at the highest ε_ad.
+    Down,
+    /// Up and down (both branches).
+    Both,
+}
+
+/// One CSV row.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SweepRow {
+    /// τ of the first cell.
+    pub tau1: f64,
+    /// τ of the second cell.
+    pub tau2: f64,
+    /// κ_B / model κ_B (first cell's).
+    pub kappa_scale: f64,
+    /// ε_ad (µJ/m²).
+    pub eps_ad_uj_m2: f64,
+    /// Branch (`independent`, `up`, `down`).
+    pub branch: String,
+    /// Interface index from one tip.
+    pub interface: usize,
+    /// Total energy (J/m).
+    pub energy_j_m: f64,
+    /// Adhesion energy (J/m).
+    pub adhesion_energy_j_m: f64,
+    /// Windowed/free sine amplitude (µm).
+    pub amplitude_um: f64,
+    /// Pinned-λ amplitude (µm).
+    pub amplitude_fixed_um: f64,
+    /// Smallest windowed amplitude (µm).
+    pub amplitude_min_um: f64,
+    /// Largest windowed amplitude (µm).
+    pub amplitude_max_um: f64,
+    /// Sagitta (µm).
+    pub sagitta_um: f64,
+    /// Wavelength (µm).
+    pub wavelength_um: f64,
+    /// Shape class.
+    pub shape: String,
+    /// Flat flag.
+    pub flat: bool,
+    /// Contact length (µm).
+    pub contact_length_um: f64,
+    /// Mean gap (µm).
+    pub gap_um: f64,
+    /// Solver converged.
+    pub converged: bool,
+    /// Points per cell.
+    pub n: usize,
+}
+
+/// Rows of one relaxed aggregate.
+pub fn rows_of(base: &AggregateParams, r: &AggregateResult, branch: &str) -> Vec<SweepRow> {
+    let tau = |i: usize| *base.tau.get(i).or(base.tau.first()).unwrap_or(&f64::NAN);
+    r.interfaces
+        .iter()
+        .map(|f| SweepRow {
+            tau1: tau(0),
+            tau2: tau(1),
+            kappa_scale: *base.kappa_scale.first().unwrap_or(&1.0),
+            eps_ad_uj_m2: r.eps_ad_uj_m2,
+            branch: branch.to_string(),
+            interface: f.index,
+            energy_j_m: r.energy_j_m,
+            adhesion_energy_j_m: r.adhesion_energy_j_m,
+            amplitude_um: f.amplitude_um,
+            amplitude_fixed_um: f.amplitude_fixed_um,
+            amplitude_min_um: f.amplitude_min_um,
+            amplitude_max_um: f.amplitude_max_um,
+            sagitta_um: f.sagitta_um,
+            wavelength_um: f.wavelength_um,
+            shape: f.shape.clone(),
+            flat: f.flat,
+            contact_length_um: f.contact_length_um,
+            gap_um: f.gap_um,
+            converged: r.converged,
+            n: r.n,
+        })
+        .collect()
+}
+
+/// The ε_ad values of shard `i` of `k` (every k-th value from the i-th).
+pub fn shard(eps: &[f64], i: usize, k: usize) -> Result<Vec<f64>> {
+    if k == 0 || i >= k {
+        return Err(Error::invalid(
+            "shard",
+            format!("{i}/{k}"),
+            "need i < k (0-based)",
+        ));
+    }
+    Ok(eps.iter().copied().skip(i).step_by(k).collect())
+}
+
+/// Run a sweep over `eps` (µJ/m²); `tick` is called after every point.
+pub fn run_sweep(
+    model: &RbcModel,
+    base: &AggregateParams,
+    eps: &[f64],
+    mode: Continuation,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepRow>> {
+    let mut sorted = eps.to_vec();
+    sorted.sort_by(f64::total_cmp);
+    let branches: Vec<&str> = match mode {
+        Continuation::Independent => vec!["independent"],
+        Continuation::Up => vec!["up"],
+        Continuation::Down => vec!["down"],
+        Continuation::Both => vec!["up", "down"],
+    };
+    let per: Vec<Vec<SweepRow>> = branches
+        .par_iter()
+        .map(|b| match *b {
+            "independent" => independent(model, base, &sorted, tick),
+            "up" => continuation(model, base, &sorted, "up", tick),
+            _ => {
+                let down: Vec<f64> = sorted.iter().rev().copied().collect();
+                continuation(model, base, &down, "down", tick)
+            }
+        })
+        .collect::<Result<_>>()?;
+    let mut rows: Vec<SweepRow> = per.into_iter().flatten().collect();
+    rows.sort_by(|a, b| {
+        a.branch
+            .cmp(&b.branch)
+            .then(a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2))
+            .then(a.interface.cmp(&b.interface))
+    });
+    Ok(rows)
+}
+
+fn independent(
+    model: &RbcModel,
+    base: &AggregateParams,
+    eps: &[f64],
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepRow>> {
+    let rows: Vec<Vec<SweepRow>> = eps
+        .par_iter()
+        .map(|&e| {
+            let p = AggregateParams {
+                eps_ad_uj_m2: e,
+                ..base.clone()
+            };
+            let r = relax_aggregate(model, &p)?;
+            tick();
+            Ok(rows_of(base, &r, "independent"))
+        })
+        .collect::<Result<_>>()?;
+    Ok(rows.into_iter().flatten().collect())
+}
+
+fn continuation(
+    model: &RbcModel,
+    base: &AggregateParams,
+    eps: &[f64],
+    branch: &str,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Vec<SweepRow>> {
+    let mut out = Vec::new();
+    let mut warm = None;
+    for &e in eps {
+        let p = AggregateParams {
+            eps_ad_uj_m2: e,
+            start: if branch == "down" {
+                Start::Buckled
+            } else {
+                base.start
+            },
+            contours: warm.take(),
+            ..base.clone()
+        };
+        let r = relax_aggregate(model, &p)?;
+        tick();
+        out.extend(rows_of(base, &r, branch));
+        // ε_ad = 0 leaves the cells apart: the next point restarts fresh.
+        if e > 0.0 {
+            warm = Some(contours(&r.curves));
+        }
+    }
+    Ok(out)
+}
+
+/// Write rows as CSV (atomically).
+pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for r in rows {
+        w.serialize(r).map_err(|e| Error::Input {
+            path: path.to_path_buf(),
+            row: None,
+            message: e.to_string(),
+        })?;
+    }
+    let bytes = w.into_inner().map_err(|e| Error::Input {
+        path: path.to_path_buf(),
+        row: None,
+        message: e.to_string(),
+    })?;
+    write_atomic(path, &bytes)
+}
+
+/// Read a sweep CSV.
+pub fn read_csv(path: &Path) -> Result<Vec<SweepRow>> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    csv::Reader::from_reader(file)
+        .deserialize()
+        .enumerate()
+        .map(|(k, r)| {
+            r.map_err(|e| Error::Input {
+                path: path.to_path_buf(),
+                row: Some(k + 1),
+                message: e.to_string(),
+            })
+        })
+        .collect()
+}
+
+/// Merge shards: all rows, sorted and de-duplicated by (pair, branch, ε_ad, interface).
+pub fn merge(paths: &[PathBuf]) -> Result<Vec<SweepRow>> {
+    let mut rows = Vec::new();
+    for p in paths {
+        rows.extend(read_csv(p)?);
+    }
+    rows.sort_by(|a, b| {
+        a.tau1
+            .total_cmp(&b.tau1)
+            .then(a.tau2.total_cmp(&b.tau2))
+            .then(a.branch.cmp(&b.branch))
+            .then(a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2))
+            .then(a.interface.cmp(&b.interface))
+    });
+    rows.dedup_by(|a, b| {
+        a.tau1 == b.tau1
+            && a.tau2 == b.tau2
+            && a.branch == b.branch
+            && a.eps_ad_uj_m2 == b.eps_ad_uj_m2
+            && a.interface == b.interface
+    });
+    Ok(rows)
+}
+
+/// Plot amplitude vs ε_ad per branch and interface (paper Fig. 4b) to `<stem>.png/.svg`.
+pub fn plot_amplitudes(rows: &[SweepRow], stem: &Path, title: &str) -> Result<[PathBuf; 2]> {
+    let mut keys: Vec<(String, usize)> = rows
+        .iter()
+        .map(|r| (r.branch.clone(), r.interface))
+        .collect();
+    keys.sort();
+    keys.dedup();
+    let series = keys
+        .iter()
+        .enumerate()
+        .map(|(i, (b, f))| {
+            let pts: Vec<(f64, f64)> = rows
+                .iter()
+                .filter(|r| &r.branch == b && r.interface == *f && r.amplitude_um.is_finite())
+                .map(|r| (r.eps_ad_uj_m2, r.amplitude_um))
+                .collect();
+            Series::line(format!("{b}, interface {f}"), pts, i).with_kind(SeriesKind::LinePoints)
+        })
+        .collect();
+    let fig = Figure::new(vec![Panel {
+        title: title.to_string(),
+        x_label: "eps_ad (uJ/m^2)".into(),
+        y_label: "amplitude (um)".into(),
+        series,
+        ..Default::default()
+    }]);
+    write_figure(&fig, stem)
+}
+
+#[cfg(test)]
+#[path = "sweep_tests.rs"]
+mod tests;
