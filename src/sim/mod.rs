@@ -8,6 +8,7 @@ pub mod adhesion;
 pub mod aggregate;
 pub mod bending;
 pub mod contact;
+pub mod doublet_simulator;
 pub mod equilibrium;
 pub mod geometry;
 pub mod lennard_jones;

@@ -44,3 +44,38 @@ fn no_adhesion_no_aggregation() {
     let gap = c[1].bounds()[2] - c[0].bounds()[3];
     assert!(gap > 0.55e-6, "gap {gap}");
 }
+
+/// τ = 0.65/0.65: flat at ε_ad = 1.0, S-shaped of order 1 µm well above the
+/// threshold (sweep: threshold between 1.5 and 2.0 µJ/m²; the analytical
+/// model's ε_c = 3.31 µJ/m² with κ∮C², 1.65 with κ_B/2∮c²).
+#[test]
+fn tau_065_is_flat_below_and_buckled_above_threshold() {
+    let m = RbcModel::default();
+    let low = relax_aggregate(&m, &params(&[0.65], 1.0)).unwrap();
+    assert!(low.interfaces[0].flat && low.interfaces[0].amplitude_um < 0.05);
+    let high = relax_aggregate(&m, &params(&[0.65], 3.0)).unwrap();
+    let f = &high.interfaces[0];
+    assert!(
+        !f.flat && f.amplitude_um > 0.5 && f.amplitude_um < 1.5,
+        "{f:?}"
+    );
+    // Above threshold the Newton rounds often end unconverged (see the
+    // report); constraints still hold to 1e-5 relative.
+    assert!(
+        high.area_drift < 1e-5 && high.perimeter_drift < 1e-5,
+        "{} {}",
+        high.area_drift,
+        high.perimeter_drift
+    );
+}
+
+/// The threshold is lower for τ = 0.60 than 0.65: at ε_ad = 1.5 the 0.60
+/// doublet is buckled, the 0.65 one flat (slow: `cargo test --release -- --ignored threshold_order`).
+#[test]
+#[ignore]
+fn threshold_order() {
+    let m = RbcModel::default();
+    let a = relax_aggregate(&m, &params(&[0.60], 1.5)).unwrap();
+    let b = relax_aggregate(&m, &params(&[0.65], 1.5)).unwrap();
+    assert!(!a.interfaces[0].flat && b.interfaces[0].flat);
+}

@@ -1,0 +1,102 @@
+//! The fast-path doublet simulator behind `rouleau invert`'s refinement
+//! ([`crate::inverse::DoubletSimulator`]): one aggregate equilibrium of two
+//! cells at the pair's τ and κ_B scale, started from the paper's state or
+//! warm from a neighbouring equilibrium, measured on interface 0.
+
+use super::aggregate::{relax_aggregate, AggregateParams, AGGREGATE_MODEL_VERSION};
+use super::simulate::contours;
+use crate::error::{Error, Result};
+use crate::inverse::simulated::{DoubletSimulator, SimPoint};
+use crate::inverse::table::PairKey;
+use crate::io::contours::CellContour;
+use crate::model::RbcModel;
+
+/// Fast-path doublet equilibria for the inverse loop.
+#[derive(Debug, Clone)]
+pub struct FastDoubletSimulator {
+    /// Model parameters.
+    pub model: RbcModel,
+    /// Base aggregate parameters (N, quadrature, solver); τ, κ and ε_ad are set per call.
+    pub base: AggregateParams,
+}
+
+impl FastDoubletSimulator {
+    /// A simulator with N points per cell and the model's defaults.
+    pub fn new(model: RbcModel, n: usize) -> Self {
+        FastDoubletSimulator {
+            model,
+            base: AggregateParams {
+                n,
+                ..Default::default()
+            },
+        }
+    }
+}
+
+impl DoubletSimulator for FastDoubletSimulator {
+    fn version(&self) -> String {
+        format!(
+            "fast-doublet-v{AGGREGATE_MODEL_VERSION}-n{}-f{}-rc{}-model{}",
+            self.base.n,
+            self.base.quadrature.upsample,
+            self.base.quadrature.r_cut_sigma,
+            self.model.version
+        )
+    }
+
+    fn equilibrium(
+        &self,
+        key: &PairKey,
+        eps_uj_m2: f64,
+        warm: Option<&[CellContour]>,
+    ) -> Result<SimPoint> {
+        let p = AggregateParams {
+            cells: 2,
+            tau: vec![key.tau1, key.tau2],
+            kappa_scale: vec![key.kappa_scale],
+            eps_ad_uj_m2: eps_uj_m2,
+            contours: warm.map(|w| w.to_vec()),
+            ..self.base.clone()
+        };
+        let r = relax_aggregate(&self.model, &p)?;
+        if !r.converged {
+            return Err(Error::Simulation {
+                step: r.iterations,
+                cell: None,
+                message: format!("doublet at eps_ad = {eps_uj_m2} uJ/m2: {}", r.stop_reason),
+            });
+        }
+        let (a, af, s) = r
+            .interfaces
+            .first()
+            .map(|f| (f.amplitude_um, f.amplitude_fixed_um, f.sagitta_um))
+            .unwrap_or((0.0, 0.0, 0.0));
+        Ok(SimPoint {
+            eps_uj_m2,
+            amplitude_um: a,
+            amplitude_fixed_um: af,
+            sagitta_um: s,
+            energy_j_m: r.energy_j_m,
+            contours: contours(&r.curves),
+        })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn version_names_n_and_model_version() {
+        let s = FastDoubletSimulator::new(RbcModel::default(), 128);
+        let v = s.version();
+        assert!(
+            v.contains("n128") && v.contains(&format!("v{AGGREGATE_MODEL_VERSION}")),
+            "{v}"
+        );
+        assert_ne!(
+            v,
+            FastDoubletSimulator::new(RbcModel::default(), 256).version()
+        );
+    }
+}
