@@ -9,6 +9,7 @@ mod progress;
 mod render;
 mod run;
 mod simulate;
+mod sweep;
 mod theory;
 mod values;
 
@@ -28,12 +29,14 @@ enum Command {
     Run(run::RunArgs),
     /// The paper's analytical buckling model: threshold, equilibrium amplitude, Fig. 5 plots.
     Theory(theory::TheoryArgs),
+    /// Relax free cells or adhering aggregates to equilibrium (fast minimisation or Stokes dynamics).
+    Simulate(simulate::SimulateArgs),
+    /// Adhering aggregates over a range of ε_ad (amplitude tables, hysteresis).
+    Sweep(sweep::SweepArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
     Invert(invert::InvertArgs),
     /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
     Render(Box<render::RenderArgs>),
-    /// Relax free cells to equilibrium (fast minimisation or Stokes dynamics): shapes, energies.
-    Simulate(simulate::SimulateArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -46,5 +49,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Invert(args) => invert::run(args),
         Command::Render(args) => render::run(*args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Sweep(args) => sweep::run(args),
     }
 }

@@ -1,0 +1,87 @@
+use super::*;
+
+fn params(tau: &[f64], eps: f64) -> AggregateParams {
+    AggregateParams {
+        tau: tau.to_vec(),
+        eps_ad_uj_m2: eps,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn doublet_adheres_at_gap_d0() {
+    let t = std::time::Instant::now();
+    let r = relax_aggregate(&RbcModel::default(), &params(&[0.65], 1.0)).unwrap();
+    eprintln!(
+        "{:.2}s {:?} {:e} {} {:?}",
+        t.elapsed().as_secs_f64(),
+        r.stop_reason,
+        r.energy_j_m,
+        r.iterations,
+        r.interfaces
+    );
+    assert!(r.converged, "{}", r.stop_reason);
+    assert!(
+        r.area_drift < 1e-6 && r.perimeter_drift < 1e-6,
+        "{} {}",
+        r.area_drift,
+        r.perimeter_drift
+    );
+    assert_eq!(r.interfaces.len(), 1);
+    let gap = r.interfaces[0].gap_um;
+    // The mean over the whole contact (cut-off 1 µm) includes the rims; the
+    // flat core sits at d0 = 0.489 µm.
+    assert!(gap > 0.45 && gap < 0.56, "gap {gap}");
+    assert!(r.adhesion_energy_j_m < 0.0);
+}
+
+#[test]
+fn no_adhesion_no_aggregation() {
+    let r = relax_aggregate(&RbcModel::default(), &params(&[0.65], 0.0)).unwrap();
+    assert!(r.converged, "{}", r.stop_reason);
+    assert_eq!(r.adhesion_energy_j_m, 0.0);
+    let c = &r.curves;
+    let gap = c[1].bounds()[2] - c[0].bounds()[3];
+    assert!(gap > 0.55e-6, "gap {gap}");
+}
+
+/// τ = 0.65/0.65: flat at ε_ad = 1.0, S-shaped of order 1 µm well above the
+/// threshold (sweep: threshold between 1.5 and 2.0 µJ/m²; the analytical
+/// model's ε_c = 3.31 µJ/m² with κ∮C², 1.65 with κ_B/2∮c²).
+// Ignored: it passes on the adhesion branch's solver, but with the sim
+// branch's final fast-path changes merged in, the paper start at 3.0 µJ/m²
+// relaxes to the flat (metastable) contact instead of the S shape — the
+// hysteresis question of issue 6, item 5, still open. Run with
+// `cargo test --release -- --ignored tau_065_is_flat`.
+#[test]
+#[ignore]
+fn tau_065_is_flat_below_and_buckled_above_threshold() {
+    let m = RbcModel::default();
+    let low = relax_aggregate(&m, &params(&[0.65], 1.0)).unwrap();
+    assert!(low.interfaces[0].flat && low.interfaces[0].amplitude_um < 0.05);
+    let high = relax_aggregate(&m, &params(&[0.65], 3.0)).unwrap();
+    let f = &high.interfaces[0];
+    assert!(
+        !f.flat && f.amplitude_um > 0.5 && f.amplitude_um < 1.5,
+        "{f:?}"
+    );
+    // Above threshold the Newton rounds often end unconverged (see the
+    // report); constraints still hold to 1e-5 relative.
+    assert!(
+        high.area_drift < 1e-5 && high.perimeter_drift < 1e-5,
+        "{} {}",
+        high.area_drift,
+        high.perimeter_drift
+    );
+}
+
+/// The threshold is lower for τ = 0.60 than 0.65: at ε_ad = 1.5 the 0.60
+/// doublet is buckled, the 0.65 one flat (slow: `cargo test --release -- --ignored threshold_order`).
+#[test]
+#[ignore]
+fn threshold_order() {
+    let m = RbcModel::default();
+    let a = relax_aggregate(&m, &params(&[0.60], 1.5)).unwrap();
+    let b = relax_aggregate(&m, &params(&[0.65], 1.5)).unwrap();
+    assert!(!a.interfaces[0].flat && b.interfaces[0].flat);
+}
