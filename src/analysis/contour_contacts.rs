@@ -67,7 +67,7 @@ pub struct ContourContact {
 /// Find and order the contacts of `cells` (closed polylines, last point not
 /// repeating the first).
 pub fn find_contacts(cells: &[&[[f64; 2]]], settings: &ContactSettings) -> Vec<ContourContact> {
-    let boxes: Vec<[f64; 4]> = cells.iter().map(|c| bbox(c)).collect();
+    let boxes: Vec<[f64; 4]> = cells.iter().map(|c| bounds(c.iter())).collect();
     let mut raw: Vec<ContourContact> = Vec::new();
     for a in 0..cells.len() {
         for b in a + 1..cells.len() {
@@ -93,8 +93,9 @@ pub fn feret_diameter_um(points: &[[f64; 2]]) -> f64 {
     best
 }
 
-fn bbox(c: &[[f64; 2]]) -> [f64; 4] {
-    c.iter().fold(
+/// Bounding box [x_min, y_min, x_max, y_max] of points.
+pub fn bounds<'a>(points: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 4] {
+    points.fold(
         [
             f64::INFINITY,
             f64::INFINITY,

@@ -11,10 +11,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rouleau::analysis::contour_contacts::ContactSettings;
 use rouleau::io::contours::read_contours;
-use rouleau::io::tiff_write::{write_image, Pages, ResUnit, TiffCompression, TiffMeta};
+use rouleau::io::tiff_write::{ResUnit, TiffCompression};
 use rouleau::model::AgentMapping;
 use rouleau::render::design_set::{write_design_set, DesignSetSettings};
-use rouleau::render::set::{place_distractors, write_set, write_truth, Occupancy, SetSettings};
+use rouleau::render::set::{
+    place_distractors, write_item, write_set, Occupancy, SetItem, SetSettings,
+};
 use rouleau::render::{
     AggregateSpec, Camera, CellSpec, ExactAggregate, InterfaceClass, InterfaceSpec, Optics,
     PlacedAggregate, Placement, RenderJob, StackSpec,
@@ -225,25 +227,15 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
         .file_name()
         .map(|f| f.to_string_lossy().into_owned())
         .unwrap_or_default();
-    let r = job.render(&file)?;
-    let meta = TiffMeta {
-        pixel_um: args.pixel_um,
-        z_step_um: (args.pages > 1).then_some(args.z_step_um),
-        unit: res_unit(args.resolution_unit),
+    let dir = out.parent().unwrap_or(std::path::Path::new(""));
+    let item = SetItem {
+        file,
+        job,
         compression: TiffCompression::parse(&args.compression)?,
+        resolution_unit: res_unit(args.resolution_unit),
     };
-    write_image(
-        &out,
-        Pages {
-            data: &r.pages,
-            width: args.size as u32,
-            height: args.size as u32,
-            bits: args.bits,
-        },
-        &meta,
-    )?;
+    write_item(dir, &item).with_context(|| format!("writing {}", out.display()))?;
     let json = out.with_extension("json");
-    write_truth(&json, &r.truth).with_context(|| format!("truth of {}", out.display()))?;
     eprintln!("wrote {} and {}", out.display(), json.display());
     Ok(())
 }

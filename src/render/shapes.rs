@@ -315,25 +315,7 @@ impl Aggregate {
     }
 }
 
-/// Bounding box of points.
-pub fn bounds<'a>(points: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 4] {
-    points.fold(
-        [
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ],
-        |b, p| {
-            [
-                b[0].min(p[0]),
-                b[1].min(p[1]),
-                b[2].max(p[0]),
-                b[3].max(p[1]),
-            ]
-        },
-    )
-}
+pub use crate::analysis::contour_contacts::bounds;
 
 /// The exact profile of one interface: y(x) over x ∈ [−w/2, w/2] about its baseline.
 #[derive(Debug, Clone, Copy)]
