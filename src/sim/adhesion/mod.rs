@@ -9,13 +9,17 @@
 //! nothing (bounding-box and point pruning).
 //!
 //! Quadrature: the integrand varies on ~σ/12 ≈ 40 nm near contact, far
-//! below the point spacing (~180 nm at N = 128), so it is evaluated on the
-//! trigonometric interpolants of both membranes upsampled `upsample`-fold. The upsampling is a fixed linear map Z = U·Y (the
-//! vertices of the fast path's polygons are equispaced in arclength by
-//! construction, and the Stokes path keeps them so), so gradient and Hessian
-//! in the vertex positions are exact: ∂E/∂Y = Uᵀ ∂E/∂Z, ∂²E/∂Y² = Uᵀ D U.
-//! The length elements are the polygon's constant sides (exact on the fast
-//! path). Convergence with f is tested (`force_converges_with_upsampling`).
+//! below the point spacing (~180 nm at N = 128), so it is evaluated on both
+//! membranes upsampled `upsample`-fold: f sub-points per side, Z = X_k +
+//! (j/f)(X_{k+1} − X_k), weight h/f each. On the fast path the membrane *is*
+//! the equilateral polygon (its bending energy is the polygon's), so these
+//! sub-points lie on the membrane exactly and are equispaced in arclength;
+//! the map Z = U·X is fixed, linear and local (two vertices per sub-point),
+//! so gradient and Hessian in the vertices are exact, ∂E/∂X = Uᵀ ∂E/∂Z,
+//! ∂²E/∂X² = Uᵀ D U, and cost O(interacting pairs) — a global
+//! (trigonometric) interpolant made every Hessian block dense and cost
+//! ~10⁸ flops per Newton step. Convergence with f is tested
+//! (`force_converges_with_upsampling`).
 //!
 //! Stokes path: [`adhesion_force_density`] gives the explicit force per unit
 //! length f^φ = −(1/h) ∂E/∂X. The LJ well is stiff; [`lj_time_step`] states
@@ -29,7 +33,7 @@
 //! line is not pinned to the coarse vertices.
 
 use super::equilibrium::PositionTerm;
-use super::geometry::{resample_periodic, Curve};
+use super::geometry::Curve;
 use super::lennard_jones::LjParams;
 use nalgebra::DMatrix;
 
@@ -108,21 +112,12 @@ impl SwitchedLj {
     }
 }
 
-/// The upsampling matrix U (m × n, row-major) of trigonometric interpolation
-/// from n equispaced samples to m = f·n.
-pub fn upsampling_matrix(n: usize, f: usize) -> Vec<f64> {
-    let m = n * f;
-    let mut u = vec![0.0; m * n];
-    let mut e = vec![0.0; n];
-    for j in 0..n {
-        e.fill(0.0);
-        e[j] = 1.0;
-        let col = resample_periodic(&e, m);
-        for p in 0..m {
-            u[p * n + j] = col[p];
-        }
-    }
-    u
+/// The vertices and weights of sub-point `p` of an n-gon upsampled f-fold
+/// along its sides: Z_p = (1 − t) X_k + t X_{k+1}, p = k f + j, t = j/f.
+pub fn sub_point_weights(n: usize, f: usize, p: usize) -> [(usize, f64); 2] {
+    let (k, j) = (p / f, p % f);
+    let t = j as f64 / f as f64;
+    [(k, 1.0 - t), ((k + 1) % n, t)]
 }
 
 /// LJ adhesion between all pairs of cells, as a [`PositionTerm`] of the fast path.
@@ -133,50 +128,28 @@ pub struct LjAdhesion {
     pub upsample: usize,
     /// Side length (quadrature weight) of each cell, assembly units.
     pub sides: Vec<f64>,
-    /// Upsampling matrix per cell (see [`upsampling_matrix`]).
-    mats: Vec<std::sync::Arc<DMatrix<f64>>>,
 }
 
 impl LjAdhesion {
-    /// A term for cells with `points[i]` vertices and side lengths `sides[i]`.
-    pub fn new(lj: SwitchedLj, upsample: usize, points: &[usize], sides: &[f64]) -> Self {
-        let mut cache: Vec<(usize, std::sync::Arc<DMatrix<f64>>)> = Vec::new();
-        let mats = points
-            .iter()
-            .map(|&n| {
-                if let Some((_, m)) = cache.iter().find(|(k, _)| *k == n) {
-                    return m.clone();
-                }
-                let f = upsample.max(1);
-                let m = std::sync::Arc::new(DMatrix::from_row_slice(
-                    n * f,
-                    n,
-                    &upsampling_matrix(n, f),
-                ));
-                cache.push((n, m.clone()));
-                m
-            })
-            .collect();
+    /// A term for cells with side lengths `sides[i]` (the vertex counts are
+    /// taken from the positions at evaluation).
+    pub fn new(lj: SwitchedLj, upsample: usize, sides: &[f64]) -> Self {
         LjAdhesion {
             lj,
             upsample: upsample.max(1),
             sides: sides.to_vec(),
-            mats,
         }
     }
 
-    fn upsampled(&self, i: usize, pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
-        let n = pts.len();
-        let m = n * self.upsample;
-        let u = &self.mats[i];
-        (0..m)
+    fn upsampled(&self, pts: &[[f64; 2]]) -> Vec<[f64; 2]> {
+        let (n, f) = (pts.len(), self.upsample);
+        (0..n * f)
             .map(|p| {
-                let mut z = [0.0, 0.0];
-                for (w, q) in u.row(p).iter().zip(pts) {
-                    z[0] += w * q[0];
-                    z[1] += w * q[1];
-                }
-                z
+                let [(k0, w0), (k1, w1)] = sub_point_weights(n, f, p);
+                [
+                    w0 * pts[k0][0] + w1 * pts[k1][0],
+                    w0 * pts[k0][1] + w1 * pts[k1][1],
+                ]
             })
             .collect()
     }
@@ -197,24 +170,25 @@ impl LjAdhesion {
         let rc = self.lj.r_cut;
         let rc2 = rc * rc;
         let bb = bounds(zb);
-        let f = self.upsample as f64;
-        let w = self.sides[a] * self.sides[b] / (f * f);
-        let (na, nb, ma, mb) = (pos[a].len(), pos[b].len(), za.len(), zb.len());
+        let f = self.upsample;
+        let w = self.sides[a] * self.sides[b] / (f * f) as f64;
+        let (na, nb) = (pos[a].len(), pos[b].len());
         let want_h = hess.is_some();
         let want_d = grad.is_some() || want_h;
         let mut e = 0.0;
-        let mut ga = vec![[0.0; 2]; if want_d { ma } else { 0 }];
-        let mut gb = vec![[0.0; 2]; if want_d { mb } else { 0 }];
-        let (r, c) = if want_h { (ma, mb) } else { (0, 0) };
-        let mut hxx = DMatrix::<f64>::zeros(r, c);
-        let mut hxy = DMatrix::<f64>::zeros(r, c);
-        let mut hyy = DMatrix::<f64>::zeros(r, c);
-        let mut act_a = vec![false; ma];
-        let mut act_b = vec![false; mb];
+        let mut ga = vec![[0.0; 2]; if want_d { za.len() } else { 0 }];
+        let mut gb = vec![[0.0; 2]; if want_d { zb.len() } else { 0 }];
+        // Own blocks per sub-point: Σ over partners of the pair block.
+        let mut da = vec![[0.0; 3]; if want_h { za.len() } else { 0 }];
+        let mut db = vec![[0.0; 3]; if want_h { zb.len() } else { 0 }];
+        // Cross block ∂²E/∂Z_a∂Z_b = −B, pulled back to b's vertices row by
+        // row (a buffer per sub-point of a), then to a's two vertices.
+        let mut row = vec![[0.0; 3]; if want_h { nb } else { 0 }];
         for (i, x) in za.iter().enumerate() {
             if x[0] < bb[0] - rc || x[0] > bb[1] + rc || x[1] < bb[2] - rc || x[1] > bb[3] + rc {
                 continue;
             }
+            let mut touched = false;
             for (p, z) in zb.iter().enumerate() {
                 let d = [x[0] - z[0], x[1] - z[1]];
                 let r2 = d[0] * d[0] + d[1] * d[1];
@@ -232,61 +206,47 @@ impl LjAdhesion {
                 ga[i][1] += g[1];
                 gb[p][0] -= g[0];
                 gb[p][1] -= g[1];
-                if want_h {
-                    act_a[i] = true;
-                    act_b[p] = true;
-                    let (ux, uy) = (d[0] / r, d[1] / r);
-                    let a2 = w * f2;
-                    let a1 = w * f1 / r;
-                    hxx[(i, p)] = a2 * ux * ux + a1 * (1.0 - ux * ux);
-                    hxy[(i, p)] = (a2 - a1) * ux * uy;
-                    hyy[(i, p)] = a2 * uy * uy + a1 * (1.0 - uy * uy);
+                if !want_h {
+                    continue;
                 }
+                let (ux, uy) = (d[0] / r, d[1] / r);
+                let (a2, a1) = (w * f2, w * f1 / r);
+                let blk = [
+                    a2 * ux * ux + a1 * (1.0 - ux * ux),
+                    (a2 - a1) * ux * uy,
+                    a2 * uy * uy + a1 * (1.0 - uy * uy),
+                ];
+                for q in 0..3 {
+                    da[i][q] += blk[q];
+                    db[p][q] += blk[q];
+                }
+                for (kb, wb) in sub_point_weights(nb, f, p) {
+                    for q in 0..3 {
+                        row[kb][q] -= wb * blk[q];
+                    }
+                }
+                touched = true;
+            }
+            if let (true, Some(h)) = (touched, hess.as_deref_mut()) {
+                for (ka, wa) in sub_point_weights(na, f, i) {
+                    if wa == 0.0 {
+                        continue;
+                    }
+                    for (kb, blk) in row.iter().enumerate() {
+                        add_block(h, offs[a] + 2 * ka, offs[b] + 2 * kb, blk, wa, true);
+                    }
+                }
+                row.iter_mut().for_each(|v| *v = [0.0; 3]);
             }
         }
-        let (ua, ub) = (&self.mats[a], &self.mats[b]);
         if let Some(g) = grad.as_deref_mut() {
-            pull_gradient(&ga, ua, &mut g[a]);
-            pull_gradient(&gb, ub, &mut g[b]);
+            pull_gradient(&ga, f, &mut g[a]);
+            pull_gradient(&gb, f, &mut g[b]);
         }
-        let Some(h) = hess.as_deref_mut() else {
-            return e;
-        };
-        let ia: Vec<usize> = (0..ma).filter(|&p| act_a[p]).collect();
-        let ib: Vec<usize> = (0..mb).filter(|&p| act_b[p]).collect();
-        if ia.is_empty() {
-            return e;
+        if let Some(h) = hess.as_deref_mut() {
+            add_own_blocks(h, &da, na, f, offs[a]);
+            add_own_blocks(h, &db, nb, f, offs[b]);
         }
-        let uaa = ua.select_rows(ia.iter());
-        let ubb = ub.select_rows(ib.iter());
-        let sub = |m: &DMatrix<f64>| m.select_rows(ia.iter()).select_columns(ib.iter());
-        let (sx, sy, sz) = (sub(&hxx), sub(&hyy), sub(&hxy));
-        // Cross block: −U_aᵀ H U_b.
-        let cross = |m: &DMatrix<f64>| -(uaa.transpose() * (m * &ubb));
-        let (cx, cy, cz) = (cross(&sx), cross(&sy), cross(&sz));
-        let (oa, ob) = (offs[a], offs[b]);
-        for i in 0..na {
-            let ri = oa + 2 * i;
-            for j in 0..nb {
-                let cj = ob + 2 * j;
-                let (v0, v1, v2) = (cx[(i, j)], cz[(i, j)], cy[(i, j)]);
-                h[(ri, cj)] += v0;
-                h[(ri, cj + 1)] += v1;
-                h[(ri + 1, cj)] += v1;
-                h[(ri + 1, cj + 1)] += v2;
-                h[(cj, ri)] += v0;
-                h[(cj + 1, ri)] += v1;
-                h[(cj, ri + 1)] += v1;
-                h[(cj + 1, ri + 1)] += v2;
-            }
-        }
-        // Own blocks: Uᵀ D U with D the row (a) or column (b) sums.
-        let rows =
-            |m: &DMatrix<f64>| -> Vec<f64> { (0..m.nrows()).map(|k| m.row(k).sum()).collect() };
-        let cols =
-            |m: &DMatrix<f64>| -> Vec<f64> { (0..m.ncols()).map(|k| m.column(k).sum()).collect() };
-        add_own_block(h, &uaa, &rows(&sx), &rows(&sz), &rows(&sy), oa);
-        add_own_block(h, &ubb, &cols(&sx), &cols(&sz), &cols(&sy), ob);
         e
     }
 
@@ -310,44 +270,43 @@ impl LjAdhesion {
     }
 }
 
-fn pull_gradient(gz: &[[f64; 2]], u: &DMatrix<f64>, out: &mut [[f64; 2]]) {
+fn pull_gradient(gz: &[[f64; 2]], f: usize, out: &mut [[f64; 2]]) {
+    let n = out.len();
     for (p, gp) in gz.iter().enumerate() {
-        if gp[0] == 0.0 && gp[1] == 0.0 {
-            continue;
-        }
-        for (j, uj) in u.row(p).iter().enumerate() {
-            out[j][0] += uj * gp[0];
-            out[j][1] += uj * gp[1];
+        for (k, w) in sub_point_weights(n, f, p) {
+            out[k][0] += w * gp[0];
+            out[k][1] += w * gp[1];
         }
     }
 }
 
-/// h[o.., o..] += Uᵀ diag(d) U for the three components (xx, xy, yy).
-fn add_own_block(
-    h: &mut DMatrix<f64>,
-    u: &DMatrix<f64>,
-    dxx: &[f64],
-    dxy: &[f64],
-    dyy: &[f64],
-    o: usize,
-) {
-    let n = u.ncols();
-    let blk = |d: &[f64]| {
-        let mut m = u.clone();
-        for (k, v) in d.iter().enumerate() {
-            m.row_mut(k).scale_mut(*v);
+/// h[r.., c..] += s·B (2×2 symmetric block [xx, xy, yy]); with `mirror`
+/// also the transposed position h[c.., r..].
+fn add_block(h: &mut DMatrix<f64>, r: usize, c: usize, b: &[f64; 3], s: f64, mirror: bool) {
+    let (bxx, bxy, byy) = (s * b[0], s * b[1], s * b[2]);
+    h[(r, c)] += bxx;
+    h[(r, c + 1)] += bxy;
+    h[(r + 1, c)] += bxy;
+    h[(r + 1, c + 1)] += byy;
+    if mirror {
+        h[(c, r)] += bxx;
+        h[(c, r + 1)] += bxy;
+        h[(c + 1, r)] += bxy;
+        h[(c + 1, r + 1)] += byy;
+    }
+}
+
+/// Own blocks Uᵀ diag(D) U of one cell from the per-sub-point blocks `d`.
+fn add_own_blocks(h: &mut DMatrix<f64>, d: &[[f64; 3]], n: usize, f: usize, o: usize) {
+    for (p, blk) in d.iter().enumerate() {
+        if blk.iter().all(|v| *v == 0.0) {
+            continue;
         }
-        u.transpose() * m
-    };
-    let (bx, bz, by) = (blk(dxx), blk(dxy), blk(dyy));
-    for j in 0..n {
-        let rj = o + 2 * j;
-        for k in 0..n {
-            let ck = o + 2 * k;
-            h[(rj, ck)] += bx[(j, k)];
-            h[(rj, ck + 1)] += bz[(j, k)];
-            h[(rj + 1, ck)] += bz[(j, k)];
-            h[(rj + 1, ck + 1)] += by[(j, k)];
+        let ws = sub_point_weights(n, f, p);
+        for &(k0, w0) in &ws {
+            for &(k1, w1) in &ws {
+                add_block(h, o + 2 * k0, o + 2 * k1, blk, w0 * w1, false);
+            }
         }
     }
 }
@@ -389,7 +348,7 @@ impl PositionTerm for LjAdhesion {
         for &(a, b) in &pairs {
             for c in [a, b] {
                 if ups[c].is_none() {
-                    ups[c] = Some(self.upsampled(c, &pos[c]));
+                    ups[c] = Some(self.upsampled(&pos[c]));
                 }
             }
         }
@@ -441,7 +400,6 @@ fn si_term(
     q: &AdhesionQuadrature,
 ) -> (LjAdhesion, Vec<Vec<[f64; 2]>>) {
     let lj = SwitchedLj::new(p, q, 1.0, 1.0);
-    let points: Vec<usize> = curves.iter().map(|c| c.len()).collect();
     let sides: Vec<f64> = curves
         .iter()
         .map(|c| c.perimeter() / c.len() as f64)
@@ -450,7 +408,7 @@ fn si_term(
         .iter()
         .map(|c| c.x.iter().zip(&c.y).map(|(x, y)| [*x, *y]).collect())
         .collect();
-    (LjAdhesion::new(lj, q.upsample, &points, &sides), pos)
+    (LjAdhesion::new(lj, q.upsample, &sides), pos)
 }
 
 #[cfg(test)]

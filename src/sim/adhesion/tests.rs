@@ -88,7 +88,7 @@ fn gradient_and_hessian_match_finite_differences() {
         ellipse_pts(3.0, 1.2, 0.0, 0.0, 16, 0.0),
         ellipse_pts(2.8, 1.1, 0.3, 2.9, 12, 0.2),
     ];
-    let term = LjAdhesion::new(lj, 3, &[16, 12], &[1.1, 1.0]);
+    let term = LjAdhesion::new(lj, 3, &[1.1, 1.0]);
     let np = 2 * (16 + 12);
     let mut g: Vec<Vec<[f64; 2]>> = pos.iter().map(|p| vec![[0.0; 2]; p.len()]).collect();
     let mut h = DMatrix::zeros(np, np);
@@ -142,7 +142,7 @@ fn far_cells_cost_nothing() {
         ellipse_pts(3.0, 1.2, 0.0, 0.0, 16, 0.0),
         ellipse_pts(3.0, 1.2, 0.0, 20.0, 16, 0.0),
     ];
-    let term = LjAdhesion::new(lj, 4, &[16, 16], &[1.0, 1.0]);
+    let term = LjAdhesion::new(lj, 4, &[1.0, 1.0]);
     assert!(term.near_pairs(&pos).is_empty());
     assert_eq!(term.evaluate(&pos, None, None), 0.0);
 }

@@ -44,7 +44,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Version of the aggregate physics and numerics (part of cache keys).
-pub const AGGREGATE_MODEL_VERSION: u32 = 1;
+pub const AGGREGATE_MODEL_VERSION: u32 = 2;
 
 /// Initial state of an aggregate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -110,10 +110,10 @@ impl Default for AggregateParams {
             contours: None,
             quadrature: AdhesionQuadrature::default(),
             sqp: SqpOptions {
-                max_iter: 12,
+                max_iter: 300,
                 ..SqpOptions::default()
             },
-            max_rounds: 10,
+            max_rounds: 2,
             energy_tol: 1e-8,
             contact: ContactSettings::default(),
             measure: MeasureSettings::default(),
@@ -319,11 +319,11 @@ pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<Aggregat
                 .collect();
             let lj = SwitchedLj::new(&lj_si, &p.quadrature, ell, e_unit);
             let sides: Vec<f64> = tg.iter().map(|t| t.0 / ell / p.n as f64).collect();
-            let term = LjAdhesion::new(lj, p.quadrature.upsample, &vec![p.n; p.cells], &sides);
+            let term = LjAdhesion::new(lj, p.quadrature.upsample, &sides);
             let (r, conv, reason) = relax_rounds(cells, term, ell, kref, p)?;
             // Adhesion energy of the final vertices, same quadrature.
             let lj2 = SwitchedLj::new(&lj_si, &p.quadrature, ell, e_unit);
-            let term2 = LjAdhesion::new(lj2, p.quadrature.upsample, &vec![p.n; p.cells], &sides);
+            let term2 = LjAdhesion::new(lj2, p.quadrature.upsample, &sides);
             let pos: Vec<Vec<[f64; 2]>> = r
                 .curves
                 .iter()
@@ -390,11 +390,12 @@ pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<Aggregat
 }
 
 /// Newton in rounds of `p.sqp.max_iter` iterations, each restarted from the
-/// last shapes: stops when the solver converges (reduced gradient 1e-9,
-/// positive-definite reduced Hessian) or when the total energy changed by
-/// less than `energy_tol` (relative) over a round with the constraints met
-/// (the reduced gradient of the stiff LJ problem can stall near 1e-3
-/// κ_B/µm per radian while the energy is stationary to 1e-10).
+/// last shapes (re-gauged): stops when the solver converges (reduced
+/// gradient 1e-9, positive-definite reduced Hessian) or when the total
+/// energy changed by less than `energy_tol` (relative) over a round with the
+/// constraints met. With the damped Newton of [`super::equilibrium::sqp`] a
+/// doublet converges in one round of 30–80 iterations; the second round is
+/// a safety net.
 fn relax_rounds(
     mut cells: Vec<CellTarget>,
     term: LjAdhesion,
@@ -412,10 +413,13 @@ fn relax_rounds(
         r.solver.iterations = total_it;
         let e = r.total_energy;
         let de = ((e - last) / e).abs();
-        let info = format!(
-            "reduced gradient {:.2e}, constraint residual {:.2e}, energy change over the last round {:.1e}",
-            r.solver.reduced_gradient, r.solver.constraint_violation, de
+        let mut info = format!(
+            "{total_it} iterations, reduced gradient {:.2e}, constraint residual {:.2e}",
+            r.solver.reduced_gradient, r.solver.constraint_violation
         );
+        if round > 0 {
+            info.push_str(&format!(", energy change over the last round {de:.1e}"));
+        }
         if r.solver.converged {
             return Ok((
                 r,

@@ -48,13 +48,7 @@ fn no_adhesion_no_aggregation() {
 /// τ = 0.65/0.65: flat at ε_ad = 1.0, S-shaped of order 1 µm well above the
 /// threshold (sweep: threshold between 1.5 and 2.0 µJ/m²; the analytical
 /// model's ε_c = 3.31 µJ/m² with κ∮C², 1.65 with κ_B/2∮c²).
-// Ignored: it passes on the adhesion branch's solver, but with the sim
-// branch's final fast-path changes merged in, the paper start at 3.0 µJ/m²
-// relaxes to the flat (metastable) contact instead of the S shape — the
-// hysteresis question of issue 6, item 5, still open. Run with
-// `cargo test --release -- --ignored tau_065_is_flat`.
 #[test]
-#[ignore]
 fn tau_065_is_flat_below_and_buckled_above_threshold() {
     let m = RbcModel::default();
     let low = relax_aggregate(&m, &params(&[0.65], 1.0)).unwrap();
@@ -65,10 +59,9 @@ fn tau_065_is_flat_below_and_buckled_above_threshold() {
         !f.flat && f.amplitude_um > 0.5 && f.amplitude_um < 1.5,
         "{f:?}"
     );
-    // Above threshold the Newton rounds often end unconverged (see the
-    // report); constraints still hold to 1e-5 relative.
+    assert!(high.converged, "{}", high.stop_reason);
     assert!(
-        high.area_drift < 1e-5 && high.perimeter_drift < 1e-5,
+        high.area_drift < 1e-6 && high.perimeter_drift < 1e-6,
         "{} {}",
         high.area_drift,
         high.perimeter_drift
@@ -76,9 +69,8 @@ fn tau_065_is_flat_below_and_buckled_above_threshold() {
 }
 
 /// The threshold is lower for τ = 0.60 than 0.65: at ε_ad = 1.5 the 0.60
-/// doublet is buckled, the 0.65 one flat (slow: `cargo test --release -- --ignored threshold_order`).
+/// doublet is buckled, the 0.65 one flat.
 #[test]
-#[ignore]
 fn threshold_order() {
     let m = RbcModel::default();
     let a = relax_aggregate(&m, &params(&[0.60], 1.5)).unwrap();

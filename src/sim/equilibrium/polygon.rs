@@ -235,7 +235,10 @@ impl Assembly {
             }
     }
 
-    /// Pull back position-space gradient and Hessian to the variables.
+    /// Pull back position-space gradient and Hessian to the variables:
+    /// g_θ = Jᵀ g_X and W += Jᵀ H_X J + Σ g_X·∂²X/∂θ², with J applied by
+    /// suffix sums ([`Assembly::apply_jt`]) to the columns of H_X (symmetric,
+    /// so its columns are its rows) and then to the columns of H_X J.
     fn pull_back(
         &self,
         x: &[f64],
@@ -246,74 +249,79 @@ impl Assembly {
     ) {
         let np = self.n_positions();
         let nv = self.dim();
-        // J: position coordinate ← variable. Apply it column-block-wise by suffix sums.
-        // M = H_X J (np × nv).
-        let mut m = DMatrix::zeros(np, nv);
+        let edges: Vec<Vec<[f64; 2]>> = (0..self.cells.len())
+            .map(|i| {
+                let h = self.cells[i].side;
+                self.angles(x, i)
+                    .iter()
+                    .map(|t| {
+                        let (s, c) = t.sin_cos();
+                        [h * c, h * s]
+                    })
+                    .collect()
+            })
+            .collect();
+        // M = H_X J as its transpose (nv × np): column r is Jᵀ H_X[:, r].
+        let mut mt = DMatrix::zeros(nv, np);
+        let mut col = vec![0.0; nv];
         for r in 0..np {
-            for (i, c) in self.cells.iter().enumerate() {
-                let th = self.angles(x, i);
-                let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
-                let (mut sx, mut sy) = (0.0, 0.0);
-                for j in (0..c.n).rev() {
-                    // suffix over vertices k > j
-                    if j + 1 < c.n {
-                        sx += hpos[(r, po + 2 * (j + 1))];
-                        sy += hpos[(r, po + 2 * (j + 1) + 1)];
-                    }
-                    let (s, co) = th[j].sin_cos();
-                    m[(r, vo + j)] = c.side * (-s * sx + co * sy);
-                }
-                let (mut tx, mut ty) = (0.0, 0.0);
-                for k in 0..c.n {
-                    tx += hpos[(r, po + 2 * k)];
-                    ty += hpos[(r, po + 2 * k + 1)];
-                }
-                m[(r, vo + c.n)] = tx;
-                m[(r, vo + c.n + 1)] = ty;
+            let h_r = hpos.column(r);
+            if h_r.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            self.apply_jt(&edges, h_r.as_slice(), &mut col);
+            mt.column_mut(r).copy_from_slice(&col);
+        }
+        let m = mt.transpose();
+        for c in 0..nv {
+            let m_c = m.column(c);
+            if m_c.iter().all(|v| *v == 0.0) {
+                continue;
+            }
+            self.apply_jt(&edges, m_c.as_slice(), &mut col);
+            for (k, v) in col.iter().enumerate() {
+                hess[(k, c)] += v;
             }
         }
-        // J^T M and J^T g, same suffix sums over rows.
+        let flat: Vec<f64> = gpos.iter().flatten().flat_map(|g| [g[0], g[1]]).collect();
+        self.apply_jt(&edges, &flat, &mut col);
+        for (g, v) in grad.iter_mut().zip(&col) {
+            *g += v;
+        }
+        // ∂²X_k/∂θ_j² = −e_j for k > j: −e_j · Σ_{k>j} g_k on the diagonal.
         for (i, c) in self.cells.iter().enumerate() {
-            let th = self.angles(x, i);
-            let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
-            let mut sx = vec![0.0; nv];
-            let mut sy = vec![0.0; nv];
+            let vo = self.var_offset[i];
             let (mut gx, mut gy) = (0.0, 0.0);
             for j in (0..c.n).rev() {
                 if j + 1 < c.n {
-                    let rx = po + 2 * (j + 1);
-                    for col in 0..nv {
-                        sx[col] += m[(rx, col)];
-                        sy[col] += m[(rx + 1, col)];
-                    }
                     gx += gpos[i][j + 1][0];
                     gy += gpos[i][j + 1][1];
                 }
-                let (s, co) = th[j].sin_cos();
-                let (ex, ey) = (c.side * co, c.side * s);
-                for col in 0..nv {
-                    hess[(vo + j, col)] += -ey * sx[col] + ex * sy[col];
+                let e = edges[i][j];
+                hess[(vo + j, vo + j)] -= e[0] * gx + e[1] * gy;
+            }
+        }
+    }
+
+    /// out = Jᵀ v for a position-space vector v (length [`Assembly::n_positions`]):
+    /// ∂/∂θ_j = e_j^⊥ · Σ_{k>j} v_k, ∂/∂T = Σ_k v_k.
+    fn apply_jt(&self, edges: &[Vec<[f64; 2]>], v: &[f64], out: &mut [f64]) {
+        for (i, c) in self.cells.iter().enumerate() {
+            let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
+            let (mut sx, mut sy) = (0.0, 0.0);
+            for j in (0..c.n).rev() {
+                if j + 1 < c.n {
+                    sx += v[po + 2 * (j + 1)];
+                    sy += v[po + 2 * (j + 1) + 1];
                 }
-                grad[vo + j] += -ey * gx + ex * gy;
-                // ∂²X_k/∂θ_j² = −e_j for k > j
-                hess[(vo + j, vo + j)] -= ex * gx + ey * gy;
+                let e = edges[i][j];
+                out[vo + j] = -e[1] * sx + e[0] * sy;
             }
-            let (mut tx, mut ty) = (vec![0.0; nv], vec![0.0; nv]);
-            let (mut gtx, mut gty) = (0.0, 0.0);
-            for k in 0..c.n {
-                for col in 0..nv {
-                    tx[col] += m[(po + 2 * k, col)];
-                    ty[col] += m[(po + 2 * k + 1, col)];
-                }
-                gtx += gpos[i][k][0];
-                gty += gpos[i][k][1];
-            }
-            for col in 0..nv {
-                hess[(vo + c.n, col)] += tx[col];
-                hess[(vo + c.n + 1, col)] += ty[col];
-            }
-            grad[vo + c.n] += gtx;
-            grad[vo + c.n + 1] += gty;
+            let (tx, ty) = (0..c.n).fold((0.0, 0.0), |a, k| {
+                (a.0 + v[po + 2 * k], a.1 + v[po + 2 * k + 1])
+            });
+            out[vo + c.n] = tx;
+            out[vo + c.n + 1] = ty;
         }
     }
 }

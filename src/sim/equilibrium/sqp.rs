@@ -4,11 +4,19 @@
 //! by m Householder reflectors (m is small: a few constraints per cell), the
 //! Lagrangian Hessian is rotated into that basis in O(m n²), and the step's
 //! null-space part solves the reduced system (Z^T W Z + μ I) p_z = −r by
-//! Cholesky. μ = 0 when the reduced Hessian is positive definite (pure
-//! Newton, quadratic convergence); otherwise μ comes from its smallest
-//! eigenvalue and, near a stationary point, the step follows the direction
-//! of negative curvature, so the iteration ends at minima, not saddles.
-//! Globalisation: backtracking on the ℓ1 merit f + ρ‖c‖₁.
+//! Cholesky, with least-squares multipliers at every iterate.
+//! Globalisation: Levenberg–Marquardt damping μ adapted by the ratio of the
+//! actual to the predicted decrease of the ℓ1 merit f + ρ‖c‖₁ (a trust
+//! region in disguise, §4.3), with a second-order correction onto the
+//! constraints for a rejected step (§15.6). μ = 0 once the model is trusted:
+//! pure Newton, quadratic convergence. The damping makes soft modes (one
+//! cell sliding on another, the buckling mode near its threshold) take
+//! Newton steps rather than gradient steps scaled by the stiffest mode — a
+//! fixed Levenberg shift from the Hessian's diagonal crawled there for
+//! hundreds of iterations. A stationary point whose reduced Hessian is not
+//! positive definite (the flat contact above the buckling threshold) is
+//! left along the direction of most negative curvature, so the iteration
+//! ends at minima, not saddles.
 //!
 //! Written by hand because no crate offers a dense equality-constrained
 //! Newton with negative-curvature handling (argmin's trust region is
@@ -160,8 +168,18 @@ fn max_abs(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0, |a, &b| a.max(b.abs()))
 }
 
-fn merit(p: &dyn ConstrainedProblem, x: &[f64], rho: f64) -> f64 {
-    p.value(x) + rho * p.constraints(x).iter().map(|c| c.abs()).sum::<f64>()
+/// The Lagrangian ℓ1 merit f + λ·c + ρ‖c‖₁ at fixed λ. With the λ·c term
+/// the quadratic model q(d) = (∇f + Jλ)·d + ½ d·W d is accurate to second
+/// order along steps that keep the linearised constraints, so the ratio test
+/// does not reject good Newton steps for their constraint curvature (the
+/// Maratos effect that a plain ℓ1 merit suffers).
+fn merit(p: &dyn ConstrainedProblem, x: &[f64], lambda: &[f64], rho: f64) -> f64 {
+    let c = p.constraints(x);
+    p.value(x)
+        + c.iter()
+            .zip(lambda)
+            .map(|(ci, li)| li * ci + rho * ci.abs())
+            .sum::<f64>()
 }
 
 /// Minimise `p` from `x0`. Never panics on a bad problem: non-finite values
@@ -173,10 +191,10 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
     let mut lambda = vec![0.0; m];
     let mut grad = DVector::zeros(n);
     let mut hess = DMatrix::zeros(n, n);
-    let mut rho;
     let mut value = f64::NAN;
     let mut rg = f64::INFINITY;
     let mut cv = f64::INFINITY;
+    let mut damping = Damping::default();
     for it in 0..opts.max_iter {
         hess.fill(0.0);
         value = p.derivatives(&x, &mut grad, &mut hess);
@@ -184,110 +202,65 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         let qr = Householder::new(p.constraint_jacobian_t(&x));
         let mut gt = grad.clone();
         qr.apply_qt(&mut gt);
-        if it == 0 {
-            // Least-squares multipliers: R λ = −(Q^T g)_y.
-            let rhs = -gt.rows(0, m).into_owned();
-            if let Some(l) = qr.r.solve_upper_triangular(&rhs) {
-                lambda = l.iter().copied().collect();
-            }
+        // Least-squares multipliers at every iterate, R λ = −(Q^T g)_y: the
+        // Lagrangian Hessian is then the one of the current point (a lagged
+        // update leaves it wrong for many steps after a large move).
+        if let Some(l) = qr.r.solve_upper_triangular(&(-gt.rows(0, m).into_owned())) {
+            lambda = l.iter().copied().collect();
         }
         p.add_constraint_hessians(&x, &lambda, &mut hess);
         rg = max_abs(&gt.rows(m, n - m).into_owned());
         cv = max_abs(&c);
         if !(value.is_finite() && rg.is_finite() && cv.is_finite()) {
-            return finish(
-                x,
-                lambda,
-                value,
-                it,
-                false,
-                rg,
-                cv,
-                "non-finite energy or gradient",
-            );
+            let why = "non-finite energy or gradient";
+            return finish(x, lambda, value, it, false, rg, cv, why);
         }
         // Range-space step: R^T p_y = −c.
-        let py = match qr.r.tr_solve_upper_triangular(&(-&c)) {
-            Some(v) => v,
-            None => {
-                return finish(
-                    x,
-                    lambda,
-                    value,
-                    it,
-                    false,
-                    rg,
-                    cv,
-                    "constraints are degenerate",
-                )
-            }
+        let Some(py) = qr.r.tr_solve_upper_triangular(&(-&c)) else {
+            let why = "constraints are degenerate";
+            return finish(x, lambda, value, it, false, rg, cv, why);
         };
         let mut wt = hess.clone();
         qr.rotate(&mut wt);
         let wzz = wt.view((m, m), (n - m, n - m)).into_owned();
         let wzy = wt.view((m, 0), (n - m, m)).into_owned();
         let rhs = -(gt.rows(m, n - m) + &wzy * &py);
-        let (pz, positive_definite) = reduced_step(&wzz, &rhs, rg, opts.grad_tol);
-        if rg < opts.grad_tol && cv < opts.constraint_tol && positive_definite {
+        let undamped = wzz.clone().cholesky();
+        let stationary = rg < opts.grad_tol && cv < opts.constraint_tol;
+        if stationary && undamped.is_some() {
             return finish(x, lambda, value, it, true, rg, cv, "converged");
         }
-        let mut dt = DVector::zeros(n);
-        dt.rows_mut(0, m).copy_from(&py);
-        dt.rows_mut(m, n - m).copy_from(&pz);
-        let wd = &wt * &dt;
-        let lam_rhs = -(gt.rows(0, m) + wd.rows(0, m));
-        let lambda_new: Vec<f64> = match qr.r.solve_upper_triangular(&lam_rhs) {
-            Some(l) => l.iter().copied().collect(),
-            None => lambda.clone(),
+        let step = Step {
+            p,
+            qr: &qr,
+            wt: &wt,
+            gt: &gt,
+            py: &py,
+            c1: c.iter().map(|v| v.abs()).sum(),
+            lc: c.iter().zip(&lambda).map(|(ci, li)| ci * li).sum(),
+            lambda: &lambda,
+            rho: 2.0 * lambda.iter().fold(0.0_f64, |a, &b| a.max(b.abs())) + 1e-6,
+            value,
+            max_step: opts.max_step,
         };
-        let mut d = dt;
-        qr.apply_q(&mut d);
-        let dmax = max_abs(&d);
-        if dmax > opts.max_step {
-            d *= opts.max_step / dmax;
-        }
-        let lmax = lambda_new.iter().fold(0.0_f64, |a, &b| a.max(b.abs()));
-        // Penalty from the current multipliers (not a running maximum: one
-        // stiff early step must not throttle every later one).
-        rho = 2.0 * lmax + 1e-6;
-        let c1: f64 = c.iter().map(|v| v.abs()).sum();
-        let slope = grad.dot(&d) - rho * c1;
-        let m0 = value + rho * c1;
-        let mut alpha = 1.0;
-        let near = rg < 1e3 * opts.grad_tol && cv < 1e3 * opts.constraint_tol.max(1e-10);
-        let accept =
-            |mt: f64, alpha: f64| mt.is_finite() && mt <= m0 + 1e-4 * alpha * slope.min(0.0);
-        if !near {
-            // Second-order correction (Nocedal & Wright §15.6) against the
-            // Maratos effect of stiff interaction terms: a rejected full step
-            // is retried with a range-space step back onto the constraints.
-            let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + b).collect();
-            if !accept(merit(p, &xt, rho), 1.0) {
-                if let Some(py2) = qr.r.tr_solve_upper_triangular(&(-p.constraints(&xt))) {
-                    let mut dc = DVector::zeros(n);
-                    dc.rows_mut(0, m).copy_from(&py2);
-                    qr.apply_q(&mut dc);
-                    let xs: Vec<f64> = xt.iter().zip(dc.iter()).map(|(a, b)| a + b).collect();
-                    if accept(merit(p, &xs, rho), 1.0) {
-                        x = xs;
-                        lambda.copy_from_slice(&lambda_new);
-                        continue;
-                    }
-                }
+        let moved = if stationary {
+            // A stationary point that is not a minimum: leave it along the
+            // direction of most negative curvature.
+            step.negative_curvature(&x, &wzz, &rhs)
+        } else {
+            step.damped(&x, &wzz, &rhs, undamped, &mut damping)
+        };
+        match moved {
+            Some(xn) => x = xn,
+            None => {
+                let why = if damping.exhausted {
+                    "no acceptable step (damping limit): stationary to rounding"
+                } else {
+                    "no descent direction"
+                };
+                let ok = cv < opts.constraint_tol.max(1e-10) && rg < 1e3 * opts.grad_tol;
+                return finish(x, lambda, value, it, ok, rg, cv, why);
             }
-        }
-        loop {
-            let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + alpha * b).collect();
-            let mt = merit(p, &xt, rho);
-            if near || (mt.is_finite() && mt <= m0 + 1e-4 * alpha * slope.min(0.0)) || alpha < 1e-6
-            {
-                x = xt;
-                break;
-            }
-            alpha *= 0.5;
-        }
-        for (l, ln) in lambda.iter_mut().zip(&lambda_new) {
-            *l += alpha * (ln - *l);
         }
     }
     finish(
@@ -300,6 +273,214 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         cv,
         "iteration limit",
     )
+}
+
+/// Levenberg–Marquardt damping of the reduced Hessian, adapted by the ratio
+/// of actual to predicted merit decrease (a trust region in disguise:
+/// Nocedal & Wright §4.3 and §18.5). Undamped steps are pure Newton, so the
+/// iteration converges quadratically once the model is trusted; soft modes
+/// (sliding of one cell on another, the buckling mode near its threshold)
+/// get Newton steps instead of gradient steps scaled by the stiffest mode.
+#[derive(Debug, Default)]
+struct Damping {
+    mu: f64,
+    exhausted: bool,
+}
+
+/// A trial point of [`Step::damped`].
+struct Trial {
+    x: Vec<f64>,
+    pred: f64,
+    ratio: f64,
+    /// The predicted change is at the rounding level: accept without a ratio.
+    tiny: bool,
+}
+
+impl Trial {
+    fn acceptable(&self) -> bool {
+        self.tiny || (self.pred > 0.0 && self.ratio > 1e-4)
+    }
+}
+
+/// The data of one iteration's step computation.
+struct Step<'a> {
+    p: &'a dyn ConstrainedProblem,
+    qr: &'a Householder,
+    wt: &'a DMatrix<f64>,
+    gt: &'a DVector<f64>,
+    py: &'a DVector<f64>,
+    c1: f64,
+    lc: f64,
+    lambda: &'a [f64],
+    rho: f64,
+    value: f64,
+    max_step: f64,
+}
+
+impl Step<'_> {
+    fn m(&self) -> usize {
+        self.py.len()
+    }
+
+    /// Full step in the original variables from the null-space part, capped
+    /// to `max_step`; with the predicted merit decrease of the quadratic model.
+    fn assemble(&self, pz: &DVector<f64>) -> (DVector<f64>, f64) {
+        let (m, n) = (self.m(), self.gt.len());
+        let mut dt = DVector::zeros(n);
+        dt.rows_mut(0, m).copy_from(self.py);
+        dt.rows_mut(m, n - m).copy_from(pz);
+        let mut d = dt.clone();
+        self.qr.apply_q(&mut d);
+        let dmax = max_abs(&d);
+        let s = if dmax > self.max_step {
+            self.max_step / dmax
+        } else {
+            1.0
+        };
+        d *= s;
+        dt *= s;
+        // (∇f + Jλ) in the rotated basis is [0; g_z] with least-squares λ.
+        let quad = self.gt.rows(m, n - m).dot(&dt.rows(m, n - m)) + 0.5 * dt.dot(&(self.wt * &dt));
+        (d, -quad)
+    }
+
+    fn merit(&self, x: &[f64]) -> f64 {
+        merit(self.p, x, self.lambda, self.rho)
+    }
+
+    /// Project back onto the constraints (second-order correction, N&W §15.6).
+    fn corrected(&self, xt: &[f64]) -> Option<Vec<f64>> {
+        let (m, n) = (self.m(), self.gt.len());
+        let py2 = self
+            .qr
+            .r
+            .tr_solve_upper_triangular(&(-self.p.constraints(xt)))?;
+        let mut dc = DVector::zeros(n);
+        dc.rows_mut(0, m).copy_from(&py2);
+        self.qr.apply_q(&mut dc);
+        Some(xt.iter().zip(dc.iter()).map(|(a, b)| a + b).collect())
+    }
+
+    /// Evaluate a trial point: the penalty's change is taken as evaluated
+    /// (‖c‖₁ is not smooth and the step's own curvature regenerates
+    /// violations of the size of the quadratic terms, which a linearised
+    /// penalty model would predict as removed), the Lagrangian's change is
+    /// compared with its quadratic model `pred_lagrangian`.
+    fn trial(&self, x: Vec<f64>, pred_lagrangian: f64) -> Trial {
+        let c = self.p.constraints(&x);
+        let lagrangian = self.p.value(&x)
+            + c.iter()
+                .zip(self.lambda)
+                .map(|(ci, li)| ci * li)
+                .sum::<f64>();
+        let penalty = self.rho * c.iter().map(|v| v.abs()).sum::<f64>();
+        let dpen = self.rho * self.c1 - penalty;
+        let actual = (self.value + self.lc - lagrangian) + dpen;
+        let pred = pred_lagrangian + dpen;
+        let tiny = 1e-14 * (1.0 + self.value.abs());
+        Trial {
+            x,
+            pred,
+            ratio: if lagrangian.is_finite() {
+                actual / pred
+            } else {
+                f64::NEG_INFINITY
+            },
+            tiny: pred.abs() < tiny && lagrangian.is_finite(),
+        }
+    }
+
+    /// A damped Newton step accepted by the ratio test; adapts `damping`.
+    fn damped(
+        &self,
+        x: &[f64],
+        wzz: &DMatrix<f64>,
+        rhs: &DVector<f64>,
+        undamped: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
+        damping: &mut Damping,
+    ) -> Option<Vec<f64>> {
+        let scale = wzz
+            .diagonal()
+            .iter()
+            .fold(0.0_f64, |a, &d| a.max(d.abs()))
+            .max(1e-300);
+        let floor = 1e-10 * scale;
+        let mut undamped = undamped;
+        for _ in 0..60 {
+            let mu = damping.mu;
+            let factor = if mu == 0.0 {
+                undamped.take()
+            } else {
+                let mut shifted = wzz.clone();
+                for i in 0..shifted.nrows() {
+                    shifted[(i, i)] += mu;
+                }
+                shifted.cholesky()
+            };
+            let Some(ch) = factor else {
+                damping.mu = (4.0 * mu).max(floor);
+                continue;
+            };
+            let (d, pred_lagrangian) = self.assemble(&ch.solve(rhs));
+            let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + b).collect();
+            let mut best = self.trial(xt, pred_lagrangian);
+            if !best.acceptable() {
+                if let Some(t) = self
+                    .corrected(&best.x)
+                    .map(|xs| self.trial(xs, pred_lagrangian))
+                {
+                    if t.acceptable() {
+                        best = t;
+                    }
+                }
+            }
+            if best.acceptable() {
+                // Trusted: relax the damping, back to pure Newton below the floor.
+                if best.ratio > 0.5 {
+                    damping.mu = if mu / 3.0 < floor { 0.0 } else { mu / 3.0 };
+                } else if best.ratio < 0.25 {
+                    damping.mu = (2.0 * mu).max(floor);
+                }
+                return Some(best.x);
+            }
+            damping.mu = (3.0 * mu).max(floor);
+        }
+        damping.exhausted = true;
+        None
+    }
+
+    /// At a stationary point with an indefinite reduced Hessian: a step
+    /// along the eigenvector of most negative curvature, halved until the
+    /// merit decreases.
+    fn negative_curvature(
+        &self,
+        x: &[f64],
+        wzz: &DMatrix<f64>,
+        rhs: &DVector<f64>,
+    ) -> Option<Vec<f64>> {
+        let eig = wzz.clone().symmetric_eigen();
+        let (imin, _) =
+            eig.eigenvalues
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |a, (i, &l)| if l < a.1 { (i, l) } else { a },
+                );
+        let v = eig.eigenvectors.column(imin).into_owned();
+        let sgn = if v.dot(rhs) >= 0.0 { 1.0 } else { -1.0 };
+        let m0 = self.value + self.lc + self.rho * self.c1;
+        let mut a = 0.1;
+        for _ in 0..30 {
+            let (d, _) = self.assemble(&(&v * (a * sgn)));
+            let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(p, q)| p + q).collect();
+            if self.merit(&xt) < m0 {
+                return Some(xt);
+            }
+            a *= 0.5;
+        }
+        None
+    }
 }
 
 #[allow(clippy::too_many_arguments)]
@@ -323,67 +504,6 @@ fn finish(
         constraint_violation,
         stop_reason: why.to_string(),
     }
-}
-
-/// Solve (W + μI) p = rhs with μ = 0 if W is positive definite; otherwise
-/// shift past the smallest eigenvalue and, when the gradient is nearly zero
-/// (a saddle), add the negative-curvature direction.
-fn reduced_step(
-    w: &DMatrix<f64>,
-    rhs: &DVector<f64>,
-    rg: f64,
-    grad_tol: f64,
-) -> (DVector<f64>, bool) {
-    if let Some(ch) = w.clone().cholesky() {
-        return (ch.solve(rhs), true);
-    }
-    let scale0 = w
-        .diagonal()
-        .iter()
-        .fold(0.0_f64, |a, &d| a.max(d.abs()))
-        .max(1e-300);
-    if rg >= 1e3 * grad_tol.max(1e-12) {
-        // Away from stationarity: Levenberg shifts retried by Cholesky
-        // (much cheaper than an eigen-decomposition).
-        let mut mu = 1e-3 * scale0;
-        for _ in 0..30 {
-            let mut shifted = w.clone();
-            for i in 0..w.nrows() {
-                shifted[(i, i)] += mu;
-            }
-            if let Some(ch) = shifted.cholesky() {
-                return (ch.solve(rhs), false);
-            }
-            mu *= 4.0;
-        }
-    }
-    let eig = w.clone().symmetric_eigen();
-    let (imin, lmin) = eig
-        .eigenvalues
-        .iter()
-        .enumerate()
-        .fold(
-            (0, f64::INFINITY),
-            |a, (i, &l)| if l < a.1 { (i, l) } else { a },
-        );
-    let scale = eig.eigenvalues.iter().fold(0.0_f64, |a, &l| a.max(l.abs()));
-    let mu = -1.5 * lmin + 1e-8 * scale;
-    let mut shifted = w.clone();
-    for i in 0..w.nrows() {
-        shifted[(i, i)] += mu;
-    }
-    let mut p = match shifted.cholesky() {
-        Some(ch) => ch.solve(rhs),
-        None => rhs / scale.max(1e-300),
-    };
-    if rg < 1e3 * grad_tol.max(1e-12) {
-        // At a saddle: move along the eigenvector of negative curvature, in
-        // the direction that does not oppose the (tiny) gradient.
-        let v = eig.eigenvectors.column(imin).into_owned();
-        let sgn = if v.dot(rhs) >= 0.0 { 1.0 } else { -1.0 };
-        p += v * (0.1 * sgn);
-    }
-    (p, false)
 }
 
 #[cfg(test)]
