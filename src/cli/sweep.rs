@@ -119,6 +119,9 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         let title = format!("tau {:?}, N = {}", args.tau, args.n);
         plot_amplitudes(&rows, &dir.join("amplitude"), &title)?;
     }
+    if matches!(mode, Continuation::Both) {
+        report_hysteresis(&rows, &args.out)?;
+    }
     let bad = rows.iter().filter(|r| !r.converged).count();
     eprintln!(
         "{} rows to {} ({} not converged)",
@@ -126,5 +129,29 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         args.out.display(),
         bad
     );
+    Ok(())
+}
+
+/// Print the up/down verdict and write it beside the CSV as JSON.
+fn report_hysteresis(
+    rows: &[rouleau::sim::sweep::SweepRow],
+    out: &std::path::Path,
+) -> anyhow::Result<()> {
+    let h = rouleau::sim::hysteresis::analyse(rows);
+    let fmt = |v: Option<f64>| v.map_or("none".to_string(), |e| format!("{e} uJ/m2"));
+    let differ = h.pairs.iter().filter(|p| p.lower != "equal").count();
+    eprintln!(
+        "hysteresis: threshold up {}, down {} (grid {} uJ/m2): {} bifurcation; branches differ in energy (> 1e-6 relative) at {} of {} points, by at most {:.1e}",
+        fmt(h.threshold_up_uj_m2),
+        fmt(h.threshold_down_uj_m2),
+        h.resolution_uj_m2,
+        h.bifurcation,
+        differ,
+        h.pairs.len(),
+        h.max_relative_energy_difference
+    );
+    let path = out.with_extension("hysteresis.json");
+    rouleau::io::atomic::write_atomic(&path, serde_json::to_string_pretty(&h)?.as_bytes())
+        .with_context(|| format!("writing {}", path.display()))?;
     Ok(())
 }

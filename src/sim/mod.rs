@@ -11,6 +11,7 @@ pub mod contact;
 pub mod doublet_simulator;
 pub mod equilibrium;
 pub mod geometry;
+pub mod hysteresis;
 pub mod lennard_jones;
 pub mod plot;
 pub mod shapes;

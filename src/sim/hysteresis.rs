@@ -1,0 +1,181 @@
+//! Hysteresis of the flat → buckled transition from an up/down sweep
+//! (issue: "Hysteresis, honestly"; paper, "Simulation and theory", which
+//! claims a forward bifurcation).
+//!
+//! The up branch starts flat-ish (the paper's start) at the lowest ε_ad and
+//! is continued upwards; the down branch starts S-shaped at the highest and
+//! is continued downwards. On each branch the threshold is where the
+//! interface stops being `flat` (the image pipeline's criterion, shared).
+//! A forward (supercritical) bifurcation shows the same threshold on both
+//! branches and equal energies; a backward (subcritical) one shows the down
+//! branch still buckled below the up branch's threshold (a window where a
+//! flat and a buckled state coexist), and which of the two is lower there
+//! says where the true (global-minimum) transition lies. Cells of different
+//! τ never have a flat contact (the stiffer cell indents the softer one at
+//! any ε_ad > 0): the bifurcation is imperfect and reported as such.
+
+use super::sweep::SweepRow;
+use serde::Serialize;
+
+/// One ε_ad where both branches have a state.
+#[derive(Debug, Clone, Serialize)]
+pub struct BranchPair {
+    /// ε_ad (µJ/m²).
+    pub eps_ad_uj_m2: f64,
+    /// Energy of the up branch (J/m).
+    pub energy_up_j_m: f64,
+    /// Energy of the down branch (J/m).
+    pub energy_down_j_m: f64,
+    /// Amplitude on the up branch (µm).
+    pub amplitude_up_um: f64,
+    /// Amplitude on the down branch (µm).
+    pub amplitude_down_um: f64,
+    /// `up`, `down` or `equal` (relative difference below 1e-6).
+    pub lower: String,
+}
+
+/// The hysteresis verdict of a sweep.
+#[derive(Debug, Clone, Serialize)]
+pub struct Hysteresis {
+    /// Lowest ε_ad buckled on the up branch (µJ/m²), if any.
+    pub threshold_up_uj_m2: Option<f64>,
+    /// Lowest ε_ad still buckled on the down branch (µJ/m²), if any.
+    pub threshold_down_uj_m2: Option<f64>,
+    /// Grid step near the thresholds (µJ/m²): their resolution.
+    pub resolution_uj_m2: f64,
+    /// Largest |E_up − E_down| / |E| over the pairs.
+    pub max_relative_energy_difference: f64,
+    /// `forward`, `backward`, `imperfect` (the contact is curved already at
+    /// the lowest ε_ad > 0, as for cells of different τ: no flat state to
+    /// lose) or `undetermined`.
+    pub bifurcation: String,
+    /// Every ε_ad with both branches.
+    pub pairs: Vec<BranchPair>,
+}
+
+/// Analyse interface 0 of an up/down sweep's rows.
+pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
+    let branch = |b: &str| -> Vec<&SweepRow> {
+        let mut v: Vec<&SweepRow> = rows
+            .iter()
+            // ε_ad = 0: no interaction, no contact to classify.
+            .filter(|r| r.branch == b && r.interface == 0 && r.eps_ad_uj_m2 > 0.0)
+            .collect();
+        v.sort_by(|a, b| a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2));
+        v
+    };
+    let (up, down) = (branch("up"), branch("down"));
+    let first_buckled = |v: &[&SweepRow]| v.iter().find(|r| !r.flat).map(|r| r.eps_ad_uj_m2);
+    // The down branch is followed from above: its threshold is the lowest ε
+    // of the buckled run that reaches down from its top.
+    let down_threshold = down
+        .iter()
+        .rev()
+        .take_while(|r| !r.flat)
+        .last()
+        .map(|r| r.eps_ad_uj_m2);
+    let up_threshold = first_buckled(&up);
+    let steps: Vec<f64> = up
+        .windows(2)
+        .map(|w| w[1].eps_ad_uj_m2 - w[0].eps_ad_uj_m2)
+        .collect();
+    let resolution = steps.iter().copied().fold(0.0, f64::max);
+    let pairs: Vec<BranchPair> = up
+        .iter()
+        .filter_map(|u| {
+            let d = down
+                .iter()
+                .find(|d| (d.eps_ad_uj_m2 - u.eps_ad_uj_m2).abs() < 1e-9)?;
+            let rel = (u.energy_j_m - d.energy_j_m) / u.energy_j_m.abs().max(1e-300);
+            let lower = if rel.abs() < 1e-6 {
+                "equal"
+            } else if u.energy_j_m < d.energy_j_m {
+                "up"
+            } else {
+                "down"
+            };
+            Some(BranchPair {
+                eps_ad_uj_m2: u.eps_ad_uj_m2,
+                energy_up_j_m: u.energy_j_m,
+                energy_down_j_m: d.energy_j_m,
+                amplitude_up_um: u.amplitude_um,
+                amplitude_down_um: d.amplitude_um,
+                lower: lower.to_string(),
+            })
+        })
+        .collect();
+    let curved_from_start = up.first().is_some_and(|r| !r.flat);
+    let bifurcation = match (up_threshold, down_threshold) {
+        _ if curved_from_start => "imperfect",
+        (Some(u), Some(d)) if d < u - 0.5 * resolution => "backward",
+        (Some(u), Some(d)) if (u - d).abs() <= 0.5 * resolution => "forward",
+        _ => "undetermined",
+    };
+    let max_rel = pairs
+        .iter()
+        .map(|p| ((p.energy_up_j_m - p.energy_down_j_m) / p.energy_up_j_m.abs().max(1e-300)).abs())
+        .fold(0.0, f64::max);
+    Hysteresis {
+        max_relative_energy_difference: max_rel,
+        threshold_up_uj_m2: up_threshold,
+        threshold_down_uj_m2: down_threshold,
+        resolution_uj_m2: resolution,
+        bifurcation: bifurcation.to_string(),
+        pairs,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn row(branch: &str, eps: f64, flat: bool, e: f64) -> SweepRow {
+        SweepRow {
+            tau1: 0.65,
+            tau2: 0.65,
+            kappa_scale: 1.0,
+            eps_ad_uj_m2: eps,
+            branch: branch.into(),
+            interface: 0,
+            energy_j_m: e,
+            adhesion_energy_j_m: 0.0,
+            amplitude_um: if flat { 0.0 } else { 0.8 },
+            amplitude_fixed_um: 0.0,
+            amplitude_min_um: 0.0,
+            amplitude_max_um: 0.0,
+            sagitta_um: 0.0,
+            wavelength_um: 0.0,
+            shape: "sigmoid".into(),
+            flat,
+            contact_length_um: 0.0,
+            gap_um: 0.0,
+            converged: true,
+            n: 128,
+        }
+    }
+
+    #[test]
+    fn coinciding_thresholds_are_forward_and_a_window_is_backward() {
+        let eps = [1.0, 1.5, 2.0, 2.5];
+        let mut rows = Vec::new();
+        for &e in &eps {
+            rows.push(row("up", e, e < 2.0, -e));
+            rows.push(row("down", e, e < 2.0, -e));
+        }
+        let h = analyse(&rows);
+        assert_eq!(h.bifurcation, "forward");
+        assert_eq!(h.threshold_up_uj_m2, Some(2.0));
+        assert_eq!(h.threshold_down_uj_m2, Some(2.0));
+        assert!(h.pairs.iter().all(|p| p.lower == "equal"));
+        // Down branch stays buckled (and lower) down to 1.0: a window.
+        let mut rows = Vec::new();
+        for &e in &eps {
+            rows.push(row("up", e, e < 2.0, -e));
+            rows.push(row("down", e, false, -e - if e < 2.0 { 0.1 } else { 0.0 }));
+        }
+        let h = analyse(&rows);
+        assert_eq!(h.bifurcation, "backward");
+        assert_eq!(h.threshold_down_uj_m2, Some(1.0));
+        assert_eq!(h.pairs[0].lower, "down");
+    }
+}
