@@ -1,15 +1,22 @@
 //! `rouleau invert`: interaction energies from measured amplitudes.
+//!
+//! With `--curve tables` (the default) each row is bracketed on the
+//! amplitude tables and refined on the fast doublet simulator
+//! (`inverse::refine`), every equilibrium cached on disk (`--cache-dir`);
+//! `--no-simulate` answers from the tables alone.
 
 use super::progress::bar;
 use super::values::parse_list;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::inverse::{
-    invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider, InvertReport,
-    InvertSettings, ResultKind, SolveSettings, TableProvider, TheoryProvider,
+    invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider, DiskCache,
+    InvertReport, InvertSettings, RefineSettings, ResultKind, SimulatorProvider, SolveSettings,
+    TableProvider, TheoryProvider,
 };
 use rouleau::model::{AgentMapping, RbcModel};
 use rouleau::report::invert_outputs::{report_json, write_bell_plot, write_tables};
+use rouleau::sim::doublet_simulator::FastDoubletSimulator;
 use std::path::PathBuf;
 
 /// Where A(ε_ad) comes from.
@@ -44,6 +51,20 @@ pub struct InvertArgs {
     /// Folder of amplitude tables.
     #[arg(long, default_value = "models/tables")]
     pub tables: PathBuf,
+    /// With --curve tables: answer from the tables alone, no simulator refinement.
+    #[arg(long)]
+    pub no_simulate: bool,
+    /// Cache of simulated equilibria (default: $XDG_CACHE_HOME/rouleau, else
+    /// $HOME/.cache/rouleau, else ./.rouleau-cache).
+    #[arg(long, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
+    /// Points per cell of the refining simulator (the shipped tables use 128).
+    #[arg(long, default_value_t = 128)]
+    pub sim_n: usize,
+    /// Root tolerance (µJ/m²) of the refinement on the simulator: each Brent
+    /// step is one equilibrium.
+    #[arg(long, default_value_t = 1e-3)]
+    pub sim_tol_uj_m2: f64,
     /// Measure compared: amplitude, amplitude-fixed or sagitta.
     #[arg(long, default_value = "amplitude-fixed")]
     pub measure: String,
@@ -108,7 +129,8 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
         )
     })?;
     let settings = settings(args, &model)?;
-    let provider: Box<dyn CurveProvider> = match args.curve {
+    let rows = read_measurements(&args.input, measure, args.design.as_deref())?;
+    let report = match args.curve {
         CurveSource::Tables => {
             let tables = read_table_dir(&args.tables, measure, None).with_context(|| {
                 format!(
@@ -116,18 +138,61 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
                     args.tables.display()
                 )
             })?;
-            Box::new(TableProvider { tables })
+            if args.no_simulate {
+                invert_with(
+                    &rows,
+                    &TableProvider { tables },
+                    &settings,
+                    args.quiet,
+                    &|| 0,
+                )
+            } else {
+                anyhow::ensure!(
+                    args.sim_n >= 16 && args.sim_n % 2 == 0,
+                    "--sim-n must be even and >= 16"
+                );
+                anyhow::ensure!(args.sim_tol_uj_m2 > 0.0, "--sim-tol-uj-m2 must be > 0");
+                let cache = DiskCache::new(cache_dir(args.cache_dir.as_deref()));
+                eprintln!(
+                    "simulator refinement (N = {}), cache {} (--no-simulate: tables only)",
+                    args.sim_n,
+                    cache.dir().display()
+                );
+                let simulator = FastDoubletSimulator::new(model.clone(), args.sim_n);
+                let refine = RefineSettings {
+                    measure,
+                    ..Default::default()
+                };
+                let provider = SimulatorProvider::new(tables, &simulator, &cache, refine);
+                let sim_settings = InvertSettings {
+                    solve: SolveSettings {
+                        tol_uj_m2: args.sim_tol_uj_m2,
+                        ..settings.solve
+                    },
+                    ..settings.clone()
+                };
+                let report = invert_with(&rows, &provider, &sim_settings, args.quiet, &|| {
+                    provider.simulations()
+                });
+                eprintln!(
+                    "{} equilibria simulated (the rest from the cache)",
+                    provider.simulations()
+                );
+                if let Some(e) = cache.write_error() {
+                    eprintln!("warning: the cache could not be written ({e}); the next run will simulate again");
+                }
+                report
+            }
         }
-        CurveSource::Theory => Box::new(TheoryProvider {
-            kappa_j: model.cell.kappa_j,
-            r0_um: model.cell.r0_um,
-            eps_grid: (0..=400).map(|i| 0.1 * i as f64).collect(),
-        }),
+        CurveSource::Theory => {
+            let provider = TheoryProvider {
+                kappa_j: model.cell.kappa_j,
+                r0_um: model.cell.r0_um,
+                eps_grid: (0..=400).map(|i| 0.1 * i as f64).collect(),
+            };
+            invert_with(&rows, &provider, &settings, args.quiet, &|| 0)
+        }
     };
-    let rows = read_measurements(&args.input, measure, args.design.as_deref())?;
-    let pb = bar(rows.len() as u64, "inverting", args.quiet);
-    let report = invert_rows(&rows, provider.as_ref(), &settings, &|| pb.inc(1));
-    pb.finish_and_clear();
     if let Some(out) = &args.out {
         write_tables(&report, out)?;
     }
@@ -139,19 +204,68 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
         write_bell_plot(&report, Some(&mapping), dir)?;
     }
     let count = |k: ResultKind| report.rows.iter().filter(|r| r.result == k).count();
+    let fallbacks = report
+        .rows
+        .iter()
+        .filter(|r| r.curve.as_deref() == Some("table_fallback"))
+        .count();
     eprintln!(
-        "{} rows: {} values, {} upper bounds, {} lower bounds, {} errors; {} groups",
+        "{} rows: {} values, {} upper bounds, {} lower bounds, {} errors; {} groups{}",
         report.rows.len(),
         count(ResultKind::Value),
         count(ResultKind::UpperBound),
         count(ResultKind::LowerBound),
         count(ResultKind::Error),
-        report.groups.len()
+        report.groups.len(),
+        if fallbacks > 0 {
+            format!("; {fallbacks} rows fell back to the table (simulator failed, see `warning`)")
+        } else {
+            String::new()
+        }
     );
     for r in report.rows.iter().filter(|r| r.result == ResultKind::Error) {
         eprintln!("  row {}: {}", r.row, r.error.as_deref().unwrap_or("error"));
     }
     Ok(report)
+}
+
+/// Invert with a progress bar on stderr (rows done; with the simulator,
+/// the message counts the equilibria run so far).
+fn invert_with(
+    rows: &[rouleau::inverse::Measurement],
+    provider: &dyn CurveProvider,
+    settings: &InvertSettings,
+    quiet: bool,
+    simulations: &(dyn Fn() -> usize + Sync),
+) -> InvertReport {
+    let pb = bar(rows.len() as u64, "inverting", quiet);
+    pb.enable_steady_tick(std::time::Duration::from_millis(500));
+    let report = invert_rows(rows, provider, settings, &|| {
+        pb.inc(1);
+        let k = simulations();
+        if k > 0 {
+            pb.set_message(format!("inverting ({k} equilibria simulated)"));
+        }
+    });
+    pb.finish_and_clear();
+    report
+}
+
+/// The cache folder: `--cache-dir`, else `$XDG_CACHE_HOME/rouleau`, else
+/// `$HOME/.cache/rouleau`, else `./.rouleau-cache`.
+fn cache_dir(arg: Option<&std::path::Path>) -> PathBuf {
+    if let Some(d) = arg {
+        return d.to_path_buf();
+    }
+    let env = |k: &str| {
+        std::env::var_os(k)
+            .filter(|v| !v.is_empty())
+            .map(PathBuf::from)
+    };
+    env("XDG_CACHE_HOME")
+        .map(|d| d.join("rouleau"))
+        .or_else(|| env("HOME").map(|h| h.join(".cache").join("rouleau")))
+        .unwrap_or_else(|| PathBuf::from(".rouleau-cache"))
 }
 
 fn settings(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertSettings> {

@@ -31,6 +31,12 @@ pub struct RunArgs {
     /// Folder of amplitude tables (with --curve tables).
     #[arg(long, default_value = "models/tables")]
     pub tables: PathBuf,
+    /// With --curve tables: no simulator refinement, tables only.
+    #[arg(long)]
+    pub no_simulate: bool,
+    /// Cache of simulated equilibria (see `rouleau invert --help`).
+    #[arg(long, value_name = "DIR")]
+    pub cache_dir: Option<PathBuf>,
     /// τ range of the cells (dispersity interval; inversion at its middle).
     #[arg(long, default_value = "0.60:0.65")]
     pub tau_range: String,
@@ -66,6 +72,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         design: Some(design),
         curve: args.curve,
         tables: args.tables.clone(),
+        no_simulate: args.no_simulate,
+        cache_dir: args.cache_dir.clone(),
+        sim_n: 128,
+        sim_tol_uj_m2: 1e-3,
         measure: "amplitude-fixed".into(),
         tau: None,
         tau_range: Some(args.tau_range.clone()),

@@ -1,10 +1,20 @@
 //! Per-group statistics of inverted ε_ad (per agent and concentration).
 //!
-//! Over the rows of a group that gave a value: the mean ε_ad, its standard
-//! error s/√n (the spread between cells), and a 95% bootstrap interval of the
-//! mean (percentile method, 2000 resamples, seeded: the same input gives the
-//! same interval). Rows that gave only a bound are counted separately, not
-//! averaged in: a flat contact says ε_ad ≤ ε_c, not ε_ad = ε_c.
+//! Over the rows of a group that gave a value:
+//! - the mean ε_ad and its standard error s/√n: the spread between cells,
+//!   as a ±1 SE bar (≈ 68% for a normal mean; no claim beyond that);
+//! - a 95% bootstrap interval of the mean (percentile method, 2000
+//!   resamples, seeded: the same input gives the same interval);
+//! - the median, the robust estimate: near saturation A(ε_ad) is flat, so one
+//!   amplitude on the plateau inverts to a far-off ε_ad and can move a mean
+//!   by several µJ/m² while the median moves by at most one rank; with a 95%
+//!   percentile bootstrap interval of the median (same resamples' seed). For
+//!   small n the median's bootstrap distribution is lumpy (it takes only the
+//!   sample's values or midpoints), so its interval is coarse — still the
+//!   range where the median of a resampled group falls 95% of the time.
+//!
+//! Rows that gave only a bound are counted separately, not averaged in: a
+//! flat contact says ε_ad ≤ ε_c, not ε_ad = ε_c.
 
 use super::input::GroupKey;
 use rand::{Rng, SeedableRng};
@@ -39,6 +49,12 @@ pub struct GroupSummary {
     pub eps_ci_low_uj_m2: Option<f64>,
     /// 95% bootstrap interval of the mean, high end (µJ/m²).
     pub eps_ci_high_uj_m2: Option<f64>,
+    /// Median ε_ad of the values (µJ/m²): the robust estimate.
+    pub eps_median_uj_m2: Option<f64>,
+    /// 95% bootstrap interval of the median, low end (µJ/m²).
+    pub eps_median_ci_low_uj_m2: Option<f64>,
+    /// 95% bootstrap interval of the median, high end (µJ/m²).
+    pub eps_median_ci_high_uj_m2: Option<f64>,
     /// Mean of the upper bounds, when the group has any (µJ/m²).
     pub upper_bound_mean_uj_m2: Option<f64>,
     /// Mean over the group's values of their intervals' low ends (µJ/m²): with
@@ -120,7 +136,8 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
                 .filter(|(k, c)| k == key && matches!(c, Contribution::Error))
                 .count();
             let (mean, se) = mean_se(&values);
-            let ci = bootstrap_ci(&values, seed);
+            let ci = bootstrap_ci(&values, seed, mean_of);
+            let median_ci = bootstrap_ci(&values, seed, median_of);
             GroupSummary {
                 agent: key.agent.clone(),
                 concentration_mg_ml: key.concentration_mg_ml,
@@ -133,6 +150,9 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
                 eps_se_uj_m2: se,
                 eps_ci_low_uj_m2: ci.map(|c| c.0),
                 eps_ci_high_uj_m2: ci.map(|c| c.1),
+                eps_median_uj_m2: (!values.is_empty()).then(|| median_of(&mut values.clone())),
+                eps_median_ci_low_uj_m2: median_ci.map(|c| c.0),
+                eps_median_ci_high_uj_m2: median_ci.map(|c| c.1),
                 upper_bound_mean_uj_m2: mean_se(&uppers).0,
                 eps_low_mean_uj_m2: mean_se(&lows).0,
                 eps_high_mean_uj_m2: highs.and_then(|h| mean_se(&h).0),
@@ -155,22 +175,38 @@ pub fn mean_se(v: &[f64]) -> (Option<f64>, Option<f64>) {
     (Some(mean), Some((var / n).sqrt()))
 }
 
-/// Percentile 95% bootstrap interval of the mean.
-fn bootstrap_ci(v: &[f64], seed: u64) -> Option<(f64, f64)> {
+fn mean_of(v: &mut [f64]) -> f64 {
+    v.iter().sum::<f64>() / v.len() as f64
+}
+
+/// The median (mean of the two middle values for an even count).
+pub fn median_of(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
+}
+
+/// Percentile 95% bootstrap interval of `statistic`.
+fn bootstrap_ci(v: &[f64], seed: u64, statistic: fn(&mut [f64]) -> f64) -> Option<(f64, f64)> {
     if v.len() < 2 {
         return None;
     }
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut means: Vec<f64> = (0..BOOTSTRAP)
+    let mut sample = vec![0.0; v.len()];
+    let mut stats: Vec<f64> = (0..BOOTSTRAP)
         .map(|_| {
-            (0..v.len())
-                .map(|_| v[rng.random_range(0..v.len())])
-                .sum::<f64>()
-                / v.len() as f64
+            for s in sample.iter_mut() {
+                *s = v[rng.random_range(0..v.len())];
+            }
+            statistic(&mut sample)
         })
         .collect();
-    means.sort_by(f64::total_cmp);
-    let at = |q: f64| means[((q * (BOOTSTRAP - 1) as f64).round() as usize).min(BOOTSTRAP - 1)];
+    stats.sort_by(f64::total_cmp);
+    let at = |q: f64| stats[((q * (BOOTSTRAP - 1) as f64).round() as usize).min(BOOTSTRAP - 1)];
     Some((at(0.025), at(0.975)))
 }
 
@@ -219,5 +255,36 @@ mod tests {
         );
         assert!((6.0..7.0).contains(&lo) && hi > 7.0 && hi <= 8.0);
         assert_eq!(summarise_groups(&rows, 7), s);
+    }
+
+    #[test]
+    fn median_resists_a_plateau_outlier() {
+        let g = GroupKey {
+            agent: Some("dextran".into()),
+            concentration_mg_ml: Some(60.0),
+            label: None,
+        };
+        // Nine cells near 4 µJ/m² and one amplitude on the plateau inverted to 20.
+        let values = [3.6, 3.8, 3.9, 4.0, 4.0, 4.1, 4.2, 4.3, 4.4, 20.0];
+        let rows: Vec<_> = values
+            .iter()
+            .map(|&v| (g.clone(), Contribution::Value(v, v, Some(v))))
+            .collect();
+        let s = &summarise_groups(&rows, 3)[0];
+        let mean = s.eps_ad_uj_m2.unwrap();
+        assert!((mean - 5.63).abs() < 1e-9, "{mean}");
+        // Median of the ten: (4.0 + 4.1) / 2.
+        assert!((s.eps_median_uj_m2.unwrap() - 4.05).abs() < 1e-12);
+        let (lo, hi) = (
+            s.eps_median_ci_low_uj_m2.unwrap(),
+            s.eps_median_ci_high_uj_m2.unwrap(),
+        );
+        // The median's resamples stay among the bulk's values; the mean's reach the outlier.
+        assert!(
+            lo >= 3.6 && hi <= 4.4 && lo < 4.05 && hi > 4.05,
+            "{lo} {hi}"
+        );
+        assert!(s.eps_ci_high_uj_m2.unwrap() > 6.0);
+        assert_eq!(median_of(&mut [3.0, 1.0, 2.0]), 2.0);
     }
 }

@@ -5,14 +5,17 @@
 //! which the model doublet of the cells' τ pair and κ_B shows that amplitude:
 //! a bracketed 1-D root find (Brent, `argmin`) on an amplitude curve A(ε_ad)
 //! — a precomputed table from `rouleau sweep` (`models/tables/`), or the
-//! analytical model — with honest bounds where the amplitude cannot pin ε_ad
-//! down, an interval from the amplitude error and the τ dispersity, and
-//! per-group means (the paper's Fig. 3 turned into an energy scale).
+//! analytical model, or by default the simulator itself bracketed by the
+//! tables (`inverse::refine`) — with honest bounds where the amplitude cannot
+//! pin ε_ad down, an interval from the amplitude error and the τ dispersity,
+//! and per-group means and medians (the paper's Fig. 3 turned into an energy
+//! scale).
 
 pub mod cache;
 pub mod curve;
 pub mod groups;
 pub mod input;
+pub mod refine;
 pub mod run;
 pub mod simulated;
 pub mod solve;
@@ -22,6 +25,7 @@ pub use cache::DiskCache;
 pub use curve::{AmplitudeCurve, TheoryCurve};
 pub use groups::GroupSummary;
 pub use input::{read_measurements, GroupKey, Measurement};
+pub use refine::{RefineSettings, SimulatorProvider};
 pub use run::{
     invert_rows, CurveProvider, InvertReport, InvertSettings, RowResult, TableProvider,
     TheoryProvider,

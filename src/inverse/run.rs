@@ -23,8 +23,21 @@ use std::sync::Arc;
 
 /// Where amplitude curves come from.
 pub trait CurveProvider: Sync {
-    /// The curve A(ε_ad) of a cell pair.
-    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve>>;
+    /// The curve A(ε_ad) of a cell pair, for the row's value.
+    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>>;
+    /// The curve used for the uncertainty interval (amplitude error, τ
+    /// dispersity): by default the same one. The simulator provider answers
+    /// with its tables here, which keeps the interval at table cost.
+    fn interval_curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
+        self.curve(key)
+    }
+    /// A curve to fall back on when [`CurveProvider::curve`] fails for a row
+    /// (the simulator did not converge): none by default.
+    fn fallback(&self, _key: &PairKey) -> Option<Arc<dyn AmplitudeCurve + '_>> {
+        None
+    }
+    /// What the value curve is (`table`, `theory`, `simulator`), for the rows.
+    fn kind(&self) -> &'static str;
 }
 
 /// Curves from precomputed tables (with interpolation in τ for symmetric pairs).
@@ -34,7 +47,10 @@ pub struct TableProvider {
 }
 
 impl CurveProvider for TableProvider {
-    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve>> {
+    fn kind(&self) -> &'static str {
+        "table"
+    }
+    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
         curve_for(&self.tables, key)
             .map(|t| Arc::new(t) as Arc<dyn AmplitudeCurve>)
             .ok_or_else(|| {
@@ -65,7 +81,10 @@ pub struct TheoryProvider {
 }
 
 impl CurveProvider for TheoryProvider {
-    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve>> {
+    fn kind(&self) -> &'static str {
+        "theory"
+    }
+    fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
         if !key.is_symmetric() {
             return Err(Error::NoSolution(format!(
                 "the analytical model covers symmetric doublets only (asked tau {}/{})",
@@ -132,6 +151,11 @@ pub struct RowResult {
     pub roots: Vec<f64>,
     /// Why the row failed.
     pub error: Option<String>,
+    /// The curve the value came from: `table`, `theory`, `simulator`, or
+    /// `table_fallback` (the simulator failed and the table answered).
+    pub curve: Option<String>,
+    /// Why a row fell back to the table, or other caveats.
+    pub warning: Option<String>,
     /// The pair inverted against.
     pub tau1: Option<f64>,
     /// The pair inverted against.
@@ -198,6 +222,8 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
         eps_high_uj_m2: None,
         roots: vec![],
         error: m.error.clone(),
+        curve: None,
+        warning: None,
         tau1: Some(key.tau1),
         tau2: Some(key.tau2),
         group: m.group.clone(),
@@ -205,7 +231,18 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
     let Some(a) = m.amplitude_um.filter(|_| m.error.is_none()) else {
         return out;
     };
-    match invert_with_interval(m, a, &key, provider, s) {
+    let main_curve = provider.curve(&key);
+    let mut outcome = main_curve.and_then(|c| invert_with_interval(m, a, &key, c, provider, s));
+    out.curve = Some(provider.kind().to_string());
+    if let Err(e) = &outcome {
+        // The simulator's failure is reported, and the table answers (flagged).
+        if let Some(table) = provider.fallback(&key) {
+            out.warning = Some(format!("simulator failed, table value: {e}"));
+            out.curve = Some("table_fallback".into());
+            outcome = invert_with_interval(m, a, &key, table, provider, s);
+        }
+    }
+    match outcome {
         Ok((main, lo, hi)) => {
             out.result = main.kind;
             // A bound is stated for the whole τ range and amplitude error: the loosest one.
@@ -218,20 +255,25 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
             out.eps_low_uj_m2 = Some(lo);
             out.eps_high_uj_m2 = hi;
         }
-        Err(e) => out.error = Some(e.to_string()),
+        Err(e) => {
+            out.error = Some(e.to_string());
+            out.curve = None;
+        }
     }
     out
 }
 
-/// The main inversion and the interval over amplitude error and τ dispersity.
+/// The main inversion on `main_curve` and the interval over amplitude error
+/// and τ dispersity on the provider's interval curves (widened to contain
+/// the main roots, which may come from a finer curve).
 fn invert_with_interval(
     m: &Measurement,
     a: f64,
     key: &PairKey,
+    main_curve: Arc<dyn AmplitudeCurve + '_>,
     provider: &dyn CurveProvider,
     s: &InvertSettings,
 ) -> Result<(Inversion, f64, Option<f64>)> {
-    let main_curve = provider.curve(key)?;
     let main = invert_amplitude(main_curve.as_ref(), a, m.flat, &s.solve)?;
     let a_lo = m
         .amplitude_low_um
@@ -241,11 +283,11 @@ fn invert_with_interval(
         .amplitude_high_um
         .unwrap_or(a + s.amplitude_error_um)
         .max(a);
-    let mut curves = vec![main_curve];
+    let mut curves = vec![provider.interval_curve(key)?];
     if let Some((lo, hi)) = s.tau_range {
         for i in 0..5 {
             let tau = lo + (hi - lo) * i as f64 / 4.0;
-            curves.push(provider.curve(&PairKey::new(tau, tau, key.kappa_scale))?);
+            curves.push(provider.interval_curve(&PairKey::new(tau, tau, key.kappa_scale))?);
         }
     }
     let (mut low, mut high) = (f64::INFINITY, Some(f64::NEG_INFINITY));
@@ -267,6 +309,10 @@ fn invert_with_interval(
                 _ => None,
             };
         }
+    }
+    if main.kind == ResultKind::Value {
+        low = low.min(main.roots[0]);
+        high = high.map(|h| h.max(*main.roots.last().unwrap_or(&main.eps_uj_m2)));
     }
     Ok((main, low, high))
 }

@@ -4,7 +4,10 @@
 //! warm-started from the equilibrium at the bracket's nearer end (itself
 //! simulated once and cached), so the result does not depend on the order
 //! in which parallel rows ask. Every simulated point is cached on disk,
-//! keyed by all parameters and the simulator's model version.
+//! keyed by all parameters and the simulator's model version (failures
+//! too). The table's amplitudes only bracket: the root finder checks the
+//! simulator's own values at the bracket ends and widens the bracket along
+//! the table's ε grid when they disagree (`inverse::solve`).
 
 use super::cache::DiskCache;
 use super::curve::AmplitudeCurve;
@@ -67,7 +70,9 @@ pub struct SimulatedCurve<'a> {
 }
 
 impl SimulatedCurve<'_> {
-    fn cache_key(&self, eps: f64, warm_from: Option<f64>) -> String {
+    /// The cache key of the equilibrium at `eps` started from `warm_from`'s
+    /// (`None`: the paper's start): every parameter and the simulator version.
+    pub fn cache_key(&self, eps: f64, warm_from: Option<f64>) -> String {
         let k = &self.table.key;
         format!(
             "{}|tau {:.6} {:.6}|kappa {:.6}|eps {:.9}|warm {}",
@@ -82,24 +87,31 @@ impl SimulatedCurve<'_> {
         )
     }
 
-    /// The cached-or-simulated equilibrium at `eps`, warm-started from `warm_from`'s.
-    fn point(&self, eps: f64, warm_from: Option<f64>) -> Result<SimPoint> {
-        let key = self.cache_key(eps, warm_from);
-        if let Some(p) = self.cache.get(&key) {
-            return Ok(p);
-        }
-        let warm = match warm_from {
-            Some(w) => Some(self.point(w, None)?.contours),
-            None => None,
-        };
-        let p = self
-            .simulator
-            .equilibrium(&self.table.key, eps, warm.as_deref())?;
-        self.cache.put(&key, &p)?;
-        Ok(p)
+    /// The equilibrium at `eps` from the paper's start (cached).
+    pub fn cold_point(&self, eps: f64) -> Result<SimPoint> {
+        self.cache.get_or_compute(&self.cache_key(eps, None), || {
+            self.simulator.equilibrium(&self.table.key, eps, None)
+        })
     }
 
-    /// The table sample nearest to `eps`.
+    /// The equilibrium at `eps`, warm-started from the (cold) equilibrium at
+    /// `warm_from`; when that one failed, from the paper's start instead.
+    fn point(&self, eps: f64, warm_from: Option<f64>) -> Result<SimPoint> {
+        let Some(w) = warm_from else {
+            return self.cold_point(eps);
+        };
+        let Ok(start) = self.cold_point(w) else {
+            return self.cold_point(eps);
+        };
+        self.cache
+            .get_or_compute(&self.cache_key(eps, Some(w)), || {
+                self.simulator
+                    .equilibrium(&self.table.key, eps, Some(&start.contours))
+            })
+    }
+
+    /// The table sample nearest to `eps` (the lower one on a tie, so the
+    /// choice does not depend on who asks first).
     fn nearest_sample(&self, eps: f64) -> f64 {
         self.table
             .points

@@ -85,14 +85,7 @@ pub fn flat_threshold(
     if i == 0 {
         return Ok(Some(samples[0].0));
     }
-    refine_root(
-        curve,
-        samples[i - 1].0,
-        samples[i].0,
-        s.flat_um,
-        s.tol_uj_m2,
-    )
-    .map(Some)
+    refine_bracket(curve, samples, i - 1, s.flat_um, s.tol_uj_m2).map(Some)
 }
 
 /// Invert `measured` (µm) against `curve`; `flat` marks a measurement already judged flat.
@@ -131,14 +124,15 @@ pub fn invert_amplitude(
         });
     }
     let mut roots = Vec::new();
-    for w in samples.windows(2) {
+    for (i, w) in samples.windows(2).enumerate() {
         let (f0, f1) = (w[0].1 - measured, w[1].1 - measured);
         if f0 == 0.0 {
             roots.push(w[0].0);
         } else if f0 * f1 < 0.0 {
-            roots.push(refine_root(curve, w[0].0, w[1].0, measured, s.tol_uj_m2)?);
+            roots.push(refine_bracket(curve, &samples, i, measured, s.tol_uj_m2)?);
         }
     }
+    roots.sort_by(f64::total_cmp);
     if let Some(last) = samples.last().filter(|p| p.1 == measured) {
         roots.push(last.0);
     }
@@ -149,6 +143,56 @@ pub fn invert_amplitude(
         roots,
     })
 }
+
+/// The root of curve(ε) = target in the samples' bracket [i, i + 1].
+///
+/// The samples may come from a table while the curve is the simulator: its
+/// own values at the bracket ends are checked first, and an end on the wrong
+/// side of the target moves outward along the samples' ε grid (at most
+/// [`MAX_WIDEN`] steps per end) until the curve itself brackets the root.
+/// For tables and the analytical model the values agree and nothing moves.
+fn refine_bracket(
+    curve: &dyn AmplitudeCurve,
+    samples: &[(f64, f64)],
+    i: usize,
+    target: f64,
+    tol: f64,
+) -> Result<f64> {
+    let rising = samples[i + 1].1 > samples[i].1;
+    let below = |a: f64| if rising { a < target } else { a > target };
+    let (mut lo, mut hi) = (i, i + 1);
+    let mut f_lo = curve.amplitude(samples[lo].0)?;
+    while !below(f_lo) && f_lo != target && lo > 0 && i - lo < MAX_WIDEN {
+        lo -= 1;
+        f_lo = curve.amplitude(samples[lo].0)?;
+    }
+    let mut f_hi = curve.amplitude(samples[hi].0)?;
+    while below(f_hi) && hi + 1 < samples.len() && hi - (i + 1) < MAX_WIDEN {
+        hi += 1;
+        f_hi = curve.amplitude(samples[hi].0)?;
+    }
+    if f_lo == target {
+        return Ok(samples[lo].0);
+    }
+    if f_hi == target {
+        return Ok(samples[hi].0);
+    }
+    if !below(f_lo) || below(f_hi) {
+        return Err(crate::error::Error::NoSolution(format!(
+            "{} does not cross A = {target:.4} um between eps_ad = {} and {} uJ/m2 \
+             (A = {f_lo:.4} and {f_hi:.4} um there; the samples bracketed it in [{}, {}])",
+            curve.describe(),
+            samples[lo].0,
+            samples[hi].0,
+            samples[i].0,
+            samples[i + 1].0
+        )));
+    }
+    refine_root(curve, samples[lo].0, samples[hi].0, target, tol)
+}
+
+/// Grid steps a bracket end may move outward in [`refine_bracket`].
+const MAX_WIDEN: usize = 2;
 
 /// Brent's method for curve(ε) = target on [lo, hi] (a sign change is required).
 fn refine_root(curve: &dyn AmplitudeCurve, lo: f64, hi: f64, target: f64, tol: f64) -> Result<f64> {

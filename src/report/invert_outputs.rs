@@ -1,8 +1,11 @@
 //! Outputs of `rouleau invert`: the per-row energies CSV, the per-group
 //! summary CSV, the JSON document, and the bell-curve plot of ε_ad vs
-//! concentration (mean ± standard error per group) beside the paper's
-//! heuristic mapping (`models/dextran70.toml`), which is drawn only for
-//! comparison.
+//! concentration beside the paper's heuristic mapping
+//! (`models/dextran70.toml`), which is drawn only for comparison. Per group
+//! the plot shows the mean ± one standard error (bars: the spread between
+//! cells) and, shifted slightly right, the median with its 95% bootstrap
+//! interval (a vertical segment): the robust estimate, which one amplitude on
+//! the saturation plateau cannot drag (see `inverse::groups`).
 
 use super::plot::{write_figure, Figure, Panel, Series, SeriesKind};
 use crate::error::{Error, Result};
@@ -34,6 +37,8 @@ pub fn rows_csv(report: &InvertReport) -> Result<String> {
         "eps_high_uj_m2",
         "roots",
         "error",
+        "curve",
+        "warning",
     ])
     .map_err(io)?;
     for r in &report.rows {
@@ -53,6 +58,8 @@ pub fn rows_csv(report: &InvertReport) -> Result<String> {
             opt(r.eps_high_uj_m2),
             roots.join(";"),
             r.error.clone().unwrap_or_default(),
+            r.curve.clone().unwrap_or_default(),
+            r.warning.clone().unwrap_or_default(),
         ])
         .map_err(io)?;
     }
@@ -107,6 +114,11 @@ pub fn write_bell_plot(
     if agents.is_empty() {
         return Ok(vec![]);
     }
+    let cmax_all = report
+        .groups
+        .iter()
+        .filter_map(|g| g.concentration_mg_ml)
+        .fold(1.0, f64::max);
     let mut series = Vec::new();
     for (k, agent) in agents.iter().enumerate() {
         let mut pts: Vec<(f64, f64, f64)> = report
@@ -131,6 +143,7 @@ pub fn write_bell_plot(
             .with_kind(SeriesKind::LinePoints)
             .with_errors(pts.iter().map(|p| p.2).collect()),
         );
+        series.extend(median_series(report, agent, k, 0.015 * cmax_all));
         if let Some(m) = mapping.filter(|m| &m.agent == agent) {
             let cmax = pts
                 .iter()
@@ -156,11 +169,37 @@ pub fn write_bell_plot(
         }
     }
     let panel = Panel {
-        title: "Adhesion energy vs concentration".into(),
+        title: "Adhesion energy vs concentration (mean ± SE; median, 95% bootstrap)".into(),
         x_label: "concentration (mg/ml)".into(),
         y_label: "ε_ad (µJ/m²)".into(),
         series,
         ..Default::default()
     };
     Ok(write_figure(&Figure::new(vec![panel]), &dir.join("eps_vs_concentration"))?.to_vec())
+}
+
+/// The medians of `agent`'s groups (markers, `dx` to the right of the means)
+/// and one unnamed vertical segment per group for its bootstrap interval.
+fn median_series(report: &InvertReport, agent: &str, color: usize, dx: f64) -> Vec<Series> {
+    let groups: Vec<_> = report
+        .groups
+        .iter()
+        .filter(|g| g.agent.as_deref() == Some(agent))
+        .filter_map(|g| Some((g.concentration_mg_ml? + dx, g)))
+        .collect();
+    let mut medians: Vec<(f64, f64)> = groups
+        .iter()
+        .filter_map(|(c, g)| Some((*c, g.eps_median_uj_m2?)))
+        .collect();
+    medians.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let mut out = vec![
+        Series::line(format!("{agent}: median, 95% bootstrap"), medians, color)
+            .with_kind(SeriesKind::Points),
+    ];
+    for (c, g) in &groups {
+        if let (Some(lo), Some(hi)) = (g.eps_median_ci_low_uj_m2, g.eps_median_ci_high_uj_m2) {
+            out.push(Series::line(String::new(), vec![(*c, lo), (*c, hi)], color));
+        }
+    }
+    out
 }
