@@ -148,7 +148,7 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
                 )
             } else {
                 anyhow::ensure!(
-                    args.sim_n >= 16 && args.sim_n % 2 == 0,
+                    args.sim_n >= 16 && args.sim_n.is_multiple_of(2),
                     "--sim-n must be even and >= 16"
                 );
                 anyhow::ensure!(args.sim_tol_uj_m2 > 0.0, "--sim-tol-uj-m2 must be > 0");
