@@ -111,3 +111,73 @@ fn amplitude(eps: f64) -> f64 {
     .amplitude(eps)
     .unwrap()
 }
+
+#[test]
+fn tables_with_and_without_the_simulator() {
+    let dir = std::env::temp_dir().join(format!("rouleau-invert-sim-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let input = dir.join("m.csv");
+    // 0.5 µm is on the rising part of the τ = 0.65 table (0.29 at 2.0, 0.74 at 2.5 µJ/m²);
+    // 5.0 µm is beyond every table (lower bound, no simulation needed); then malformed rows.
+    std::fs::write(
+        &input,
+        "file,amplitude_um,tau1,tau2\na,0.5,0.65,0.65\nb,5.0,0.65,0.65\nc,,0.65,0.65\nd,x,0.65,0.65\ne,-1,0.65,0.65\n",
+    )
+    .unwrap();
+    let tables = concat!(env!("CARGO_MANIFEST_DIR"), "/models/tables");
+    let out = rouleau(&[
+        "invert",
+        input.to_str().unwrap(),
+        "--tables",
+        tables,
+        "--no-simulate",
+        "--json",
+        "--quiet",
+    ]);
+    assert!(!out.status.success(), "malformed rows: non-zero exit");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    let rows = v["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 5);
+    assert_eq!(rows[0]["result"], "value");
+    assert_eq!(rows[0]["curve"], "table");
+    // Linear interpolation of the table: 2.0 + 0.5·(0.5 − 0.2886)/(0.7418 − 0.2886).
+    let e = rows[0]["eps_ad_uj_m2"].as_f64().unwrap();
+    assert!((e - 2.2333).abs() < 1e-3, "{e}");
+    assert_eq!(rows[1]["result"], "lower_bound");
+    for (i, what) in [(2, "amplitude"), (3, "x"), (4, "negative")] {
+        assert_eq!(rows[i]["result"], "error");
+        assert!(
+            rows[i]["error"].as_str().unwrap().contains(what),
+            "{}",
+            rows[i]["error"]
+        );
+    }
+    // The default path builds the simulator and says where its cache is; the
+    // lower bound and the malformed rows need no equilibrium.
+    let cache = dir.join("cache");
+    let no_sim_needed = dir.join("bounds.csv");
+    std::fs::write(
+        &no_sim_needed,
+        "file,amplitude_um,tau1,tau2\nb,5.0,0.65,0.65\nd,x,0.65,0.65\n",
+    )
+    .unwrap();
+    let out = rouleau(&[
+        "invert",
+        no_sim_needed.to_str().unwrap(),
+        "--tables",
+        tables,
+        "--cache-dir",
+        cache.to_str().unwrap(),
+        "--json",
+        "--quiet",
+    ]);
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(stderr.contains(cache.to_str().unwrap()), "{stderr}");
+    assert!(!out.status.success());
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["rows"][0]["result"], "lower_bound");
+    assert_eq!(v["rows"][0]["curve"], "simulator");
+    assert_eq!(v["rows"][1]["result"], "error");
+    assert!(stderr.contains("0 equilibria simulated"), "{stderr}");
+    std::fs::remove_dir_all(&dir).ok();
+}

@@ -129,15 +129,19 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
         )
     })?;
     let settings = settings(args, &model)?;
+    // The tables first: a wrong --tables is reported before anything about the input.
+    let tables = match args.curve {
+        CurveSource::Tables => read_table_dir(&args.tables, measure, None).with_context(|| {
+            format!(
+                "reading amplitude tables from {} (or use --curve theory)",
+                args.tables.display()
+            )
+        })?,
+        CurveSource::Theory => vec![],
+    };
     let rows = read_measurements(&args.input, measure, args.design.as_deref())?;
     let report = match args.curve {
         CurveSource::Tables => {
-            let tables = read_table_dir(&args.tables, measure, None).with_context(|| {
-                format!(
-                    "reading amplitude tables from {} (or use --curve theory)",
-                    args.tables.display()
-                )
-            })?;
             if args.no_simulate {
                 invert_with(
                     &rows,
