@@ -136,13 +136,13 @@ fn truth_by_concentration(dir: &Path) -> Vec<(f64, f64)> {
     out
 }
 
-/// One line per group: n, mean ± SE, range, bounds, the paper's mapping, the truth if known.
+/// One line per group: n, mean ± SE, median, range, bounds, the paper's mapping, the truth if known.
 fn groups_table(report: &InvertReport, truth: &[(f64, f64)]) -> String {
     let paper = AgentMapping::dextran70();
     let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
     let mut t = format!(
-        "\n{:<10} {:>8} {:>3} {:>3} {:>16} {:>14} {:>8} {:>7}\n",
-        "agent", "c mg/ml", "n", "ub", "eps uJ/m2 (SE)", "range", "paper", "truth"
+        "\n{:<10} {:>8} {:>3} {:>3} {:>16} {:>7} {:>14} {:>8} {:>7}\n",
+        "agent", "c mg/ml", "n", "ub", "eps uJ/m2 (SE)", "median", "range", "paper", "truth"
     );
     for g in &report.groups {
         let c = g.concentration_mg_ml;
@@ -161,12 +161,13 @@ fn groups_table(report: &InvertReport, truth: &[(f64, f64)]) -> String {
         let range = format!("{}..{}", f(g.eps_low_mean_uj_m2), f(g.eps_high_mean_uj_m2));
         let truth_eps = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));
         t.push_str(&format!(
-            "{:<10} {:>8} {:>3} {:>3} {:>16} {:>14} {:>8} {:>7}\n",
+            "{:<10} {:>8} {:>3} {:>3} {:>16} {:>7} {:>14} {:>8} {:>7}\n",
             g.agent.as_deref().unwrap_or("-"),
             f(c),
             g.n,
             g.n_upper_bound,
             value,
+            f(g.eps_median_uj_m2),
             range,
             f(paper_eps),
             f(truth_eps)
