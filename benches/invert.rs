@@ -113,8 +113,17 @@ fn bench(c: &mut Criterion) {
         // Setup: one run fills the disk cache.
         let cache = DiskCache::new(&dir);
         let p = SimulatorProvider::new(tables.clone(), &StandIn, &cache, RefineSettings::default());
-        invert_rows(&rows, &p, &sim_settings, &|| {});
-        eprintln!("cache filled: {} equilibria", p.simulations());
+        let rep = invert_rows(&rows, &p, &sim_settings, &|| {});
+        let refined = rep
+            .rows
+            .iter()
+            .filter(|r| r.curve.as_deref() == Some("simulator"))
+            .count();
+        eprintln!(
+            "cache filled: {} equilibria; {refined} of {} rows refined on the simulator",
+            p.simulations(),
+            rep.rows.len()
+        );
     }
     g.bench_function("simulator_warm_cache_100", |b| {
         b.iter(|| {

@@ -163,7 +163,7 @@ impl DiskCache {
 }
 
 /// 64-bit FNV-1a: stable across runs and platforms (unlike std's hasher).
-fn fnv1a(bytes: &[u8]) -> u64 {
+pub fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })

@@ -6,6 +6,7 @@
 use super::aggregate::{relax_aggregate, AggregateParams, AGGREGATE_MODEL_VERSION};
 use super::simulate::contours;
 use crate::error::{Error, Result};
+use crate::inverse::cache::fnv1a;
 use crate::inverse::simulated::{DoubletSimulator, SimPoint};
 use crate::inverse::table::PairKey;
 use crate::io::contours::CellContour;
@@ -34,13 +35,21 @@ impl FastDoubletSimulator {
 }
 
 impl DoubletSimulator for FastDoubletSimulator {
+    /// The solver version, N and quadrature in clear, and a fingerprint of
+    /// every model parameter (κ_B, R0, d0, gap, ...) and every base setting
+    /// (Newton options, tolerances, start, seed, measurement): a cache entry
+    /// made with other parameters is never reused. The fingerprint hashes the
+    /// `Debug` text, which prints floats exactly; a change of that text (a new
+    /// field) only costs cache misses, never a wrong hit.
     fn version(&self) -> String {
+        let params = format!("{:?}|{:?}", self.model, self.base);
         format!(
-            "fast-doublet-v{AGGREGATE_MODEL_VERSION}-n{}-f{}-rc{}-model{}",
+            "fast-doublet-v{AGGREGATE_MODEL_VERSION}-n{}-f{}-rc{}-model{}-p{:016x}",
             self.base.n,
             self.base.quadrature.upsample,
             self.base.quadrature.r_cut_sigma,
-            self.model.version
+            self.model.version,
+            fnv1a(params.as_bytes())
         )
     }
 
@@ -98,5 +107,13 @@ mod tests {
             v,
             FastDoubletSimulator::new(RbcModel::default(), 256).version()
         );
+        // Any model parameter changes the key, not only the schema version.
+        let mut stiffer = RbcModel::default();
+        stiffer.cell.kappa_j *= 1.5;
+        assert_ne!(v, FastDoubletSimulator::new(stiffer, 128).version());
+        let mut tighter = FastDoubletSimulator::new(RbcModel::default(), 128);
+        tighter.base.energy_tol *= 0.1;
+        assert_ne!(v, tighter.version());
+        assert_eq!(v, s.version(), "stable");
     }
 }
