@@ -143,7 +143,9 @@ pub fn write_bell_plot(
             .with_kind(SeriesKind::LinePoints)
             .with_errors(pts.iter().map(|p| p.2).collect()),
         );
-        series.extend(median_series(report, agent, k, 0.015 * cmax_all));
+        // The median in its own colour, after the agents' and the mapping's.
+        let median_color = agents.len() + mapping.map_or(0, |m| m.variants.len()) + k;
+        series.extend(median_series(report, agent, median_color, 0.015 * cmax_all));
         if let Some(m) = mapping.filter(|m| &m.agent == agent) {
             let cmax = pts
                 .iter()
