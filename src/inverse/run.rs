@@ -231,18 +231,19 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
     let Some(a) = m.amplitude_um.filter(|_| m.error.is_none()) else {
         return out;
     };
-    let main_curve = provider.curve(&key);
-    let mut outcome = main_curve.and_then(|c| invert_with_interval(m, a, &key, c, provider, s));
     out.curve = Some(provider.kind().to_string());
-    if let Err(e) = &outcome {
+    let mut main = provider
+        .curve(&key)
+        .and_then(|c| invert_amplitude(c.as_ref(), a, m.flat, &s.solve));
+    if let Err(e) = &main {
         // The simulator's failure is reported, and the table answers (flagged).
         if let Some(table) = provider.fallback(&key) {
             out.warning = Some(format!("simulator failed, table value: {e}"));
             out.curve = Some("table_fallback".into());
-            outcome = invert_with_interval(m, a, &key, table, provider, s);
+            main = invert_amplitude(table.as_ref(), a, m.flat, &s.solve);
         }
     }
-    match outcome {
+    match main.and_then(|main| with_interval(m, a, &key, main, provider, s)) {
         Ok((main, lo, hi)) => {
             out.result = main.kind;
             // A bound is stated for the whole τ range and amplitude error: the loosest one.
@@ -263,18 +264,17 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
     out
 }
 
-/// The main inversion on `main_curve` and the interval over amplitude error
-/// and τ dispersity on the provider's interval curves (widened to contain
-/// the main roots, which may come from a finer curve).
-fn invert_with_interval(
+/// The main inversion with its interval over amplitude error and τ
+/// dispersity, computed on the provider's interval curves (and widened to
+/// contain the main roots, which may come from a finer curve).
+fn with_interval(
     m: &Measurement,
     a: f64,
     key: &PairKey,
-    main_curve: Arc<dyn AmplitudeCurve + '_>,
+    main: Inversion,
     provider: &dyn CurveProvider,
     s: &InvertSettings,
 ) -> Result<(Inversion, f64, Option<f64>)> {
-    let main = invert_amplitude(main_curve.as_ref(), a, m.flat, &s.solve)?;
     let a_lo = m
         .amplitude_low_um
         .unwrap_or(a - s.amplitude_error_um)
