@@ -1,5 +1,5 @@
 //! The end-to-end job on the shipped concentration series (fixtures/dextran,
-//! rendered with the analytical model as forward model): render → analyze →
+//! rendered from simulated doublets, τ per cell in 0.60–0.65): render → analyze →
 //! invert recovers each concentration's ε_ad inside its reported range, and
 //! flat contacts give upper bounds above the true ε_ad.
 

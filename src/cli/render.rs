@@ -13,7 +13,7 @@ use rouleau::analysis::contour_contacts::ContactSettings;
 use rouleau::io::contours::read_contours;
 use rouleau::io::tiff_write::{ResUnit, TiffCompression};
 use rouleau::model::AgentMapping;
-use rouleau::render::design_set::{write_design_set, DesignSetSettings};
+use rouleau::render::design_set::{write_design_set, DesignSetSettings, ForwardModel};
 use rouleau::render::set::{
     place_distractors, write_item, write_set, Occupancy, SetItem, SetSettings,
 };
@@ -52,6 +52,15 @@ pub enum UnitArg {
     Imagej,
 }
 
+/// Forward model of a design set.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum ForwardArg {
+    /// Doublets relaxed by the simulator (fast path, N = 128), τ per cell.
+    Simulator,
+    /// The analytical model's sigmoid, τ per doublet.
+    Theory,
+}
+
 /// Arguments of `rouleau render`.
 #[derive(Args, Debug)]
 pub struct RenderArgs {
@@ -62,9 +71,12 @@ pub struct RenderArgs {
     #[arg(long, default_value_t = 40)]
     pub count: usize,
     /// Write a concentration series of doublets with a design.csv into this folder
-    /// (ε_ad from the agent mapping, τ per doublet from --tau-range; forward model: the analytical model).
+    /// (ε_ad from the agent mapping, τ per cell from --tau-range, contact from --forward).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "contours", "out"])]
     pub design_set: Option<PathBuf>,
+    /// Forward model of a design set: the simulator's relaxed doublets or the analytical model.
+    #[arg(long, value_enum, default_value_t = ForwardArg::Simulator)]
+    pub forward: ForwardArg,
     /// Concentrations of a design set (mg/ml): `C1,C2,...` or `start:stop:step`.
     #[arg(long, default_value = "10,30,60,90,110")]
     pub concentrations: String,
@@ -377,6 +389,10 @@ fn run_design_set(dir: &std::path::Path, args: &RenderArgs) -> anyhow::Result<()
         },
         variant: args.variant.clone(),
         seed: args.seed,
+        forward: match args.forward {
+            ForwardArg::Simulator => ForwardModel::Simulator,
+            ForwardArg::Theory => ForwardModel::Theory,
+        },
         ..DesignSetSettings::default()
     };
     let items = write_design_set(dir, &settings)?;

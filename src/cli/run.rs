@@ -24,16 +24,18 @@ pub struct RunArgs {
     /// Output folder.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
-    /// Source of the amplitude curves. The shipped fixtures/dextran were made with the
-    /// analytical model as forward model, so it is the default until simulated tables land.
-    #[arg(long, value_enum, default_value_t = CurveSource::Theory)]
+    /// Source of the amplitude curves: the simulator's tables (the shipped
+    /// fixtures/dextran were rendered from simulated doublets) or the analytical model.
+    #[arg(long, value_enum, default_value_t = CurveSource::Tables)]
     pub curve: CurveSource,
     /// Folder of amplitude tables (with --curve tables).
     #[arg(long, default_value = "models/tables")]
     pub tables: PathBuf,
-    /// With --curve tables: no simulator refinement, tables only.
+    /// With --curve tables: refine every value with the simulator (Brent on
+    /// fresh equilibria, cached; ~5–10 s per new amplitude). Off by default
+    /// so the main job stays a sub-second table lookup.
     #[arg(long)]
-    pub no_simulate: bool,
+    pub simulate: bool,
     /// Cache of simulated equilibria (see `rouleau invert --help`).
     #[arg(long, value_name = "DIR")]
     pub cache_dir: Option<PathBuf>,
@@ -72,7 +74,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         design: Some(design),
         curve: args.curve,
         tables: args.tables.clone(),
-        no_simulate: args.no_simulate,
+        no_simulate: !args.simulate,
         cache_dir: args.cache_dir.clone(),
         sim_n: 128,
         sim_tol_uj_m2: 1e-3,
