@@ -74,6 +74,10 @@ pub fn run(args: SweepArgs) -> anyhow::Result<()> {
         let rows = merge(&args.merge)?;
         write_csv(&args.out, &rows)?;
         eprintln!("merged {} rows into {}", rows.len(), args.out.display());
+        if let Some(dir) = &args.plot {
+            std::fs::create_dir_all(dir)?;
+            plot_amplitudes(&rows, &dir.join("amplitude"), "merged sweeps")?;
+        }
         return Ok(());
     }
     let model = RbcModel::load_or_default(args.model.as_deref())?;

@@ -225,9 +225,8 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         let wzz = wt.view((m, m), (n - m, n - m)).into_owned();
         let wzy = wt.view((m, 0), (n - m, m)).into_owned();
         let rhs = -(gt.rows(m, n - m) + &wzy * &py);
-        let undamped = wzz.clone().cholesky();
         let stationary = rg < opts.grad_tol && cv < opts.constraint_tol;
-        if stationary && undamped.is_some() {
+        if stationary && wzz.clone().cholesky().is_some() {
             return finish(x, lambda, value, it, true, rg, cv, "converged");
         }
         let step = Step {
@@ -248,7 +247,7 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
             // direction of most negative curvature.
             step.negative_curvature(&x, &wzz, &rhs)
         } else {
-            step.damped(&x, &wzz, &rhs, undamped, &mut damping)
+            step.damped(&x, &wzz, &rhs, &mut damping)
         };
         match moved {
             Some(xn) => x = xn,
@@ -396,7 +395,6 @@ impl Step<'_> {
         x: &[f64],
         wzz: &DMatrix<f64>,
         rhs: &DVector<f64>,
-        undamped: Option<nalgebra::Cholesky<f64, nalgebra::Dyn>>,
         damping: &mut Damping,
     ) -> Option<Vec<f64>> {
         let scale = wzz
@@ -405,11 +403,10 @@ impl Step<'_> {
             .fold(0.0_f64, |a, &d| a.max(d.abs()))
             .max(1e-300);
         let floor = 1e-10 * scale;
-        let mut undamped = undamped;
         for _ in 0..60 {
             let mu = damping.mu;
             let factor = if mu == 0.0 {
-                undamped.take()
+                wzz.clone().cholesky()
             } else {
                 let mut shifted = wzz.clone();
                 for i in 0..shifted.nrows() {
