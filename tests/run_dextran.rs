@@ -1,7 +1,9 @@
 //! The end-to-end job on the shipped concentration series (fixtures/dextran,
 //! rendered from simulated doublets, τ per cell in 0.60–0.65): render → analyze →
-//! invert recovers each concentration's ε_ad inside its reported range, and
-//! flat contacts give upper bounds above the true ε_ad.
+//! invert recovers each concentration's ε_ad inside its reported range,
+//! flat contacts give upper bounds above the true ε_ad, amplitudes beyond the
+//! curve lower bounds below it, and the groups' best estimates peak at the
+//! mapping's peak (60 mg/ml).
 
 use std::collections::HashMap;
 use std::path::Path;
@@ -49,6 +51,7 @@ fn run_recovers_the_series() {
     }
     let num = |s: &str| s.parse::<f64>().ok();
     let mut checked = 0;
+    let mut peak: Option<(f64, f64)> = None;
     for g in csv::Reader::from_path(out.join("energies_groups.csv"))
         .unwrap()
         .deserialize::<HashMap<String, String>>()
@@ -75,8 +78,24 @@ fn run_recovers_the_series() {
                 "{c} mg/ml: truth {t} above the upper bound {ub}"
             );
         }
+        if let Some(lb) = num(&g["lower_bound_mean_uj_m2"]) {
+            assert!(
+                t >= lb - 1e-9,
+                "{c} mg/ml: truth {t} below the lower bound {lb}"
+            );
+        }
+        // The group's best estimate: the median of its values, else the
+        // mean of its lower bounds (amplitudes beyond the curve).
+        let best = num(&g["eps_median_uj_m2"]).or_else(|| num(&g["lower_bound_mean_uj_m2"]));
+        if let Some(b) = best {
+            if peak.is_none_or(|(_, v)| b > v) {
+                peak = Some((c, b));
+            }
+        }
         checked += 1;
     }
     assert_eq!(checked, 5);
+    // The bell curve peaks where the mapping does (60 mg/ml).
+    assert_eq!(peak.map(|p| p.0), Some(60.0), "{peak:?}");
     std::fs::remove_dir_all(&out).ok();
 }

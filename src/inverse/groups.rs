@@ -57,6 +57,9 @@ pub struct GroupSummary {
     pub eps_median_ci_high_uj_m2: Option<f64>,
     /// Mean of the upper bounds, when the group has any (µJ/m²).
     pub upper_bound_mean_uj_m2: Option<f64>,
+    /// Mean of the lower bounds (amplitudes above the curve's largest), when
+    /// the group has any (µJ/m²).
+    pub lower_bound_mean_uj_m2: Option<f64>,
     /// Mean over the group's values of their intervals' low ends (µJ/m²): with
     /// the high end, the range the group's ε_ad may span once the τ
     /// dispersity and the fit error are allowed for (not a confidence interval).
@@ -154,6 +157,7 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
                 eps_median_ci_low_uj_m2: median_ci.map(|c| c.0),
                 eps_median_ci_high_uj_m2: median_ci.map(|c| c.1),
                 upper_bound_mean_uj_m2: mean_se(&uppers).0,
+                lower_bound_mean_uj_m2: mean_se(&lowers).0,
                 eps_low_mean_uj_m2: mean_se(&lows).0,
                 eps_high_mean_uj_m2: highs.and_then(|h| mean_se(&h).0),
             }
