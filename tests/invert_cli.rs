@@ -112,12 +112,38 @@ fn amplitude(eps: f64) -> f64 {
     .unwrap()
 }
 
+/// ε_ad where the lower-energy branch of a sweep CSV (interface 0, by
+/// `amplitude_um`) first crosses `a`, by linear interpolation.
+fn table_crossing(path: &str, a: f64) -> f64 {
+    let mut best: std::collections::BTreeMap<i64, (f64, f64, f64)> = Default::default();
+    for r in csv::Reader::from_path(path)
+        .unwrap()
+        .deserialize::<std::collections::HashMap<String, String>>()
+    {
+        let r = r.unwrap();
+        if r["interface"] != "0" {
+            continue;
+        }
+        let num = |k: &str| r[k].parse::<f64>().unwrap();
+        let (e, en, amp) = (num("eps_ad_uj_m2"), num("energy_j_m"), num("amplitude_um"));
+        let key = (e * 1e6).round() as i64;
+        if best.get(&key).is_none_or(|b| en < b.1) {
+            best.insert(key, (e, en, amp));
+        }
+    }
+    let pts: Vec<(f64, f64)> = best.values().map(|v| (v.0, v.2)).collect();
+    pts.windows(2)
+        .find(|w| (w[0].1 - a) * (w[1].1 - a) <= 0.0 && w[0].1 != w[1].1)
+        .map(|w| w[0].0 + (w[1].0 - w[0].0) * (a - w[0].1) / (w[1].1 - w[0].1))
+        .unwrap()
+}
+
 #[test]
 fn tables_with_and_without_the_simulator() {
     let dir = std::env::temp_dir().join(format!("rouleau-invert-sim-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let input = dir.join("m.csv");
-    // 0.5 µm is on the rising part of the τ = 0.65 table (0.29 at 2.0, 0.74 at 2.5 µJ/m²);
+    // 0.5 µm is on the rising part of the τ = 0.65 table (0.39 at 1.75, 0.56 at 2.0 µJ/m²);
     // 5.0 µm is beyond every table (lower bound, no simulation needed); then malformed rows.
     std::fs::write(
         &input,
@@ -140,9 +166,11 @@ fn tables_with_and_without_the_simulator() {
     assert_eq!(rows.len(), 5);
     assert_eq!(rows[0]["result"], "value");
     assert_eq!(rows[0]["curve"], "table");
-    // Linear interpolation of the table: 2.0 + 0.5·(0.5 − 0.2886)/(0.7418 − 0.2886).
+    // Linear interpolation of the committed table's lower-energy branch,
+    // recomputed here from the CSV.
     let e = rows[0]["eps_ad_uj_m2"].as_f64().unwrap();
-    assert!((e - 2.2333).abs() < 1e-3, "{e}");
+    let want = table_crossing(&format!("{tables}/sweep_tau_0.65_0.65.csv"), 0.5);
+    assert!((e - want).abs() < 1e-6, "{e} vs {want}");
     assert_eq!(rows[1]["result"], "lower_bound");
     for (i, what) in [(2, "amplitude"), (3, "x"), (4, "negative")] {
         assert_eq!(rows[i]["result"], "error");

@@ -296,15 +296,20 @@ fn a_pair_outside_the_tables_gets_a_coarse_table_on_the_fly() {
         assert_eq!(r.result, ResultKind::Value, "{r:?}");
         assert!((r.eps_ad_uj_m2.unwrap() - e).abs() < 1e-3 * e, "{e}: {r:?}");
     }
-    // The coarse grid 0..8 (9 points) was simulated once from the paper's start.
-    let cold = sim
+    // The coarse grid 0..8 (9 points) was simulated from the paper's start.
+    // Distinct points: two threads may compute the same point at once (the
+    // cache does not make them wait), so the raw count depends on scheduling.
+    let mut cold: Vec<i64> = sim
         .log
         .lock()
         .unwrap()
         .iter()
         .filter(|p| p.1.is_none())
-        .count();
-    assert_eq!(cold, 9);
+        .map(|p| (p.0 * 1e6).round() as i64)
+        .collect();
+    cold.sort();
+    cold.dedup();
+    assert_eq!(cold.len(), 9, "{cold:?}");
     assert!(calls > 9);
     let (_, again) = run(&StandIn::new(None), &dir, &rows);
     assert_eq!(again, 0, "the on-the-fly table comes back from the cache");
