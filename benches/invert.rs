@@ -51,22 +51,14 @@ impl DoubletSimulator for StandIn {
 
 fn rows() -> Vec<Measurement> {
     (0..100)
-        .map(|i| Measurement {
-            row: i + 1,
-            file: None,
-            // 0.15 .. 1.1 µm: above the flat resolution, below saturation.
-            amplitude_um: Some(0.15 + 0.0096 * i as f64),
-            amplitude_low_um: None,
-            amplitude_high_um: None,
-            flat: false,
-            tau: None,
-            kappa_scale: None,
-            group: GroupKey {
+        .map(|i| {
+            let group = GroupKey {
                 agent: Some("dextran".into()),
                 concentration_mg_ml: Some(10.0 * (i % 5) as f64),
                 label: None,
-            },
-            error: None,
+            };
+            // 0.15 .. 1.1 µm: above the flat resolution, below saturation.
+            Measurement::amplitude_only(i + 1, 0.15 + 0.0096 * i as f64, group)
         })
         .collect()
 }

@@ -106,21 +106,14 @@ fn coarse_table() -> AmplitudeTable {
 }
 
 fn row(i: usize, a: f64, tau: Option<f64>) -> Measurement {
+    let group = GroupKey {
+        agent: Some("dextran".into()),
+        concentration_mg_ml: Some(60.0),
+        label: None,
+    };
     Measurement {
-        row: i,
-        file: None,
-        amplitude_um: Some(a),
-        amplitude_low_um: None,
-        amplitude_high_um: None,
-        flat: false,
         tau: tau.map(|t| (t, t)),
-        kappa_scale: None,
-        group: GroupKey {
-            agent: Some("dextran".into()),
-            concentration_mg_ml: Some(60.0),
-            label: None,
-        },
-        error: None,
+        ..Measurement::amplitude_only(i, a, group)
     }
 }
 

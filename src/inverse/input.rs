@@ -50,6 +50,25 @@ pub struct Measurement {
     pub error: Option<String>,
 }
 
+impl Measurement {
+    /// A row with only an amplitude (µm) and a group: no file, no error
+    /// interval, the model's cell parameters (for programmatic inputs).
+    pub fn amplitude_only(row: usize, amplitude_um: f64, group: GroupKey) -> Self {
+        Measurement {
+            row,
+            file: None,
+            amplitude_um: Some(amplitude_um),
+            amplitude_low_um: None,
+            amplitude_high_um: None,
+            flat: false,
+            tau: None,
+            kappa_scale: None,
+            group,
+            error: None,
+        }
+    }
+}
+
 /// Read measurements from a CSV or JSON file (by extension), optionally
 /// joining a design CSV on `file`.
 pub fn read_measurements(

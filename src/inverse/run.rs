@@ -330,22 +330,12 @@ mod tests {
     }
 
     fn row(row: usize, a: f64, conc: f64) -> Measurement {
-        Measurement {
-            row,
-            file: None,
-            amplitude_um: Some(a),
-            amplitude_low_um: None,
-            amplitude_high_um: None,
-            flat: false,
-            tau: None,
-            kappa_scale: None,
-            group: GroupKey {
-                agent: Some("dextran".into()),
-                concentration_mg_ml: Some(conc),
-                label: None,
-            },
-            error: None,
-        }
+        let group = GroupKey {
+            agent: Some("dextran".into()),
+            concentration_mg_ml: Some(conc),
+            label: None,
+        };
+        Measurement::amplitude_only(row, a, group)
     }
 
     #[test]
