@@ -217,24 +217,30 @@ fn fixture_set_acceptance_met() {
     assert_eq!(r.best_page.0, r.best_page.1, "best page {:?}", r.best_page);
     assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
     assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
-    // Not yet at the issue's level: held at the level reached (see the ignored test).
+    assert!(frac(r.found) >= 0.95, "found {:?}", r.found);
     assert!(
-        frac(r.doublets_found) >= 0.90,
+        frac(r.doublets_found) >= 0.95,
         "doublets found {:?}",
         r.doublets_found
     );
-    assert!(frac(r.found) >= 0.90, "found {:?}", r.found);
+    // Not yet at the issue's level: held at the level reached (see the ignored test).
     assert!(frac(r.bulge) >= 0.80, "bulge {:?}", r.bulge);
 }
 
 #[test]
-// Reached on the set regenerated after the renderer fixes (membrane
-// clearance, rims at the contact angle to the interface, drawn cell
-// diameter): found 59/65, bulge 19/23 (sigmoid 12/12 is met, asserted above).
-// Still short: the interfaces of the steepest sigmoid doublets, whose lobe
-// comes within 1.1 µm of the tip cell's far side, and bulges in faint
-// images, where junctions land 1-3 px off and move the sagitta.
-#[ignore = "not met yet: found 59/65, bulge 19/23 (see the comment)"]
+// Reached after the valley cut (thin cell interiors the threshold closed are
+// re-opened, src/analysis/valley_cut.rs): found 65/65, sigmoid 15/16,
+// class 23/24, bulge 20/24. Still short: bulges 20/24 (need 22). Three
+// faint parachutes (img_002, img_012, img_027) have one junction refined
+// 1.4-2.2 px too far out along the interface, which inflates the sagitta
+// by 0.18-0.28 µm: near the junction the rims' sub-pixel points are pulled
+// towards the brighter double membrane of the interface and the parabolas
+// fitted to them (2-8 px from the node) curve and extrapolate the meeting
+// point outwards. img_037's windowed range tops at 1.91 µm vs truth 1.99.
+// Changing the ring radii or the shift limit trades sigmoids for bulges on
+// this set (tuning, not a fix); the fix is a junction model that accounts
+// for the PSF overlap at the junction.
+#[ignore = "not met yet: bulge 20/24 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);

@@ -19,6 +19,7 @@ pub mod skeleton;
 pub mod skeleton_graph;
 pub mod subpixel;
 pub mod threshold;
+pub mod valley_cut;
 
 pub use contact_zone::{
     measure_contact_zone, ContactZone, FitQuality, MeasureError, MeasureSettings,

@@ -3,7 +3,9 @@
 //! threshold, skeletonize, fit a sine):
 //! background plane removed → Gaussian denoise → percentile stretch to
 //! 16 bits → global threshold (Otsu, floored at the background median +
-//! 3.5 robust σ, see [`super::threshold`]) → specks removed, small holes filled →
+//! 3.5 robust σ, see [`super::threshold`]) → specks removed → thin cell
+//! interiors the threshold closed re-opened along their intensity valleys
+//! ([`super::valley_cut`]) → small holes filled →
 //! thinning equal to scikit-image's `skeletonize` → skeleton graph, spurs
 //! pruned by length → cells, aggregates and interfaces → each interface (pixel
 //! centres in µm, junction to junction) measured by the shared
@@ -24,7 +26,8 @@ use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{level_with_noise_floor, Threshold};
+use super::threshold::{level_with_noise_floor, median_and_robust_sigma, Threshold};
+use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the image pipeline.
@@ -143,26 +146,30 @@ pub fn analyze_page(
     gaussian_blur(&mut img, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
     let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
+    let stretched: Vec<u16> = img.data.iter().map(|&v| stretch.apply(v)).collect();
     let mut hist = vec![0u64; 65536];
-    for &v in &img.data {
-        hist[stretch.apply(v) as usize] += 1;
+    for &v in &stretched {
+        hist[v as usize] += 1;
     }
     let level = level_with_noise_floor(settings.threshold, &hist, settings.noise_floor_sigmas)
         .ok_or(PageError::Blank)?;
+    let background = median_and_robust_sigma(&hist).ok_or(PageError::Blank)?.0;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
-        data: img
-            .data
-            .iter()
-            .map(|&v| (stretch.apply(v) > level) as u8)
-            .collect(),
+        data: stretched.iter().map(|&v| (v > level) as u8).collect(),
     };
     let px2 = pixel_um * pixel_um;
-    let comps = remove_small_components(
+    let mut comps = remove_small_components(
         &mut mask,
         (settings.min_component_um2 / px2).ceil() as usize,
     );
+    let intensity = Intensity {
+        width: page.width,
+        height: page.height,
+        data: &stretched,
+    };
+    cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
     fill_small_holes(&mut mask, &comps, (settings.max_hole_um2 / px2) as usize);
     let mut skeleton = skeletonize(&mask);
     let mut graph = SkeletonGraph::build(&skeleton);
