@@ -12,8 +12,8 @@ pub fn components_8(mask: &Mask) -> Vec<Vec<usize>> {
     let mut seen = vec![false; mask.data.len()];
     let mut out = Vec::new();
     let mut stack = Vec::new();
-    for start in 0..mask.data.len() {
-        if mask.data[start] == 0 || seen[start] {
+    for start in mask.foreground() {
+        if seen[start] {
             continue;
         }
         seen[start] = true;

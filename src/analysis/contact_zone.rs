@@ -16,7 +16,7 @@
 
 use super::frame::{FitFrame, Frame};
 use super::shape_class::{classify, ClassifyRules, Lobes, ShapeClass};
-use super::sine_fit::SineFitter;
+use super::sine_fit::{SineFit, SineFitter};
 use serde::{Deserialize, Serialize};
 
 /// How interfaces are fitted and classified.
@@ -131,33 +131,25 @@ pub fn measure_contact_zone(
     if !(cell_diameter_um.is_finite() && cell_diameter_um > 0.0) {
         return Err(MeasureError::BadDiameter);
     }
-    let frame =
-        Frame::of(points_um, settings.frame).ok_or(MeasureError::TooShort(points_um.len()))?;
-    let local = frame.localize(points_um);
-    let fitter = SineFitter::new(&local).ok_or(MeasureError::TooShort(points_um.len()))?;
-    // The classifier reads shapes against the chord whatever the fit frame.
-    let chord =
-        Frame::of(points_um, FitFrame::Chord).ok_or(MeasureError::TooShort(points_um.len()))?;
-    let chord_local = chord.localize(points_um);
-    let cells_local: Vec<Vec<[f64; 2]>> = cells_um.iter().map(|c| chord.localize(c)).collect();
-    let cell_refs: Vec<&[[f64; 2]]> = cells_local.iter().map(|c| c.as_slice()).collect();
-    let (shape, flat) = classify(&chord_local, &cell_refs, &settings.classify);
-    let chord_len = local.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max)
-        - local.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    let Prepared {
+        frame,
+        fitter,
+        chord_local,
+        shape,
+        flat,
+        chord_len,
+    } = prepare(points_um, cells_um, settings)?;
     let w = settings.window_fraction;
-    let (fit, fixed, range) = if shape.is_bulge() {
+    let fit = windowed_fit(&fitter, shape, cell_diameter_um, chord_len, settings);
+    let (fixed, range) = if shape.is_bulge() {
         let nominal = 2.0 * cell_diameter_um;
-        let (lo, hi) = (nominal * (1.0 - w), nominal * (1.0 + w));
         (
-            fitter.fit_bounded(lo, hi),
             fitter.fit_fixed(nominal).amplitude,
-            fitter.amplitude_range(lo, hi),
+            fitter.amplitude_range(nominal * (1.0 - w), nominal * (1.0 + w)),
         )
     } else {
-        let [a, b] = settings.sigmoid_lambda_range;
-        let fit = fitter.fit_bounded(a * chord_len, b * chord_len);
         let range = fitter.amplitude_range(fit.wavelength * (1.0 - w), fit.wavelength * (1.0 + w));
-        (fit, fit.amplitude, range)
+        (fit.amplitude, range)
     };
     let quality = if fitter.len() < settings.min_points {
         FitQuality::Short
@@ -184,6 +176,81 @@ pub fn measure_contact_zone(
         quality,
     };
     Ok((zone, frame))
+}
+
+/// The wavelength (µm) of the paper's fit alone ([`measure_contact_zone`]'s
+/// `wavelength_um`, without the other measures): for callers that refit
+/// many times at a fixed λ.
+pub fn fitted_wavelength_um(
+    points_um: &[[f64; 2]],
+    cells_um: &[&[[f64; 2]]],
+    cell_diameter_um: f64,
+    settings: &MeasureSettings,
+) -> Result<f64, MeasureError> {
+    if !(cell_diameter_um.is_finite() && cell_diameter_um > 0.0) {
+        return Err(MeasureError::BadDiameter);
+    }
+    let p = prepare(points_um, cells_um, settings)?;
+    Ok(windowed_fit(&p.fitter, p.shape, cell_diameter_um, p.chord_len, settings).wavelength)
+}
+
+/// What every measure of an interface starts from.
+struct Prepared {
+    frame: Frame,
+    fitter: SineFitter,
+    /// The points in the chord frame (the classifier's and the sagitta's).
+    chord_local: Vec<[f64; 2]>,
+    shape: ShapeClass,
+    flat: bool,
+    /// Extent of the points along the fit frame's axis.
+    chord_len: f64,
+}
+
+fn prepare(
+    points_um: &[[f64; 2]],
+    cells_um: &[&[[f64; 2]]],
+    settings: &MeasureSettings,
+) -> Result<Prepared, MeasureError> {
+    let frame =
+        Frame::of(points_um, settings.frame).ok_or(MeasureError::TooShort(points_um.len()))?;
+    let local = frame.localize(points_um);
+    let fitter = SineFitter::new(&local).ok_or(MeasureError::TooShort(points_um.len()))?;
+    // The classifier reads shapes against the chord whatever the fit frame.
+    let chord =
+        Frame::of(points_um, FitFrame::Chord).ok_or(MeasureError::TooShort(points_um.len()))?;
+    let chord_local = chord.localize(points_um);
+    let cells_local: Vec<Vec<[f64; 2]>> = cells_um.iter().map(|c| chord.localize(c)).collect();
+    let cell_refs: Vec<&[[f64; 2]]> = cells_local.iter().map(|c| c.as_slice()).collect();
+    let (shape, flat) = classify(&chord_local, &cell_refs, &settings.classify);
+    let chord_len = local.iter().map(|p| p[0]).fold(f64::NEG_INFINITY, f64::max)
+        - local.iter().map(|p| p[0]).fold(f64::INFINITY, f64::min);
+    Ok(Prepared {
+        frame,
+        fitter,
+        chord_local,
+        shape,
+        flat,
+        chord_len,
+    })
+}
+
+/// The paper's fit: λ within 2D·(1 ± window) for bulges, free within
+/// `sigmoid_lambda_range` × chord for sigmoids.
+fn windowed_fit(
+    fitter: &SineFitter,
+    shape: ShapeClass,
+    cell_diameter_um: f64,
+    chord_len: f64,
+    settings: &MeasureSettings,
+) -> SineFit {
+    let w = settings.window_fraction;
+    if shape.is_bulge() {
+        let nominal = 2.0 * cell_diameter_um;
+        fitter.fit_bounded(nominal * (1.0 - w), nominal * (1.0 + w))
+    } else {
+        let [a, b] = settings.sigmoid_lambda_range;
+        fitter.fit_bounded(a * chord_len, b * chord_len)
+    }
 }
 
 /// Arclength of an open polyline.

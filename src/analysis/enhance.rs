@@ -83,31 +83,83 @@ fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
     s.iter().all(|v| v.is_finite()).then(|| [s[0], s[1], s[2]])
 }
 
+/// [`subtract_background_plane`] then [`gaussian_blur`] of `page`, without
+/// copying the page first: the plane is subtracted as the horizontal pass
+/// reads each row. The same numbers as the two calls on a copy.
+pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
+    let plane = if page.width < 2 || page.height < 2 {
+        None
+    } else {
+        fit_plane(page, None).map(|first| fit_plane(page, Some(first)).unwrap_or(first))
+    };
+    let (w, h) = (page.width, page.height);
+    let fill = |y: usize, out: &mut [f32]| {
+        let row = &page.data[y * w..(y + 1) * w];
+        match plane {
+            Some([a, b, c]) => {
+                let base = a + c * y as f64;
+                for (x, (o, &v)) in out.iter_mut().zip(row).enumerate() {
+                    *o = v - (base + b * x as f64) as f32;
+                }
+            }
+            None => out.copy_from_slice(row),
+        }
+    };
+    let mut out = Gray::zeros(w, h);
+    if !(sigma_px > 0.0) || page.data.is_empty() {
+        for y in 0..h {
+            fill(y, &mut out.data[y * w..(y + 1) * w]);
+        }
+        return out;
+    }
+    let kernel = gaussian_kernel(sigma_px);
+    let tmp = horizontal_pass(w, h, &kernel, fill);
+    vertical_pass(&tmp, &mut out.data, w, h, &kernel);
+    out
+}
+
 /// Blur `img` with a Gaussian of standard deviation `sigma_px` (no-op for σ ≤ 0).
 pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
     if !(sigma_px > 0.0) || img.data.is_empty() {
         return;
     }
-    let r = (3.0 * sigma_px).ceil() as usize;
-    let kernel: Vec<f32> = {
-        let k: Vec<f64> = (0..=2 * r)
-            .map(|i| {
-                let d = i as f64 - r as f64;
-                (-0.5 * d * d / (sigma_px * sigma_px)).exp()
-            })
-            .collect();
-        let sum: f64 = k.iter().sum();
-        k.iter().map(|v| (v / sum) as f32).collect()
-    };
     let (w, h) = (img.width, img.height);
-    // Horizontal pass into `tmp`, rows padded by clamping.
+    let kernel = gaussian_kernel(sigma_px);
+    let tmp = horizontal_pass(w, h, &kernel, |y, out| {
+        out.copy_from_slice(&img.data[y * w..(y + 1) * w])
+    });
+    vertical_pass(&tmp, &mut img.data, w, h, &kernel);
+}
+
+/// Normalised Gaussian kernel of standard deviation `sigma_px`, truncated at 3σ.
+fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
+    let r = (3.0 * sigma_px).ceil() as usize;
+    let k: Vec<f64> = (0..=2 * r)
+        .map(|i| {
+            let d = i as f64 - r as f64;
+            (-0.5 * d * d / (sigma_px * sigma_px)).exp()
+        })
+        .collect();
+    let sum: f64 = k.iter().sum();
+    k.iter().map(|v| (v / sum) as f32).collect()
+}
+
+/// Horizontal pass of the blur into a new buffer; `fill(y, row)` writes
+/// row `y` of the input, rows are padded by clamping.
+fn horizontal_pass(
+    w: usize,
+    h: usize,
+    kernel: &[f32],
+    mut fill: impl FnMut(usize, &mut [f32]),
+) -> Vec<f32> {
+    let r = (kernel.len() - 1) / 2;
     let mut tmp = vec![0f32; w * h];
     let mut padded = vec![0f32; w + 2 * r];
     for y in 0..h {
-        let row = &img.data[y * w..(y + 1) * w];
-        for (i, p) in padded.iter_mut().enumerate() {
-            *p = row[(i as i64 - r as i64).clamp(0, w as i64 - 1) as usize];
-        }
+        fill(y, &mut padded[r..r + w]);
+        let (first, last) = (padded[r], padded[r + w - 1]);
+        padded[..r].fill(first);
+        padded[r + w..].fill(last);
         let out = &mut tmp[y * w..(y + 1) * w];
         for (k, &kv) in kernel.iter().enumerate() {
             for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
@@ -115,13 +167,19 @@ pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
             }
         }
     }
-    // Vertical pass: whole rows at a time so the inner loop vectorises.
+    tmp
+}
+
+/// Vertical pass from `tmp` into `out`: whole rows at a time so the inner
+/// loop vectorises, edges clamped.
+fn vertical_pass(tmp: &[f32], out: &mut [f32], w: usize, h: usize, kernel: &[f32]) {
+    let r = (kernel.len() - 1) / 2;
     for y in 0..h {
-        let out = &mut img.data[y * w..(y + 1) * w];
-        out.fill(0.0);
+        let row = &mut out[y * w..(y + 1) * w];
+        row.fill(0.0);
         for (k, &kv) in kernel.iter().enumerate() {
             let src = (y as i64 + k as i64 - r as i64).clamp(0, h as i64 - 1) as usize;
-            for (o, &p) in out.iter_mut().zip(&tmp[src * w..(src + 1) * w]) {
+            for (o, &p) in row.iter_mut().zip(&tmp[src * w..(src + 1) * w]) {
                 *o += kv * p;
             }
         }
@@ -142,32 +200,38 @@ impl Stretch {
     /// percentile at 65535, percentiles from a 4096-bin histogram of every
     /// other pixel of every other row. `None` for a constant image.
     pub fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
-        let sample: Vec<f32> = (0..img.height)
-            .step_by(2)
-            .flat_map(|y| {
-                img.data[y * img.width..(y + 1) * img.width]
-                    .iter()
-                    .step_by(2)
-            })
-            .copied()
-            .filter(|v| v.is_finite())
-            .collect();
-        let (min, max) = sample
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(a, b), &v| {
-                (a.min(v), b.max(v))
-            });
+        // The subsample, read in place (no copy of it), row by row.
+        let (w, h) = (img.width, img.height);
+        let rows = || {
+            (0..h)
+                .step_by(2)
+                .map(move |y| &img.data[y * w..(y + 1) * w])
+        };
+        let (mut min, mut max, mut count) = (f32::INFINITY, f32::NEG_INFINITY, 0usize);
+        for row in rows() {
+            for &v in row.iter().step_by(2) {
+                if v.is_finite() {
+                    min = min.min(v);
+                    max = max.max(v);
+                    count += 1;
+                }
+            }
+        }
         if !(max > min) {
             return None;
         }
         const BINS: usize = 4096;
         let scale = (BINS - 1) as f32 / (max - min);
-        let mut hist = vec![0usize; BINS];
-        for &v in &sample {
-            hist[((v - min) * scale) as usize] += 1;
+        let mut hist = [0usize; BINS];
+        for row in rows() {
+            for &v in row.iter().step_by(2) {
+                if v.is_finite() {
+                    hist[((v - min) * scale) as usize] += 1;
+                }
+            }
         }
         let at = |pct: f64| -> f32 {
-            let target = (pct / 100.0 * sample.len() as f64) as usize;
+            let target = (pct / 100.0 * count as f64) as usize;
             let mut acc = 0;
             for (i, &c) in hist.iter().enumerate() {
                 acc += c;
@@ -219,6 +283,29 @@ mod tests {
         }
         subtract_background_plane(&mut g);
         assert!(g.data.iter().all(|v| v.abs() < 1e-2), "{:?}", g.range());
+    }
+
+    #[test]
+    fn plane_free_blur_equals_plane_then_blur_on_a_copy() {
+        // A tilted background, bright lines and hash noise, on odd sizes.
+        let (w, h) = (37, 23);
+        let mut g = Gray::zeros(w, h);
+        for (i, v) in g.data.iter_mut().enumerate() {
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            let noise = ((i as u64 * 2_654_435_761) % 1000) as f32 / 100.0;
+            let line = if (x - 0.7 * y - 5.0).abs() < 1.5 {
+                80.0
+            } else {
+                0.0
+            };
+            *v = 200.0 + 1.3 * x - 0.8 * y + line + noise;
+        }
+        for sigma in [0.0, 1.0, 1.7] {
+            let mut reference = g.clone();
+            subtract_background_plane(&mut reference);
+            gaussian_blur(&mut reference, sigma);
+            assert_eq!(plane_free_blur(&g, sigma), reference, "sigma {sigma}");
+        }
     }
 
     #[test]

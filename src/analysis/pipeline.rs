@@ -18,15 +18,17 @@
 //! from a flat contact.
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
-use super::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
-use super::enhance::{gaussian_blur, subtract_background_plane, Stretch};
+use super::contact_zone::{
+    fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
+};
+use super::enhance::{plane_free_blur, Stretch};
 use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{level_with_noise_floor, median_and_robust_sigma, Threshold};
+use super::threshold::{level_and_background, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
 
@@ -141,19 +143,22 @@ pub fn analyze_page(
     if page.width < 8 || page.height < 8 {
         return Err(PageError::TooSmall(page.width, page.height));
     }
-    let mut img = page.clone();
-    subtract_background_plane(&mut img);
-    gaussian_blur(&mut img, settings.blur_sigma_px);
+    let img = plane_free_blur(page, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
     let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
-    let stretched: Vec<u16> = img.data.iter().map(|&v| stretch.apply(v)).collect();
     let mut hist = vec![0u64; 65536];
-    for &v in &stretched {
-        hist[v as usize] += 1;
-    }
-    let level = level_with_noise_floor(settings.threshold, &hist, settings.noise_floor_sigmas)
-        .ok_or(PageError::Blank)?;
-    let background = median_and_robust_sigma(&hist).ok_or(PageError::Blank)?.0;
+    let stretched: Vec<u16> = img
+        .data
+        .iter()
+        .map(|&v| {
+            let s = stretch.apply(v);
+            hist[s as usize] += 1;
+            s
+        })
+        .collect();
+    let (level, background) =
+        level_and_background(settings.threshold, &hist, settings.noise_floor_sigmas)
+            .ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
@@ -270,14 +275,14 @@ fn measure_interface(
         .collect();
     let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
     let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
-    let mut result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
     if points.len() < 4 {
-        return Some((result.0, result.1, points.iter().map(to_px).collect()));
+        let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+        return Some((zone, frame, points.iter().map(to_px).collect()));
     }
     // The slides use the first fit's wavelength (one linear solve per round);
     // the final measurement redoes the full fit.
-    let wavelength = result.0.wavelength_um;
+    let wavelength = fitted_wavelength_um(&points, &refs, diameter_um, settings).ok()?;
     let start = [points[0], points[points.len() - 1]];
     for _ in 0..END_ROUNDS {
         let Some(frame) = Frame::of(&points, settings.frame) else {
@@ -325,6 +330,6 @@ fn measure_interface(
             break;
         }
     }
-    result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
-    Some((result.0, result.1, points.iter().map(to_px).collect()))
+    let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+    Some((zone, frame, points.iter().map(to_px).collect()))
 }

@@ -80,11 +80,21 @@ impl Mask {
         self.data.iter().filter(|&&v| v != 0).count()
     }
 
-    /// Linear indices of the foreground pixels, in raster order.
+    /// Linear indices of the foreground pixels, in raster order. Masks are
+    /// mostly background, so the scan skips eight zero bytes at a time.
     pub fn foreground(&self) -> Vec<usize> {
-        (0..self.data.len())
-            .filter(|&i| self.data[i] != 0)
-            .collect()
+        let mut out = Vec::new();
+        let mut chunks = self.data.chunks_exact(8);
+        for (c, chunk) in chunks.by_ref().enumerate() {
+            let word = u64::from_ne_bytes(chunk.try_into().unwrap_or([0; 8]));
+            if word == 0 {
+                continue;
+            }
+            out.extend((0..8).filter(|&k| chunk[k] != 0).map(|k| c * 8 + k));
+        }
+        let base = self.data.len() - chunks.remainder().len();
+        out.extend((base..self.data.len()).filter(|&i| self.data[i] != 0));
+        out
     }
 }
 
@@ -99,3 +109,20 @@ pub const NEIGHBOURS_8: [(i64, i64); 8] = [
     (-1, -1),
     (1, -1),
 ];
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn foreground_lists_every_set_pixel_in_raster_order() {
+        // Odd length (a remainder after the 8-byte chunks), sparse and dense runs.
+        let mut m = Mask::new(13, 7);
+        for i in 0..m.data.len() {
+            m.data[i] = (i % 11 == 3 || (40..52).contains(&i) || i == 90) as u8;
+        }
+        let naive: Vec<usize> = (0..m.data.len()).filter(|&i| m.data[i] != 0).collect();
+        assert_eq!(m.foreground(), naive);
+        assert_eq!(m.foreground().len(), m.count());
+    }
+}

@@ -50,15 +50,10 @@ pub fn skeletonize(mask: &Mask) -> Mask {
     let (w, h) = (mask.width, mask.height);
     let s = w + 2;
     let mut buf = vec![0u8; s * (h + 2)];
-    let mut alive: Vec<usize> = Vec::with_capacity(mask.count());
-    for y in 0..h {
-        for x in 0..w {
-            if mask.data[y * w + x] != 0 {
-                let i = (y + 1) * s + x + 1;
-                buf[i] = 1;
-                alive.push(i);
-            }
-        }
+    let mut alive: Vec<usize> = mask.foreground();
+    for i in alive.iter_mut() {
+        *i = (*i / w + 1) * s + *i % w + 1;
+        buf[*i] = 1;
     }
     let mut doomed: Vec<usize> = Vec::new();
     loop {

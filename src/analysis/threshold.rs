@@ -132,10 +132,15 @@ pub fn median_and_robust_sigma(hist: &[u64]) -> Option<(f64, f64)> {
 /// threshold above the noise whatever the method; on clean images Otsu's
 /// level is above it and is used as is.
 pub fn level_with_noise_floor(method: Threshold, hist: &[u64], k: f64) -> Option<u16> {
+    level_and_background(method, hist, k).map(|(level, _)| level)
+}
+
+/// [`level_with_noise_floor`] and the background median it used (bins).
+pub fn level_and_background(method: Threshold, hist: &[u64], k: f64) -> Option<(u16, f64)> {
     let base = level(method, hist)?;
     let (med, sigma) = median_and_robust_sigma(hist)?;
     let floor = (med + k * sigma).round().min(65534.0) as u16;
-    Some(base.max(floor))
+    Some((base.max(floor), med))
 }
 
 #[cfg(test)]
