@@ -161,9 +161,14 @@ fn horizontal_pass(
         padded[..r].fill(first);
         padded[r + w..].fill(last);
         let out = &mut tmp[y * w..(y + 1) * w];
-        for (k, &kv) in kernel.iter().enumerate() {
-            for (o, &p) in out.iter_mut().zip(&padded[k..k + w]) {
-                *o += kv * p;
+        // The kernel is symmetric: pair the taps (half the multiplies).
+        for (o, &p) in out.iter_mut().zip(&padded[r..r + w]) {
+            *o = kernel[r] * p;
+        }
+        for j in 1..=r {
+            let (left, right) = (&padded[r - j..r - j + w], &padded[r + j..r + j + w]);
+            for ((o, &a), &b) in out.iter_mut().zip(left).zip(right) {
+                *o += kernel[r + j] * (a + b);
             }
         }
     }
@@ -171,16 +176,22 @@ fn horizontal_pass(
 }
 
 /// Vertical pass from `tmp` into `out`: whole rows at a time so the inner
-/// loop vectorises, edges clamped.
+/// loop vectorises, edges clamped, symmetric taps paired.
 fn vertical_pass(tmp: &[f32], out: &mut [f32], w: usize, h: usize, kernel: &[f32]) {
     let r = (kernel.len() - 1) / 2;
     for y in 0..h {
         let row = &mut out[y * w..(y + 1) * w];
-        row.fill(0.0);
-        for (k, &kv) in kernel.iter().enumerate() {
-            let src = (y as i64 + k as i64 - r as i64).clamp(0, h as i64 - 1) as usize;
-            for (o, &p) in row.iter_mut().zip(&tmp[src * w..(src + 1) * w]) {
-                *o += kv * p;
+        let src = |d: i64| {
+            let s = (y as i64 + d).clamp(0, h as i64 - 1) as usize;
+            &tmp[s * w..(s + 1) * w]
+        };
+        for (o, &p) in row.iter_mut().zip(src(0)) {
+            *o = kernel[r] * p;
+        }
+        for j in 1..=r {
+            let (up, down) = (src(-(j as i64)), src(j as i64));
+            for ((o, &a), &b) in row.iter_mut().zip(up).zip(down) {
+                *o += kernel[r + j] * (a + b);
             }
         }
     }
