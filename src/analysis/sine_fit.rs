@@ -50,12 +50,10 @@ impl SineFit {
 pub struct SineFitter {
     /// Abscissae relative to their midpoint, divided by `scale`.
     u: Vec<f64>,
-    /// Ordinates minus their mean (`y_mean`).
     y: Vec<f64>,
     x_mid: f64,
     scale: f64,
     sst: f64,
-    y_mean: f64,
 }
 
 impl SineFitter {
@@ -78,16 +76,15 @@ impl SineFitter {
             return None;
         }
         let x_mid = 0.5 * (xmin + xmax);
-        let mean = points.iter().map(|p| p[1]).sum::<f64>() / points.len() as f64;
-        let y: Vec<f64> = points.iter().map(|p| p[1] - mean).collect();
-        let sst = y.iter().map(|v| v * v).sum();
+        let y: Vec<f64> = points.iter().map(|p| p[1]).collect();
+        let mean = y.iter().sum::<f64>() / y.len() as f64;
+        let sst = y.iter().map(|v| (v - mean).powi(2)).sum();
         Some(SineFitter {
             u: points.iter().map(|p| (p[0] - x_mid) / scale).collect(),
             y,
             x_mid,
             scale,
             sst,
-            y_mean: mean,
         })
     }
 
@@ -154,39 +151,33 @@ impl SineFitter {
     ///
     /// Each point's sine and cosine are computed once and kept for the
     /// residual pass (same arithmetic, so the same bits, as recomputing them).
-    /// Least-squares coefficients (a, b, c) of a·sin(ku) + b·cos(ku) + c on
-    /// the centred ordinates, and the residual sum of squares. One pass, no
-    /// allocation: the residual comes from the normal equations,
-    /// Σ(y − f)² = Σy² − 2·coef·r + coefᵀ·M·coef (ordinates centred, so no
-    /// large offset cancels).
     fn solve(&self, wavelength: f64) -> ([f64; 3], f64) {
         let k = 2.0 * PI * self.scale / wavelength;
-        let (mut ss, mut sc, mut cc, mut s1, mut c1, mut sy, mut cy) =
-            (0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64, 0.0f64);
-        for (&u, &y) in self.u.iter().zip(&self.y) {
-            let (s, c) = (k * u).sin_cos();
-            ss += s * s;
-            sc += s * c;
-            cc += c * c;
-            s1 += s;
-            c1 += c;
-            sy += s * y;
-            cy += c * y;
-        }
-        let n = self.y.len() as f64;
-        let m = [[ss, sc, s1], [sc, cc, c1], [s1, c1, n]];
-        // Σy = 0 for centred ordinates.
-        let r = [sy, cy, 0.0];
-        // Degenerate basis (kx tiny everywhere): the constant (the mean) alone.
-        let coef = solve3(m, r).unwrap_or([0.0, 0.0, 0.0]);
-        let mut quad = 0.0;
-        for i in 0..3 {
-            for j in 0..3 {
-                quad += coef[i] * m[i][j] * coef[j];
+        let mut m = [[0.0f64; 3]; 3];
+        let mut r = [0.0f64; 3];
+        let basis: Vec<(f64, f64)> = self.u.iter().map(|&u| (k * u).sin_cos()).collect();
+        for (&(s, c), &y) in basis.iter().zip(&self.y) {
+            let phi = [s, c, 1.0];
+            for i in 0..3 {
+                r[i] += phi[i] * y;
+                for j in 0..3 {
+                    m[i][j] += phi[i] * phi[j];
+                }
             }
         }
-        let lin = coef[0] * r[0] + coef[1] * r[1];
-        let ssr = (self.sst - 2.0 * lin + quad).max(0.0);
+        let coef = solve3(m, r).unwrap_or_else(|| {
+            // Degenerate basis (kx tiny everywhere): fall back to a constant.
+            let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
+            [0.0, 0.0, mean]
+        });
+        let ssr = basis
+            .iter()
+            .zip(&self.y)
+            .map(|(&(s, c), &y)| {
+                let f = coef[0] * s + coef[1] * c + coef[2];
+                (y - f).powi(2)
+            })
+            .sum();
         (coef, ssr)
     }
 
@@ -203,7 +194,7 @@ impl SineFitter {
             amplitude: c[0].hypot(c[1]),
             wavelength,
             phase_rad: phase,
-            offset: c[2] + self.y_mean,
+            offset: c[2],
             rms: (ssr / self.y.len() as f64).sqrt(),
             r2,
         }
