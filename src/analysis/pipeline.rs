@@ -3,9 +3,9 @@
 //! threshold, skeletonize, fit a sine):
 //! background plane removed → Gaussian denoise → percentile stretch to
 //! 16 bits → global threshold (Otsu, floored at the background median +
-//! 3.5 robust σ, see [`super::threshold`]) → specks removed → thin cell
-//! interiors the threshold closed re-opened along their intensity valleys
-//! ([`super::valley_cut`]) → small holes filled →
+//! 3.5 robust σ, see [`super::threshold`]) → specks removed, small holes
+//! filled → thin cell interiors the threshold closed re-opened along their
+//! intensity valleys ([`super::valley_cut`]) →
 //! thinning equal to scikit-image's `skeletonize` → skeleton graph, spurs
 //! pruned by length → cells, aggregates and interfaces → each interface (pixel
 //! centres in µm, junction to junction) measured by the shared
@@ -18,6 +18,7 @@
 //! from a flat contact.
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
+use super::components::components_8;
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
@@ -165,7 +166,7 @@ pub fn analyze_page(
         data: stretched.iter().map(|&v| (v > level) as u8).collect(),
     };
     let px2 = pixel_um * pixel_um;
-    let mut comps = remove_small_components(
+    let comps = remove_small_components(
         &mut mask,
         (settings.min_component_um2 / px2).ceil() as usize,
     );
@@ -174,8 +175,12 @@ pub fn analyze_page(
         height: page.height,
         data: &stretched,
     };
-    cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
     fill_small_holes(&mut mask, &comps, (settings.max_hole_um2 / px2) as usize);
+    // After the fill: a closed interior often holds noise holes, and a cut
+    // joining two of them would only be filled again; the filled pixels
+    // join the component lists.
+    let mut comps = components_8(&mask);
+    cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
     let mut skeleton = skeletonize(&mask);
     let mut graph = SkeletonGraph::build(&skeleton);
     for i in graph.prune_spurs(settings.prune_um / pixel_um, 3) {

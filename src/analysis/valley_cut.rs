@@ -1,5 +1,7 @@
 //! Re-opening thin cell interiors that the threshold closed (DESIGN.md
-//! pipeline step 3, after the global threshold).
+//! pipeline step 3, after the global threshold and the mask clean-up: run
+//! before the hole fill, a cut joining two noise holes of a closed interior
+//! would only be filled again).
 //!
 //! Where two membranes run closer than about twice the blurred membrane
 //! width — the lobe of a steep sigmoid near its tip cell's far rim, the thin
