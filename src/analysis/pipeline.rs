@@ -3,7 +3,9 @@
 //! threshold, skeletonize, fit a sine):
 //! background plane removed → Gaussian denoise → percentile stretch to
 //! 16 bits → global threshold (Otsu, floored at the background median +
-//! 3.5 robust σ, see [`super::threshold`]) → specks removed, small holes filled →
+//! 3.5 robust σ, see [`super::threshold`]) → specks removed, small holes
+//! filled → thin cell interiors the threshold closed re-opened along their
+//! intensity valleys ([`super::valley_cut`]) →
 //! thinning equal to scikit-image's `skeletonize` → skeleton graph, spurs
 //! pruned by length → cells, aggregates and interfaces → each interface (pixel
 //! centres in µm, junction to junction) measured by the shared
@@ -16,15 +18,19 @@
 //! from a flat contact.
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
-use super::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
-use super::enhance::{gaussian_blur, subtract_background_plane, Stretch};
+use super::components::components_8;
+use super::contact_zone::{
+    fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
+};
+use super::enhance::{plane_free_blur, Stretch};
 use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{level_with_noise_floor, Threshold};
+use super::threshold::{level_and_background, Threshold};
+use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
 
 /// Settings of the image pipeline.
@@ -138,32 +144,43 @@ pub fn analyze_page(
     if page.width < 8 || page.height < 8 {
         return Err(PageError::TooSmall(page.width, page.height));
     }
-    let mut img = page.clone();
-    subtract_background_plane(&mut img);
-    gaussian_blur(&mut img, settings.blur_sigma_px);
+    let img = plane_free_blur(page, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
     let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
     let mut hist = vec![0u64; 65536];
-    for &v in &img.data {
-        hist[stretch.apply(v) as usize] += 1;
-    }
-    let level = level_with_noise_floor(settings.threshold, &hist, settings.noise_floor_sigmas)
-        .ok_or(PageError::Blank)?;
+    let stretched: Vec<u16> = img
+        .data
+        .iter()
+        .map(|&v| {
+            let s = stretch.apply(v);
+            hist[s as usize] += 1;
+            s
+        })
+        .collect();
+    let (level, background) =
+        level_and_background(settings.threshold, &hist, settings.noise_floor_sigmas)
+            .ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
-        data: img
-            .data
-            .iter()
-            .map(|&v| (stretch.apply(v) > level) as u8)
-            .collect(),
+        data: stretched.iter().map(|&v| (v > level) as u8).collect(),
     };
     let px2 = pixel_um * pixel_um;
     let comps = remove_small_components(
         &mut mask,
         (settings.min_component_um2 / px2).ceil() as usize,
     );
+    let intensity = Intensity {
+        width: page.width,
+        height: page.height,
+        data: &stretched,
+    };
     fill_small_holes(&mut mask, &comps, (settings.max_hole_um2 / px2) as usize);
+    // After the fill: a closed interior often holds noise holes, and a cut
+    // joining two of them would only be filled again; the filled pixels
+    // join the component lists.
+    let mut comps = components_8(&mask);
+    cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
     let mut skeleton = skeletonize(&mask);
     let mut graph = SkeletonGraph::build(&skeleton);
     for i in graph.prune_spurs(settings.prune_um / pixel_um, 3) {
@@ -263,14 +280,14 @@ fn measure_interface(
         .collect();
     let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
     let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
-    let mut result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
     if points.len() < 4 {
-        return Some((result.0, result.1, points.iter().map(to_px).collect()));
+        let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+        return Some((zone, frame, points.iter().map(to_px).collect()));
     }
     // The slides use the first fit's wavelength (one linear solve per round);
     // the final measurement redoes the full fit.
-    let wavelength = result.0.wavelength_um;
+    let wavelength = fitted_wavelength_um(&points, &refs, diameter_um, settings).ok()?;
     let start = [points[0], points[points.len() - 1]];
     for _ in 0..END_ROUNDS {
         let Some(frame) = Frame::of(&points, settings.frame) else {
@@ -318,6 +335,6 @@ fn measure_interface(
             break;
         }
     }
-    result = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
-    Some((result.0, result.1, points.iter().map(to_px).collect()))
+    let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
+    Some((zone, frame, points.iter().map(to_px).collect()))
 }
