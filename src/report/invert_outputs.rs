@@ -5,7 +5,9 @@
 //! the plot shows the mean ± one standard error (bars: the spread between
 //! cells) and, shifted slightly right, the median with its 95% bootstrap
 //! interval (a vertical segment): the robust estimate, which one amplitude on
-//! the saturation plateau cannot drag (see `inverse::groups`).
+//! the saturation plateau cannot drag (see `inverse::groups`); shifted left,
+//! the groups' mean lower and upper bounds with a short segment pointing the
+//! open way, so groups of bounds only are not left out of the picture.
 
 use super::plot::{write_figure, Figure, Panel, Series, SeriesKind};
 use crate::error::{Error, Result};
@@ -146,6 +148,10 @@ pub fn write_bell_plot(
         // The median in its own colour, after the agents' and the mapping's.
         let median_color = agents.len() + mapping.map_or(0, |m| m.variants.len()) + k;
         series.extend(median_series(report, agent, median_color, 0.015 * cmax_all));
+        // Two colours per agent (lower, upper) after every median's.
+        let bound_color =
+            agents.len() + mapping.map_or(0, |m| m.variants.len()) + agents.len() + 2 * k;
+        series.extend(bound_series(report, agent, bound_color, -0.015 * cmax_all));
         if let Some(m) = mapping.filter(|m| &m.agent == agent) {
             let cmax = pts
                 .iter()
@@ -178,6 +184,50 @@ pub fn write_bell_plot(
         ..Default::default()
     };
     Ok(write_figure(&Figure::new(vec![panel]), &dir.join("eps_vs_concentration"))?.to_vec())
+}
+
+/// The mean lower and upper bounds of `agent`'s groups (markers `dx` beside
+/// the means, with a segment of 1 µJ/m² pointing the way the bound is open),
+/// so a group whose rows are all bounds — flat contacts, or amplitudes beyond
+/// the curve — still shows on the plot.
+fn bound_series(report: &InvertReport, agent: &str, color: usize, dx: f64) -> Vec<Series> {
+    let mut out = Vec::new();
+    for (j, (name, sign, pick)) in [
+        (
+            "mean lower bound (eps >=)",
+            1.0,
+            (|g: &crate::inverse::GroupSummary| g.lower_bound_mean_uj_m2)
+                as fn(&crate::inverse::GroupSummary) -> Option<f64>,
+        ),
+        ("mean upper bound (eps <=)", -1.0, |g| {
+            g.upper_bound_mean_uj_m2
+        }),
+    ]
+    .into_iter()
+    .enumerate()
+    {
+        let color = color + j;
+        let pts: Vec<(f64, f64)> = report
+            .groups
+            .iter()
+            .filter(|g| g.agent.as_deref() == Some(agent))
+            .filter_map(|g| Some((g.concentration_mg_ml? + dx, pick(g)?)))
+            .collect();
+        if pts.is_empty() {
+            continue;
+        }
+        for &(c, b) in &pts {
+            out.push(Series::line(
+                String::new(),
+                vec![(c, b), (c, b + sign)],
+                color,
+            ));
+        }
+        out.push(
+            Series::line(format!("{agent}: {name}"), pts, color).with_kind(SeriesKind::Points),
+        );
+    }
+    out
 }
 
 /// The medians of `agent`'s groups (markers, `dx` to the right of the means)
