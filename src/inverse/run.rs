@@ -6,7 +6,8 @@
 //! ε_ad compatible with (a) the amplitude's own error interval (the fit's
 //! `amplitude_min_um`/`amplitude_max_um` when the input has them, else
 //! ± `amplitude_error_um`) and (b) the τ dispersity (`tau_range`: symmetric
-//! pairs sampled across the range). A flat end contributes 0 (lower) and an
+//! pairs sampled across the range, and the unlike pair of its two ends where
+//! a curve for it exists). A flat end contributes 0 (lower) and an
 //! amplitude beyond the curve an open upper end (`None`). A row that gives
 //! only a bound reports the loosest bound over the same range: a flat
 //! contact of a stiffer (larger-τ) cell allows a larger ε_ad.
@@ -288,6 +289,13 @@ fn with_interval(
         for i in 0..5 {
             let tau = lo + (hi - lo) * i as f64 / 4.0;
             curves.push(provider.interval_curve(&PairKey::new(tau, tau, key.kappa_scale))?);
+        }
+        // Cells of a pair differ in τ too: the extreme unlike pair, where
+        // the provider has it (a table; the analytical model is symmetric).
+        if hi > lo {
+            if let Ok(c) = provider.interval_curve(&PairKey::new(lo, hi, key.kappa_scale)) {
+                curves.push(c);
+            }
         }
     }
     let (mut low, mut high) = (f64::INFINITY, Some(f64::NEG_INFINITY));
