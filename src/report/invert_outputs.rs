@@ -11,7 +11,7 @@
 
 use super::plot::{write_figure, Figure, Panel, Series, SeriesKind};
 use crate::error::{Error, Result};
-use crate::inverse::InvertReport;
+use crate::inverse::{GroupSummary, InvertReport};
 use crate::io::atomic::write_atomic;
 use crate::model::AgentMapping;
 use std::path::{Path, PathBuf};
@@ -191,42 +191,46 @@ pub fn write_bell_plot(
 /// so a group whose rows are all bounds — flat contacts, or amplitudes beyond
 /// the curve — still shows on the plot.
 fn bound_series(report: &InvertReport, agent: &str, color: usize, dx: f64) -> Vec<Series> {
-    let mut out = Vec::new();
-    for (j, (name, sign, pick)) in [
-        (
-            "mean lower bound (eps >=)",
-            1.0,
-            (|g: &crate::inverse::GroupSummary| g.lower_bound_mean_uj_m2)
-                as fn(&crate::inverse::GroupSummary) -> Option<f64>,
-        ),
-        ("mean upper bound (eps <=)", -1.0, |g| {
-            g.upper_bound_mean_uj_m2
-        }),
-    ]
-    .into_iter()
-    .enumerate()
-    {
-        let color = color + j;
-        let pts: Vec<(f64, f64)> = report
-            .groups
-            .iter()
-            .filter(|g| g.agent.as_deref() == Some(agent))
-            .filter_map(|g| Some((g.concentration_mg_ml? + dx, pick(g)?)))
-            .collect();
-        if pts.is_empty() {
-            continue;
-        }
-        for &(c, b) in &pts {
-            out.push(Series::line(
-                String::new(),
-                vec![(c, b), (c, b + sign)],
-                color,
-            ));
-        }
-        out.push(
-            Series::line(format!("{agent}: {name}"), pts, color).with_kind(SeriesKind::Points),
-        );
+    let groups: Vec<(f64, &GroupSummary)> = report
+        .groups
+        .iter()
+        .filter(|g| g.agent.as_deref() == Some(agent))
+        .filter_map(|g| Some((g.concentration_mg_ml? + dx, g)))
+        .collect();
+    let lower: Vec<(f64, f64)> = groups
+        .iter()
+        .filter_map(|(c, g)| Some((*c, g.lower_bound_mean_uj_m2?)))
+        .collect();
+    let upper: Vec<(f64, f64)> = groups
+        .iter()
+        .filter_map(|(c, g)| Some((*c, g.upper_bound_mean_uj_m2?)))
+        .collect();
+    let mut out = bound_markers(
+        format!("{agent}: mean lower bound (eps >=)"),
+        lower,
+        1.0,
+        color,
+    );
+    out.extend(bound_markers(
+        format!("{agent}: mean upper bound (eps <=)"),
+        upper,
+        -1.0,
+        color + 1,
+    ));
+    out
+}
+
+/// Markers at the bounds `pts` and one unnamed segment each, 1 µJ/m² long,
+/// up (`sign` = 1) or down (−1): the way the bound is open.
+fn bound_markers(name: String, pts: Vec<(f64, f64)>, sign: f64, color: usize) -> Vec<Series> {
+    if pts.is_empty() {
+        return vec![];
     }
+    let mut out: Vec<Series> = pts
+        .iter()
+        .map(|&(c, b)| Series::line(String::new(), vec![(c, b), (c, b + sign)], color))
+        .collect();
+    out.push(Series::line(name, pts, color).with_kind(SeriesKind::Points));
     out
 }
 

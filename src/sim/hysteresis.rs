@@ -65,7 +65,6 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
         v
     };
     let (up, down) = (branch("up"), branch("down"));
-    let first_buckled = |v: &[&SweepRow]| v.iter().find(|r| !r.flat).map(|r| r.eps_ad_uj_m2);
     // The down branch is followed from above: its threshold is the lowest ε
     // of the buckled run that reaches down from its top.
     let down_threshold = down
@@ -74,7 +73,7 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
         .take_while(|r| !r.flat)
         .last()
         .map(|r| r.eps_ad_uj_m2);
-    let up_threshold = first_buckled(&up);
+    let up_threshold = up.iter().find(|r| !r.flat).map(|r| r.eps_ad_uj_m2);
     let steps: Vec<f64> = up
         .windows(2)
         .map(|w| w[1].eps_ad_uj_m2 - w[0].eps_ad_uj_m2)
