@@ -169,8 +169,9 @@ impl LjAdhesion {
     ) -> f64 {
         let rc = self.lj.r_cut;
         let rc2 = rc * rc;
-        let bb = bounds(zb);
         let f = self.upsample;
+        let chunks_a = Chunks::new(za, rc);
+        let chunks_b = Chunks::new(zb, rc);
         let w = self.sides[a] * self.sides[b] / (f * f) as f64;
         let (na, nb) = (pos[a].len(), pos[b].len());
         let want_h = hess.is_some();
@@ -184,12 +185,16 @@ impl LjAdhesion {
         // Cross block ∂²E/∂Z_a∂Z_b = −B, pulled back to b's vertices row by
         // row (a buffer per sub-point of a), then to a's two vertices.
         let mut row = vec![[0.0; 3]; if want_h { nb } else { 0 }];
+        let mut row_used = vec![false; row.len()];
+        let mut row_list: Vec<usize> = Vec::new();
+        let mut near: Vec<usize> = Vec::new();
         for (i, x) in za.iter().enumerate() {
-            if x[0] < bb[0] - rc || x[0] > bb[1] + rc || x[1] < bb[2] - rc || x[1] > bb[3] + rc {
-                continue;
+            if i % CHUNK == 0 {
+                chunks_b.near(&chunks_a.boxes[i / CHUNK], &mut near);
             }
             let mut touched = false;
-            for (p, z) in zb.iter().enumerate() {
+            for p in chunks_b.points_near(&near, x) {
+                let z = &zb[p];
                 let d = [x[0] - z[0], x[1] - z[1]];
                 let r2 = d[0] * d[0] + d[1] * d[1];
                 if r2 >= rc2 {
@@ -224,19 +229,29 @@ impl LjAdhesion {
                     for q in 0..3 {
                         row[kb][q] -= wb * blk[q];
                     }
+                    if !row_used[kb] {
+                        row_used[kb] = true;
+                        row_list.push(kb);
+                    }
                 }
                 touched = true;
             }
             if let (true, Some(h)) = (touched, hess.as_deref_mut()) {
+                // Only the partner vertices this sub-point reached: the row
+                // is zero elsewhere.
                 for (ka, wa) in sub_point_weights(na, f, i) {
                     if wa == 0.0 {
                         continue;
                     }
-                    for (kb, blk) in row.iter().enumerate() {
-                        add_block(h, offs[a] + 2 * ka, offs[b] + 2 * kb, blk, wa, true);
+                    for &kb in &row_list {
+                        add_block(h, offs[a] + 2 * ka, offs[b] + 2 * kb, &row[kb], wa, true);
                     }
                 }
-                row.iter_mut().for_each(|v| *v = [0.0; 3]);
+                for &kb in &row_list {
+                    row[kb] = [0.0; 3];
+                    row_used[kb] = false;
+                }
+                row_list.clear();
             }
         }
         if let Some(g) = grad.as_deref_mut() {
@@ -267,6 +282,56 @@ impl LjAdhesion {
             }
         }
         out
+    }
+}
+
+/// Sub-points per chunk of the neighbour search.
+const CHUNK: usize = 16;
+
+/// Runs of [`CHUNK`] consecutive sub-points of one membrane with their
+/// bounding boxes: the membrane is a curve, so a run is spatially compact
+/// and whole runs farther than the cut-off are skipped. Points are visited
+/// in index order, so sums come out in the same order as a plain double loop.
+struct Chunks {
+    /// Per chunk [x_min, x_max, y_min, y_max].
+    boxes: Vec<[f64; 4]>,
+    len: usize,
+    r_cut: f64,
+}
+
+impl Chunks {
+    fn new(z: &[[f64; 2]], r_cut: f64) -> Self {
+        Chunks {
+            boxes: z.chunks(CHUNK).map(bounds).collect(),
+            len: z.len(),
+            r_cut,
+        }
+    }
+
+    /// The chunks whose boxes come within the cut-off of box `b`.
+    fn near(&self, b: &[f64; 4], out: &mut Vec<usize>) {
+        out.clear();
+        let rc = self.r_cut;
+        out.extend(self.boxes.iter().enumerate().filter_map(|(k, q)| {
+            let apart =
+                b[0] - rc > q[1] || q[0] - rc > b[1] || b[2] - rc > q[3] || q[2] - rc > b[3];
+            (!apart).then_some(k)
+        }));
+    }
+
+    /// Indices of the points of chunks `near` whose boxes reach `x`, in order.
+    fn points_near<'a>(
+        &'a self,
+        near: &'a [usize],
+        x: &'a [f64; 2],
+    ) -> impl Iterator<Item = usize> + 'a {
+        let rc = self.r_cut;
+        near.iter()
+            .filter(move |&&k| {
+                let q = &self.boxes[k];
+                !(x[0] < q[0] - rc || x[0] > q[1] + rc || x[1] < q[2] - rc || x[1] > q[3] + rc)
+            })
+            .flat_map(move |&k| k * CHUNK..((k + 1) * CHUNK).min(self.len))
     }
 }
 
