@@ -13,6 +13,8 @@
 //! Free cells do not interact, so each is minimised on its own (in parallel
 //! with rayon; results do not depend on the thread count).
 
+mod block;
+mod dense;
 pub mod polygon;
 pub mod sqp;
 

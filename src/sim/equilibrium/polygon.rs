@@ -262,25 +262,33 @@ impl Assembly {
             })
             .collect();
         // M = H_X J as its transpose (nv × np): column r is Jᵀ H_X[:, r].
+        // J is block diagonal (a cell's vertices depend on its own
+        // variables only), so only the cells a column reaches are pulled back.
         let mut mt = DMatrix::zeros(nv, np);
         let mut col = vec![0.0; nv];
+        let mut reached = vec![false; self.cells.len()];
         for r in 0..np {
             let h_r = hpos.column(r);
-            if h_r.iter().all(|v| *v == 0.0) {
+            if !self.cells_reached(h_r.as_slice(), &mut reached) {
                 continue;
             }
-            self.apply_jt(&edges, h_r.as_slice(), &mut col);
+            self.apply_jt_cells(&edges, h_r.as_slice(), &mut col, &reached);
             mt.column_mut(r).copy_from_slice(&col);
         }
-        let m = mt.transpose();
+        let mut m_c = vec![0.0; np];
         for c in 0..nv {
-            let m_c = m.column(c);
-            if m_c.iter().all(|v| *v == 0.0) {
+            for (v, w) in m_c.iter_mut().zip(mt.row(c).iter()) {
+                *v = *w;
+            }
+            if !self.cells_reached(&m_c, &mut reached) {
                 continue;
             }
-            self.apply_jt(&edges, m_c.as_slice(), &mut col);
-            for (k, v) in col.iter().enumerate() {
-                hess[(k, c)] += v;
+            self.apply_jt_cells(&edges, &m_c, &mut col, &reached);
+            for i in (0..self.cells.len()).filter(|&i| reached[i]) {
+                let vo = self.var_offset[i];
+                for k in vo..vo + self.cells[i].n + 2 {
+                    hess[(k, c)] += col[k];
+                }
             }
         }
         let flat: Vec<f64> = gpos.iter().flatten().flat_map(|g| [g[0], g[1]]).collect();
@@ -303,10 +311,33 @@ impl Assembly {
         }
     }
 
+    /// Marks in `reached` the cells whose segment of the position vector `v`
+    /// is nonzero; false when none is.
+    fn cells_reached(&self, v: &[f64], reached: &mut [bool]) -> bool {
+        let mut any = false;
+        for (i, c) in self.cells.iter().enumerate() {
+            let po = self.pos_offset[i];
+            reached[i] = v[po..po + 2 * c.n].iter().any(|x| *x != 0.0);
+            any |= reached[i];
+        }
+        any
+    }
+
     /// out = Jᵀ v for a position-space vector v (length [`Assembly::n_positions`]):
     /// ∂/∂θ_j = e_j^⊥ · Σ_{k>j} v_k, ∂/∂T = Σ_k v_k.
     fn apply_jt(&self, edges: &[Vec<[f64; 2]>], v: &[f64], out: &mut [f64]) {
+        self.apply_jt_cells(edges, v, out, &vec![true; self.cells.len()]);
+    }
+
+    /// [`Assembly::apply_jt`] for the cells marked in `cells` only (the
+    /// others' entries of `out` are set to zero: their segments of v are).
+    fn apply_jt_cells(&self, edges: &[Vec<[f64; 2]>], v: &[f64], out: &mut [f64], cells: &[bool]) {
         for (i, c) in self.cells.iter().enumerate() {
+            if !cells[i] {
+                let vo = self.var_offset[i];
+                out[vo..vo + c.n + 2].fill(0.0);
+                continue;
+            }
             let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
             let (mut sx, mut sy) = (0.0, 0.0);
             for j in (0..c.n).rev() {
@@ -472,6 +503,25 @@ impl ConstrainedProblem for Assembly {
             }
         }
         jt
+    }
+
+    /// Cells are blocks: closure, area, slide and centre constraints are
+    /// per cell; the global rotation gauge is the one coupling constraint.
+    fn blocks(&self) -> Option<super::sqp::BlockStructure> {
+        let mut cons = Vec::new();
+        let mut k = 0;
+        for i in 0..self.cells.len() {
+            let m = self.constraints_per_cell(i);
+            cons.push(k..k + m);
+            k += m;
+        }
+        Some(super::sqp::BlockStructure {
+            vars: (0..self.cells.len())
+                .map(|i| self.var_offset[i]..self.var_offset[i] + self.cells[i].n + 2)
+                .collect(),
+            cons,
+            global: usize::from(self.gauge == Gauge::Global),
+        })
     }
 
     fn add_constraint_hessians(&self, x: &[f64], lambda: &[f64], hess: &mut DMatrix<f64>) {

@@ -22,6 +22,9 @@
 //! Newton with negative-curvature handling (argmin's trust region is
 //! unconstrained).
 
+use super::block::BlockAlgebra;
+pub use super::block::BlockStructure;
+use super::dense::DenseAlgebra;
 use nalgebra::{DMatrix, DVector};
 
 /// A smooth objective with equality constraints c(x) = 0.
@@ -40,6 +43,42 @@ pub trait ConstrainedProblem {
     fn constraint_jacobian_t(&self, x: &[f64]) -> DMatrix<f64>;
     /// Add Σ λ_i ∇²c_i to `hess`.
     fn add_constraint_hessians(&self, x: &[f64], lambda: &[f64], hess: &mut DMatrix<f64>);
+    /// The problem's block structure, when it has one (see [`BlockStructure`]).
+    fn blocks(&self) -> Option<BlockStructure> {
+        None
+    }
+}
+
+/// The linear algebra of one iteration, in the rotated basis of the
+/// null-space method: steps `dt` are rotated full vectors (range part fixed
+/// by the linearised constraints, null part free), mapped back by `apply_q`.
+pub(super) trait Algebra {
+    /// The range-space step exists (the constraints are not degenerate).
+    fn range_ok(&self) -> bool;
+    /// The reduced Hessian is positive definite.
+    fn is_minimum(&self) -> bool;
+    /// Largest |diagonal| of the reduced Hessian (the damping's scale).
+    fn scale(&self) -> f64;
+    /// The step of the reduced system shifted by μ, if positive definite.
+    fn damped_step(&self, mu: f64) -> Option<DVector<f64>>;
+    /// The direction of most negative curvature of the reduced Hessian, in
+    /// null-space coordinates, oriented downhill.
+    fn curvature_direction(&self) -> DVector<f64>;
+    /// The rotated step with null-space part `pz` (plus the range step).
+    fn full_step(&self, pz: &DVector<f64>) -> DVector<f64>;
+    /// dt ← Q dt.
+    fn apply_q(&self, dt: &mut DVector<f64>);
+    /// The quadratic model (∇f + Jλ)·dt + ½ dt·W dt of the Lagrangian.
+    fn model(&self, dt: &DVector<f64>) -> f64;
+    /// The range step back onto c = 0 from a point with violation `c`.
+    fn correction(&self, c: &DVector<f64>) -> Option<DVector<f64>>;
+}
+
+/// What an [`Algebra`] constructor hands back besides itself.
+pub(super) struct Setup<A> {
+    pub(super) alg: A,
+    pub(super) lambda: Vec<f64>,
+    pub(super) rg: f64,
 }
 
 /// Tolerances and limits of [`minimise`].
@@ -87,84 +126,7 @@ pub struct SqpResult {
     pub stop_reason: String,
 }
 
-/// Householder factorisation J^T = Q [R; 0] of an n × m matrix (m ≤ n).
-struct Householder {
-    vs: Vec<DVector<f64>>,
-    betas: Vec<f64>,
-    r: DMatrix<f64>,
-}
-
-impl Householder {
-    fn new(mut a: DMatrix<f64>) -> Self {
-        let (n, m) = a.shape();
-        let mut vs = Vec::with_capacity(m);
-        let mut betas = Vec::with_capacity(m);
-        for c in 0..m {
-            let mut v = DVector::zeros(n);
-            for i in c..n {
-                v[i] = a[(i, c)];
-            }
-            let norm = v.norm();
-            let alpha = if v[c] >= 0.0 { -norm } else { norm };
-            v[c] -= alpha;
-            let vv = v.norm_squared();
-            let beta = if vv > 0.0 { 2.0 / vv } else { 0.0 };
-            for j in c..m {
-                let d: f64 = (c..n).map(|i| v[i] * a[(i, j)]).sum();
-                for i in c..n {
-                    a[(i, j)] -= beta * d * v[i];
-                }
-            }
-            vs.push(v);
-            betas.push(beta);
-        }
-        let r = a.rows(0, m).upper_triangle();
-        Householder { vs, betas, r }
-    }
-
-    fn apply_qt(&self, x: &mut DVector<f64>) {
-        for (v, &b) in self.vs.iter().zip(&self.betas) {
-            let d = v.dot(x);
-            x.axpy(-b * d, v, 1.0);
-        }
-    }
-
-    fn apply_q(&self, x: &mut DVector<f64>) {
-        for (v, &b) in self.vs.iter().zip(&self.betas).rev() {
-            let d = v.dot(x);
-            x.axpy(-b * d, v, 1.0);
-        }
-    }
-
-    /// W ← Q^T W Q for symmetric W.
-    fn rotate(&self, w: &mut DMatrix<f64>) {
-        let n = w.nrows();
-        for (v, &b) in self.vs.iter().zip(&self.betas) {
-            // rows: W ← W − b v (v^T W)
-            let vt_w = w.tr_mul(v); // n × 1 = W^T v
-            for j in 0..n {
-                let s = b * vt_w[j];
-                if s != 0.0 {
-                    for i in 0..n {
-                        w[(i, j)] -= s * v[i];
-                    }
-                }
-            }
-            // columns: W ← W − b (W v) v^T
-            let wv = &*w * v;
-            for j in 0..n {
-                let s = b * v[j];
-                if s != 0.0 {
-                    for i in 0..n {
-                        w[(i, j)] -= s * wv[i];
-                    }
-                }
-            }
-        }
-    }
-}
-
-fn max_abs(v: &DVector<f64>) -> f64 {
+pub(super) fn max_abs(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0, |a, &b| a.max(b.abs()))
 }
 
@@ -180,6 +142,24 @@ fn merit(p: &dyn ConstrainedProblem, x: &[f64], lambda: &[f64], rho: f64) -> f64
             .zip(lambda)
             .map(|(ci, li)| li * ci + rho * ci.abs())
             .sum::<f64>()
+}
+
+/// The iteration's algebra: blocked when the problem has at least three
+/// blocks (two are as dense as one), dense otherwise.
+fn algebra(
+    p: &dyn ConstrainedProblem,
+    x: &[f64],
+    grad: &DVector<f64>,
+    hess: &mut DMatrix<f64>,
+    c: &DVector<f64>,
+    prev_lambda: &[f64],
+) -> (Box<dyn Algebra>, Vec<f64>, f64) {
+    if let Some(b) = p.blocks().filter(|b| b.len() >= 3) {
+        let s = BlockAlgebra::new(p, &b, x, grad, hess, c, prev_lambda);
+        return (Box::new(s.alg), s.lambda, s.rg);
+    }
+    let s = DenseAlgebra::new(p, x, grad, hess, c, prev_lambda);
+    (Box::new(s.alg), s.lambda, s.rg)
 }
 
 /// Minimise `p` from `x0`. Never panics on a bad problem: non-finite values
@@ -199,42 +179,26 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         hess.fill(0.0);
         value = p.derivatives(&x, &mut grad, &mut hess);
         let c = p.constraints(&x);
-        let qr = Householder::new(p.constraint_jacobian_t(&x));
-        let mut gt = grad.clone();
-        qr.apply_qt(&mut gt);
-        // Least-squares multipliers at every iterate, R λ = −(Q^T g)_y: the
-        // Lagrangian Hessian is then the one of the current point (a lagged
-        // update leaves it wrong for many steps after a large move).
-        if let Some(l) = qr.r.solve_upper_triangular(&(-gt.rows(0, m).into_owned())) {
-            lambda = l.iter().copied().collect();
-        }
-        p.add_constraint_hessians(&x, &lambda, &mut hess);
-        rg = max_abs(&gt.rows(m, n - m).into_owned());
+        let alg = algebra(p, &x, &grad, &mut hess, &c, &lambda);
+        lambda = alg.1;
+        rg = alg.2;
+        let alg = alg.0;
         cv = max_abs(&c);
         if !(value.is_finite() && rg.is_finite() && cv.is_finite()) {
             let why = "non-finite energy or gradient";
             return finish(x, lambda, value, it, false, rg, cv, why);
         }
-        // Range-space step: R^T p_y = −c.
-        let Some(py) = qr.r.tr_solve_upper_triangular(&(-&c)) else {
+        if !alg.range_ok() {
             let why = "constraints are degenerate";
             return finish(x, lambda, value, it, false, rg, cv, why);
-        };
-        let mut wt = hess.clone();
-        qr.rotate(&mut wt);
-        let wzz = wt.view((m, m), (n - m, n - m)).into_owned();
-        let wzy = wt.view((m, 0), (n - m, m)).into_owned();
-        let rhs = -(gt.rows(m, n - m) + &wzy * &py);
+        }
         let stationary = rg < opts.grad_tol && cv < opts.constraint_tol;
-        if stationary && wzz.clone().cholesky().is_some() {
+        if stationary && alg.is_minimum() {
             return finish(x, lambda, value, it, true, rg, cv, "converged");
         }
         let step = Step {
             p,
-            qr: &qr,
-            wt: &wt,
-            gt: &gt,
-            py: &py,
+            alg: alg.as_ref(),
             c1: c.iter().map(|v| v.abs()).sum(),
             lc: c.iter().zip(&lambda).map(|(ci, li)| ci * li).sum(),
             lambda: &lambda,
@@ -245,9 +209,9 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         let moved = if stationary {
             // A stationary point that is not a minimum: leave it along the
             // direction of most negative curvature.
-            step.negative_curvature(&x, &wzz, &rhs)
+            step.negative_curvature(&x)
         } else {
-            step.damped(&x, &wzz, &rhs, &mut damping)
+            step.damped(&x, &mut damping)
         };
         match moved {
             Some(xn) => x = xn,
@@ -304,10 +268,7 @@ impl Trial {
 /// The data of one iteration's step computation.
 struct Step<'a> {
     p: &'a dyn ConstrainedProblem,
-    qr: &'a Householder,
-    wt: &'a DMatrix<f64>,
-    gt: &'a DVector<f64>,
-    py: &'a DVector<f64>,
+    alg: &'a dyn Algebra,
     c1: f64,
     lc: f64,
     lambda: &'a [f64],
@@ -317,19 +278,11 @@ struct Step<'a> {
 }
 
 impl Step<'_> {
-    fn m(&self) -> usize {
-        self.py.len()
-    }
-
-    /// Full step in the original variables from the null-space part, capped
+    /// The step in the original variables from a rotated step `dt`, capped
     /// to `max_step`; with the predicted merit decrease of the quadratic model.
-    fn assemble(&self, pz: &DVector<f64>) -> (DVector<f64>, f64) {
-        let (m, n) = (self.m(), self.gt.len());
-        let mut dt = DVector::zeros(n);
-        dt.rows_mut(0, m).copy_from(self.py);
-        dt.rows_mut(m, n - m).copy_from(pz);
+    fn assemble(&self, mut dt: DVector<f64>) -> (DVector<f64>, f64) {
         let mut d = dt.clone();
-        self.qr.apply_q(&mut d);
+        self.alg.apply_q(&mut d);
         let dmax = max_abs(&d);
         let s = if dmax > self.max_step {
             self.max_step / dmax
@@ -338,9 +291,7 @@ impl Step<'_> {
         };
         d *= s;
         dt *= s;
-        // (∇f + Jλ) in the rotated basis is [0; g_z] with least-squares λ.
-        let quad = self.gt.rows(m, n - m).dot(&dt.rows(m, n - m)) + 0.5 * dt.dot(&(self.wt * &dt));
-        (d, -quad)
+        (d, -self.alg.model(&dt))
     }
 
     fn merit(&self, x: &[f64]) -> f64 {
@@ -349,14 +300,8 @@ impl Step<'_> {
 
     /// Project back onto the constraints (second-order correction, N&W §15.6).
     fn corrected(&self, xt: &[f64]) -> Option<Vec<f64>> {
-        let (m, n) = (self.m(), self.gt.len());
-        let py2 = self
-            .qr
-            .r
-            .tr_solve_upper_triangular(&(-self.p.constraints(xt)))?;
-        let mut dc = DVector::zeros(n);
-        dc.rows_mut(0, m).copy_from(&py2);
-        self.qr.apply_q(&mut dc);
+        let mut dc = self.alg.correction(&self.p.constraints(xt))?;
+        self.alg.apply_q(&mut dc);
         Some(xt.iter().zip(dc.iter()).map(|(a, b)| a + b).collect())
     }
 
@@ -390,35 +335,15 @@ impl Step<'_> {
     }
 
     /// A damped Newton step accepted by the ratio test; adapts `damping`.
-    fn damped(
-        &self,
-        x: &[f64],
-        wzz: &DMatrix<f64>,
-        rhs: &DVector<f64>,
-        damping: &mut Damping,
-    ) -> Option<Vec<f64>> {
-        let scale = wzz
-            .diagonal()
-            .iter()
-            .fold(0.0_f64, |a, &d| a.max(d.abs()))
-            .max(1e-300);
-        let floor = 1e-10 * scale;
+    fn damped(&self, x: &[f64], damping: &mut Damping) -> Option<Vec<f64>> {
+        let floor = 1e-10 * self.alg.scale();
         for _ in 0..60 {
             let mu = damping.mu;
-            let factor = if mu == 0.0 {
-                wzz.clone().cholesky()
-            } else {
-                let mut shifted = wzz.clone();
-                for i in 0..shifted.nrows() {
-                    shifted[(i, i)] += mu;
-                }
-                shifted.cholesky()
-            };
-            let Some(ch) = factor else {
+            let Some(dt) = self.alg.damped_step(mu) else {
                 damping.mu = (4.0 * mu).max(floor);
                 continue;
             };
-            let (d, pred_lagrangian) = self.assemble(&ch.solve(rhs));
+            let (d, pred_lagrangian) = self.assemble(dt);
             let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(a, b)| a + b).collect();
             let mut best = self.trial(xt, pred_lagrangian);
             if !best.acceptable() {
@@ -449,27 +374,12 @@ impl Step<'_> {
     /// At a stationary point with an indefinite reduced Hessian: a step
     /// along the eigenvector of most negative curvature, halved until the
     /// merit decreases.
-    fn negative_curvature(
-        &self,
-        x: &[f64],
-        wzz: &DMatrix<f64>,
-        rhs: &DVector<f64>,
-    ) -> Option<Vec<f64>> {
-        let eig = wzz.clone().symmetric_eigen();
-        let (imin, _) =
-            eig.eigenvalues
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::INFINITY),
-                    |a, (i, &l)| if l < a.1 { (i, l) } else { a },
-                );
-        let v = eig.eigenvectors.column(imin).into_owned();
-        let sgn = if v.dot(rhs) >= 0.0 { 1.0 } else { -1.0 };
+    fn negative_curvature(&self, x: &[f64]) -> Option<Vec<f64>> {
+        let v = self.alg.curvature_direction();
         let m0 = self.value + self.lc + self.rho * self.c1;
         let mut a = 0.1;
         for _ in 0..30 {
-            let (d, _) = self.assemble(&(&v * (a * sgn)));
+            let (d, _) = self.assemble(self.alg.full_step(&(&v * a)));
             let xt: Vec<f64> = x.iter().zip(d.iter()).map(|(p, q)| p + q).collect();
             if self.merit(&xt) < m0 {
                 return Some(xt);
