@@ -96,11 +96,7 @@ impl Envelope {
                 let f = fi.max(first[j]);
                 let (ri, rj) = (start[i] + f - fi, start[j] + f - first[j]);
                 let k = j - f;
-                let dot: f64 = data[ri..ri + k]
-                    .iter()
-                    .zip(&data[rj..rj + k])
-                    .map(|(a, b)| a * b)
-                    .sum();
+                let dot = dot(&data[ri..ri + k], &data[rj..rj + k]);
                 if j < i {
                     let ljj = data[start[j + 1] - 1];
                     // h is symmetric: read its column i (contiguous).
@@ -145,6 +141,25 @@ impl Envelope {
         }
         y
     }
+}
+
+/// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
+/// floating-point addition being ordered).
+fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// One iteration's factorisations for a problem with a [`BlockStructure`].

@@ -275,22 +275,7 @@ impl Assembly {
             self.apply_jt_cells(&edges, h_r.as_slice(), &mut col, &reached);
             mt.column_mut(r).copy_from_slice(&col);
         }
-        let mut m_c = vec![0.0; np];
-        for c in 0..nv {
-            for (v, w) in m_c.iter_mut().zip(mt.row(c).iter()) {
-                *v = *w;
-            }
-            if !self.cells_reached(&m_c, &mut reached) {
-                continue;
-            }
-            self.apply_jt_cells(&edges, &m_c, &mut col, &reached);
-            for i in (0..self.cells.len()).filter(|&i| reached[i]) {
-                let vo = self.var_offset[i];
-                for k in vo..vo + self.cells[i].n + 2 {
-                    hess[(k, c)] += col[k];
-                }
-            }
-        }
+        self.add_jt_columns(&edges, &mt, hess);
         let flat: Vec<f64> = gpos.iter().flatten().flat_map(|g| [g[0], g[1]]).collect();
         self.apply_jt(&edges, &flat, &mut col);
         for (g, v) in grad.iter_mut().zip(&col) {
@@ -307,6 +292,54 @@ impl Assembly {
                 }
                 let e = edges[i][j];
                 hess[(vo + j, vo + j)] -= e[0] * gx + e[1] * gy;
+            }
+        }
+    }
+
+    /// hess += Jᵀ M for M given as its transpose `mt` (nv × np): the suffix
+    /// sums of [`Assembly::apply_jt`] taken over whole columns of `mt`
+    /// (contiguous) into t = (Jᵀ M)ᵀ, then added transposed in tiles. Entry
+    /// by entry the same sums in the same order as applying Jᵀ to each
+    /// column of M, so the result does not depend on this layout.
+    fn add_jt_columns(&self, edges: &[Vec<[f64; 2]>], mt: &DMatrix<f64>, hess: &mut DMatrix<f64>) {
+        let nv = mt.nrows();
+        let mut t = DMatrix::zeros(nv, nv);
+        let (mut sx, mut sy) = (DVector::zeros(nv), DVector::zeros(nv));
+        for (i, c) in self.cells.iter().enumerate() {
+            let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
+            sx.fill(0.0);
+            sy.fill(0.0);
+            for j in (0..c.n).rev() {
+                if j + 1 < c.n {
+                    sx += mt.column(po + 2 * (j + 1));
+                    sy += mt.column(po + 2 * (j + 1) + 1);
+                }
+                let e = edges[i][j];
+                for (o, (x, y)) in t
+                    .column_mut(vo + j)
+                    .iter_mut()
+                    .zip(sx.iter().zip(sy.iter()))
+                {
+                    *o = -e[1] * x + e[0] * y;
+                }
+            }
+            sx.fill(0.0);
+            sy.fill(0.0);
+            for k in 0..c.n {
+                sx += mt.column(po + 2 * k);
+                sy += mt.column(po + 2 * k + 1);
+            }
+            t.column_mut(vo + c.n).copy_from(&sx);
+            t.column_mut(vo + c.n + 1).copy_from(&sy);
+        }
+        const TILE: usize = 32;
+        for c0 in (0..nv).step_by(TILE) {
+            for k0 in (0..nv).step_by(TILE) {
+                for c in c0..(c0 + TILE).min(nv) {
+                    for k in k0..(k0 + TILE).min(nv) {
+                        hess[(k, c)] += t[(c, k)];
+                    }
+                }
             }
         }
     }
