@@ -186,6 +186,13 @@ impl LjAdhesion {
         // row (a buffer per sub-point of a), then to a's two vertices.
         let mut row = vec![[0.0; 3]; if want_h { nb } else { 0 }];
         let mut row_used = vec![false; row.len()];
+        // The partner's interpolation weights, once per sub-point (the same
+        // values sub_point_weights gives, without its divisions per pair).
+        let weights_b: Vec<[(usize, f64); 2]> = if want_h {
+            (0..zb.len()).map(|p| sub_point_weights(nb, f, p)).collect()
+        } else {
+            Vec::new()
+        };
         let mut row_list: Vec<usize> = Vec::new();
         let mut near: Vec<usize> = Vec::new();
         for (i, x) in za.iter().enumerate() {
@@ -225,7 +232,7 @@ impl LjAdhesion {
                     da[i][q] += blk[q];
                     db[p][q] += blk[q];
                 }
-                for (kb, wb) in sub_point_weights(nb, f, p) {
+                for &(kb, wb) in &weights_b[p] {
                     for q in 0..3 {
                         row[kb][q] -= wb * blk[q];
                     }
