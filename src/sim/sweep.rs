@@ -196,6 +196,11 @@ fn continuation(
                 base.start
             },
             contours: warm.take(),
+            // A branch starts single-level: the committed tables
+            // (models/tables) were made so, and a two-level first point
+            // lands on a neighbouring discrete minimum whose small
+            // differences then travel along the branch (≤ 2% in amplitude).
+            two_level: false,
             ..base.clone()
         };
         let r = relax_aggregate(model, &p)?;

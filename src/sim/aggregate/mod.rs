@@ -87,6 +87,9 @@ pub struct AggregateParams {
     pub sqp: SqpOptions,
     /// Most rounds of Newton iterations.
     pub max_rounds: usize,
+    /// From the paper's start at N ≥ 128: relax at N/2 first and start from
+    /// that equilibrium (see [`relax_aggregate`]). Default on.
+    pub two_level: bool,
     /// Stationarity: relative energy change over one round below this.
     pub energy_tol: f64,
     /// Contact finding.
@@ -114,6 +117,7 @@ impl Default for AggregateParams {
                 ..SqpOptions::default()
             },
             max_rounds: 2,
+            two_level: true,
             energy_tol: 1e-8,
             contact: ContactSettings::default(),
             measure: MeasureSettings::default(),
@@ -288,10 +292,30 @@ fn s_shaped(c: &Curve, amp: f64) -> Curve {
 }
 
 /// Relax an aggregate to equilibrium and measure its interfaces.
+///
+/// Two levels (`two_level`, from the paper's start with adhesion at
+/// N ≥ 128): most Newton iterations from the paper's start are spent
+/// bringing the cells into contact and letting the contact buckle, at a cost
+/// per iteration that grows like N² to N³; the same path at N/2 is 3–4×
+/// cheaper per iteration, and its equilibrium is close to the N one (the
+/// contact has the same shape; only the discrete detail differs), so the N
+/// solve started there needs 15–50 iterations instead of 60–100. The result
+/// is an equilibrium at N like any other; the iterations reported are both
+/// levels'. (N/2 = 64 keeps the buckled shapes; N/2 = 32 already pins the
+/// contact flat, hence one level down only.)
 pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<AggregateResult> {
     model.validate()?;
     if !(p.eps_ad_uj_m2.is_finite() && p.eps_ad_uj_m2 >= 0.0) {
         return Err(Error::invalid("eps-uj-m2", p.eps_ad_uj_m2, "must be >= 0"));
+    }
+    let two_level = p.two_level
+        && p.contours.is_none()
+        && p.start == Start::Paper
+        && p.cells >= 2
+        && p.eps_ad_uj_m2 > 0.0
+        && p.n >= 128;
+    if two_level {
+        return relax_two_level(model, p);
     }
     let tg = targets(model, p)?;
     let init = initial_state(model, p)?;
@@ -387,6 +411,29 @@ pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<Aggregat
         interfaces: measure_interfaces(&curves, &p.contact, &p.measure),
         curves,
     })
+}
+
+/// The two-level relaxation of [`relax_aggregate`]: N/2 from the paper's
+/// start, then N from that equilibrium.
+fn relax_two_level(model: &RbcModel, p: &AggregateParams) -> Result<AggregateResult> {
+    let coarse_params = AggregateParams {
+        n: p.n / 2,
+        two_level: false,
+        ..p.clone()
+    };
+    let coarse = relax_aggregate(model, &coarse_params)?;
+    let fine_params = AggregateParams {
+        contours: Some(crate::sim::simulate::contours(&coarse.curves)),
+        two_level: false,
+        ..p.clone()
+    };
+    let mut r = relax_aggregate(model, &fine_params)?;
+    r.stop_reason = format!(
+        "{} at N = {}, started from the N = {} equilibrium ({} iterations there)",
+        r.stop_reason, p.n, coarse_params.n, coarse.iterations
+    );
+    r.iterations += coarse.iterations;
+    Ok(r)
 }
 
 /// Newton in rounds of `p.sqp.max_iter` iterations, each restarted from the

@@ -77,3 +77,31 @@ fn threshold_order() {
     let b = relax_aggregate(&m, &params(&[0.65], 1.5)).unwrap();
     assert!(!a.interfaces[0].flat && b.interfaces[0].flat);
 }
+
+/// The two-level start (N/2 first) and the direct solve from the paper's
+/// start reach the same buckled equilibrium: energy to 1e-5, amplitude to
+/// 2% (neighbouring discrete minima of the N = 128 polygons differ by that).
+#[test]
+fn two_level_start_reaches_the_direct_equilibrium() {
+    let model = RbcModel::default();
+    let two = relax_aggregate(&model, &params(&[0.65], 3.0)).unwrap();
+    let direct = relax_aggregate(
+        &model,
+        &AggregateParams {
+            two_level: false,
+            ..params(&[0.65], 3.0)
+        },
+    )
+    .unwrap();
+    assert!(two.converged && direct.converged);
+    assert!(two.stop_reason.contains("N = 64"), "{}", two.stop_reason);
+    let de = ((two.energy_j_m - direct.energy_j_m) / direct.energy_j_m).abs();
+    assert!(de < 1e-5, "energy {de:e}");
+    let (a2, a1) = (
+        two.interfaces[0].amplitude_um,
+        direct.interfaces[0].amplitude_um,
+    );
+    assert!(a1 > 0.5, "buckled: {a1}");
+    assert!((a2 - a1).abs() < 0.02 * a1, "amplitude {a2} vs {a1}");
+    assert_eq!(two.interfaces[0].shape, direct.interfaces[0].shape);
+}
