@@ -1,6 +1,8 @@
 //! `rouleau analyze` speed: one 576×576 16-bit image end to end (TIFF
 //! decode from memory, segmentation, thinning, graph, fits) on one core,
-//! and a 100-image batch on the rayon pool.
+//! LZW-compressed and uncompressed (the difference is the LZW decode: the
+//! noisy 16-bit field barely compresses, 470 of 664 kB, and `weezl` spends
+//! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
 //! Run: `cargo bench --bench analyze`.
 
@@ -32,11 +34,15 @@ fn field(seed: u64) -> Gray {
 }
 
 fn tiff_bytes(g: &Gray) -> Vec<u8> {
-    use tiff::encoder::{colortype, Compression, TiffEncoder};
+    tiff_bytes_with(g, tiff::encoder::Compression::Lzw)
+}
+
+fn tiff_bytes_with(g: &Gray, compression: tiff::encoder::Compression) -> Vec<u8> {
+    use tiff::encoder::{colortype, TiffEncoder};
     let mut buf = std::io::Cursor::new(Vec::new());
     let mut enc = TiffEncoder::new(&mut buf)
         .unwrap()
-        .with_compression(Compression::Lzw);
+        .with_compression(compression);
     let data: Vec<u16> = g
         .data
         .iter()
@@ -56,7 +62,8 @@ fn one_image(bytes: &[u8], settings: &AnalyzeSettings) -> usize {
 
 fn bench(c: &mut Criterion) {
     let settings = AnalyzeSettings::default();
-    let bytes = tiff_bytes(&field(1));
+    let image = field(1);
+    let bytes = tiff_bytes(&image);
     assert_eq!(
         one_image(&bytes, &settings),
         5,
@@ -68,6 +75,11 @@ fn bench(c: &mut Criterion) {
         .unwrap();
     c.bench_function("analyze 576x576 u16, one core", |b| {
         b.iter(|| pool.install(|| one_image(&bytes, &settings)))
+    });
+    let raw = tiff_bytes_with(&image, tiff::encoder::Compression::Uncompressed);
+    assert_eq!(one_image(&raw, &settings), 5);
+    c.bench_function("analyze 576x576 u16 uncompressed, one core", |b| {
+        b.iter(|| pool.install(|| one_image(&raw, &settings)))
     });
     let batch: Vec<Vec<u8>> = (0..100)
         .map(|k| {
