@@ -230,17 +230,17 @@ fn fixture_set_acceptance_met() {
 #[test]
 // Reached after the valley cut (thin cell interiors the threshold closed are
 // re-opened, src/analysis/valley_cut.rs): found 65/65, sigmoid 15/16,
-// class 23/24, bulge 20/24. Still short: bulges 20/24 (need 22). Three
-// faint parachutes (img_002, img_012, img_027) have one junction refined
-// 1.4-2.2 px too far out along the interface, which inflates the sagitta
-// by 0.18-0.28 µm: near the junction the rims' sub-pixel points are pulled
-// towards the brighter double membrane of the interface and the parabolas
-// fitted to them (2-8 px from the node) curve and extrapolate the meeting
-// point outwards. img_037's windowed range tops at 1.91 µm vs truth 1.99.
-// Changing the ring radii or the shift limit trades sigmoids for bulges on
-// this set (tuning, not a fix); the fix is a junction model that accounts
-// for the PSF overlap at the junction.
-#[ignore = "not met yet: bulge 20/24 (see the comment)"]
+// class 23/24, bulge 20/24; with the ends bounded by where the interface's
+// ridge becomes single (src/analysis/contact_end.rs): bulge 21/24, class
+// 22/24. Still short: bulges 21/24 (need 22). Two faint parachutes
+// (img_002, img_012) keep one end 1.2-1.4 px too far out along the membrane
+// that continues the interface (sagitta +0.16/+0.20 µm): the half-level
+// bound itself lies ~0.8 blur σ beyond the meeting point, and the slide
+// towards the rim lines may reach it. img_037's windowed range tops at
+// 1.95 µm vs truth 1.99. The fix needs the meeting point itself: the
+// bound corrected by the blur (σ measured across the ridge) and the angle
+// at which the second membrane leaves.
+#[ignore = "not met yet: bulge 21/24 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);

@@ -418,6 +418,20 @@ impl MembraneCurve {
         })
     }
 
+    /// Abscissa of `x` along the curve's axis.
+    pub fn param(&self, x: [f64; 2]) -> f64 {
+        (x[0] - self.origin[0]) * self.axis[0] + (x[1] - self.origin[1]) * self.axis[1]
+    }
+
+    /// The curve's point at abscissa `t`.
+    pub fn at(&self, t: f64) -> [f64; 2] {
+        let y = self.coef[0] + self.coef[1] * t + self.coef[2] * t * t;
+        [
+            self.origin[0] + t * self.axis[0] - y * self.axis[1],
+            self.origin[1] + t * self.axis[1] + y * self.axis[0],
+        ]
+    }
+
     /// Offset of `x` from the curve, measured across the curve's axis.
     pub fn offset(&self, x: [f64; 2]) -> f64 {
         let v = [x[0] - self.origin[0], x[1] - self.origin[1]];

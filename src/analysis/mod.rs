@@ -5,6 +5,7 @@
 pub mod aggregate;
 pub mod batch;
 pub mod components;
+pub mod contact_end;
 pub mod contact_zone;
 pub mod contour_contacts;
 pub mod enhance;

@@ -19,6 +19,7 @@
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
 use super::components::components_8;
+use super::contact_end::{EndBound, RidgeLevels};
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
@@ -193,6 +194,8 @@ pub fn analyze_page(
         (settings.min_cell_area_um2 / px2).ceil() as usize,
         settings.border_margin_px,
     );
+    // The background median on the denoised image's own scale.
+    let background_img = stretch.lo as f64 + background / stretch.k as f64;
     let mut measure = settings.measure;
     measure.classify.flat_sagitta_um = settings.flat_sagitta_px * pixel_um;
     let aggregates = found
@@ -201,7 +204,7 @@ pub fn analyze_page(
             let mut interfaces = Vec::new();
             let mut unmeasured = 0;
             for f in &agg.interfaces {
-                match measure_interface(f, &agg.cells, pixel_um, &measure) {
+                match measure_interface(f, &agg.cells, &img, background_img, pixel_um, &measure) {
                     Some((zone, frame, polyline_px)) => interfaces.push(InterfaceResult {
                         index: interfaces.len(),
                         junctions_px: [polyline_px[0], polyline_px[polyline_px.len() - 1]],
@@ -263,10 +266,14 @@ const END_SLIDE_PX: f64 = 3.0;
 /// to the other membranes leaving that junction (the sine uses every
 /// interface point, so it extrapolates the last pixels into the junction,
 /// where the thinning is distorted, better than any local fit), and the fit
-/// is redone.
+/// is redone. No end goes beyond where the interface's ridge has become a
+/// single membrane's ([`EndBound`]): where one membrane continues the
+/// interface tangentially, nothing else stops the slide along it.
 fn measure_interface(
     f: &FoundInterface,
     cells: &[Cell],
+    image: &Gray,
+    background: f64,
     pixel_um: f64,
     settings: &MeasureSettings,
 ) -> Option<(ContactZone, Frame, Vec<[f64; 2]>)> {
@@ -281,6 +288,8 @@ fn measure_interface(
     let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
     let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
+    let bounds = end_bounds(image, f, pair, background);
+    clip_to_bounds(&mut points, &bounds, pixel_um);
     if points.len() < 4 {
         let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
         return Some((zone, frame, points.iter().map(to_px).collect()));
@@ -326,6 +335,7 @@ fn measure_interface(
             let best = (0..=120)
                 .map(|i| curve(lo + (hi - lo) * i as f64 / 120.0))
                 .filter(|p| (p[0] - s0[0]).hypot(p[1] - s0[1]) <= reach)
+                .filter(|p| !bounds[k].is_some_and(|b| b.beyond(to_px(p))))
                 .min_by(|a, b| lines_cost(to_px(a), lines).total_cmp(&lines_cost(to_px(b), lines)))
                 .unwrap_or(points[end]);
             moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
@@ -337,4 +347,58 @@ fn measure_interface(
     }
     let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     Some((zone, frame, points.iter().map(to_px).collect()))
+}
+
+/// The bounds of the interface's two ends ([`EndBound`]), when the image
+/// tells the interface's double membrane from the free ones.
+fn end_bounds(
+    image: &Gray,
+    f: &FoundInterface,
+    pair: [&Cell; 2],
+    background: f64,
+) -> [Option<EndBound>; 2] {
+    let Some(levels) = RidgeLevels::measure(
+        image,
+        &f.polyline_px,
+        &[&pair[0].outline, &pair[1].outline],
+        background,
+    ) else {
+        return [None, None];
+    };
+    let mut rev = f.polyline_px.clone();
+    rev.reverse();
+    [
+        EndBound::of(image, &f.polyline_px, &levels),
+        EndBound::of(image, &rev, &levels),
+    ]
+}
+
+/// Ends beyond their bound are moved onto it, and the points beyond it
+/// dropped (points µm, bounds pixels); kept as they are when too few would remain.
+fn clip_to_bounds(points: &mut Vec<[f64; 2]>, bounds: &[Option<EndBound>; 2], pixel_um: f64) {
+    let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
+    for (k, b) in bounds.iter().enumerate() {
+        let Some(b) = b else { continue };
+        if !b.beyond(to_px(&points[if k == 0 { 0 } else { points.len() - 1 }])) {
+            continue;
+        }
+        let mut q: Vec<[f64; 2]> = points.clone();
+        if k == 1 {
+            q.reverse();
+        }
+        let inside: Vec<[f64; 2]> = q
+            .iter()
+            .copied()
+            .skip_while(|p| b.beyond(to_px(p)))
+            .collect();
+        let bp = b.point();
+        let mut new = vec![[bp[0] * pixel_um, bp[1] * pixel_um]];
+        new.extend(inside);
+        if new.len() >= 4 {
+            if k == 1 {
+                new.reverse();
+            }
+            *points = new;
+        }
+    }
 }
