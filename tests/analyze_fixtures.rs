@@ -36,12 +36,12 @@ struct Results {
 }
 
 impl Results {
-    fn run() -> Self {
+    fn run(analyze: AnalyzeSettings) -> Self {
         let settings = BatchSettings {
             page: PageSelect::Best,
             pixel_um_flag: None,
             default_pixel_um: 0.25,
-            analyze: AnalyzeSettings::default(),
+            analyze,
         };
         let mut by_file = BTreeMap::new();
         for e in std::fs::read_dir(dir()).unwrap() {
@@ -101,7 +101,11 @@ struct Rates {
 }
 
 fn rates() -> Rates {
-    let res = Results::run();
+    rates_with(AnalyzeSettings::default())
+}
+
+fn rates_with(analyze: AnalyzeSettings) -> Rates {
+    let res = Results::run(analyze);
     let rows = truth();
     let mut r = Rates {
         found: (0, 0),
@@ -227,20 +231,39 @@ fn fixture_set_acceptance_met() {
     assert!(frac(r.bulge) >= 0.80, "bulge {:?}", r.bulge);
 }
 
+/// The ends bounded by where the interface's ridge becomes single
+/// (`ridge_end_bound`, src/analysis/contact_end.rs; off by default, see
+/// its doc): bulges one better than the default (21/24), class one worse
+/// (22/24: img_027 is then read as male-female), the rest the same.
+#[test]
+fn fixture_set_with_ridge_end_bound() {
+    let r = rates_with(AnalyzeSettings {
+        ridge_end_bound: true,
+        ..AnalyzeSettings::default()
+    });
+    assert_eq!(r.found, (65, 65), "found {:?}", r.found);
+    assert_eq!(r.false_on_lone, 0, "false interfaces on lone cells");
+    assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
+    assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
+    assert!(r.bulge.0 >= 21, "bulge {:?}", r.bulge);
+    assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
+}
+
 #[test]
 // Reached after the valley cut (thin cell interiors the threshold closed are
 // re-opened, src/analysis/valley_cut.rs): found 65/65, sigmoid 15/16,
-// class 23/24, bulge 20/24; with the ends bounded by where the interface's
-// ridge becomes single (src/analysis/contact_end.rs): bulge 21/24, class
-// 22/24. Still short: bulges 21/24 (need 22). Two faint parachutes
-// (img_002, img_012) keep one end 1.2-1.4 px too far out along the membrane
-// that continues the interface (sagitta +0.16/+0.20 µm): the half-level
-// bound itself lies ~0.8 blur σ beyond the meeting point, and the slide
-// towards the rim lines may reach it. img_037's windowed range tops at
-// 1.95 µm vs truth 1.99. The fix needs the meeting point itself: the
-// bound corrected by the blur (σ measured across the ridge) and the angle
-// at which the second membrane leaves.
-#[ignore = "not met yet: bulge 21/24 (see the comment)"]
+// class 23/24, bulge 20/24 (need 22). Three faint parachutes (img_002,
+// img_012, img_027) have one junction 1.4-2.2 px too far out along the
+// membrane that continues the interface, which inflates the sagitta by
+// 0.18-0.28 µm; img_037's windowed range tops at 1.91 µm vs truth 1.99.
+// With `ridge_end_bound` (ends bounded by where the interface's ridge
+// becomes single, src/analysis/contact_end.rs) bulges are 21/24 (class
+// 22/24): img_027 is fixed; img_002 and img_012 keep an end 1.2-1.4 px out
+// (sagitta +0.16/+0.20 µm), since the half-level bound itself lies ~0.8
+// blur σ beyond the meeting point. The fix needs the meeting point itself:
+// the bound corrected by the blur (σ measured across the ridge) and by the
+// angle at which the second membrane leaves.
+#[ignore = "not met yet: bulge 20/24 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);
