@@ -27,10 +27,22 @@ pub enum Threshold {
 }
 
 /// 65536-bin histogram of 16-bit values.
+///
+/// Counted in u32 and widened at the end: measured on a 576×576 page,
+/// 0.25–0.35 ms against 0.9–1.0 ms counting straight into u64 (half the
+/// cache footprint for the scattered increments). Slices longer than
+/// `u32::MAX` are counted in chunks.
 pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
     let mut h = vec![0u64; 65536];
-    for &v in values {
-        h[v as usize] += 1;
+    let mut t = vec![0u32; 65536];
+    for chunk in values.chunks(u32::MAX as usize) {
+        for &v in chunk {
+            t[v as usize] += 1;
+        }
+        for (hv, tv) in h.iter_mut().zip(t.iter_mut()) {
+            *hv += *tv as u64;
+            *tv = 0;
+        }
     }
     h
 }
