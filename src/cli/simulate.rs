@@ -84,6 +84,11 @@ pub struct SimulateArgs {
     /// Seed of the aggregate's initial perturbation.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// From the paper's start, solve at N directly instead of at N/2 first
+    /// (the two-level start; same equilibrium up to the polygons' discrete
+    /// detail, 2× slower).
+    #[arg(long)]
+    pub single_level: bool,
 }
 
 /// Initial state of an adhering aggregate.
@@ -118,6 +123,7 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
             StartArg::Paper => Start::Paper,
         },
         seed: args.seed,
+        two_level: !args.single_level,
         contours: match &args.contours {
             Some(p) => Some(read_contours(p)?),
             None => None,
