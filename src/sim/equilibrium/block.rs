@@ -23,7 +23,9 @@
 //! envelope factor against nalgebra's dense Cholesky.
 
 use super::dense::Householder;
-use super::sqp::{max_abs, Algebra, ConstrainedProblem, Setup};
+use super::sqp::{
+    lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
+};
 use nalgebra::{DMatrix, DVector};
 use std::ops::Range;
 
@@ -193,12 +195,10 @@ impl BlockAlgebra {
     pub(super) fn new(
         p: &dyn ConstrainedProblem,
         b: &BlockStructure,
-        x: &[f64],
-        grad: &DVector<f64>,
+        it: &Iterate,
         hess: &mut DMatrix<f64>,
-        c: &DVector<f64>,
-        prev_lambda: &[f64],
     ) -> Setup<Self> {
+        let (x, grad, c, prev_lambda) = (it.x, it.grad, it.c, it.prev_lambda);
         let (n, m) = (p.dim(), p.n_constraints());
         let jt = p.constraint_jacobian_t(x);
         let qrs: Vec<Householder> = (0..b.len())
@@ -397,11 +397,7 @@ impl Algebra for BlockAlgebra {
     }
 
     fn scale(&self) -> f64 {
-        self.h
-            .diagonal()
-            .iter()
-            .fold(0.0_f64, |a, &d| a.max(d.abs()))
-            .max(1e-300)
+        max_abs_diagonal(&self.h)
     }
 
     fn damped_step(&self, mu: f64) -> Option<DVector<f64>> {
@@ -423,18 +419,9 @@ impl Algebra for BlockAlgebra {
 
     fn curvature_direction(&self) -> DVector<f64> {
         let (m, refl) = self.projected();
-        let eig = m.symmetric_eigen();
-        let (imin, _) =
-            eig.eigenvalues
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::INFINITY),
-                    |a, (i, &l)| if l < a.1 { (i, l) } else { a },
-                );
-        let v = eig.eigenvectors.column(imin);
+        let v = lowest_eigenvector(m);
         let u = match refl {
-            None => v.into_owned(),
+            None => v,
             Some((w, beta)) => {
                 let mut e = DVector::zeros(v.len() + 1);
                 e.rows_mut(1, v.len()).copy_from(&v);

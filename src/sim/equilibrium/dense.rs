@@ -3,7 +3,9 @@
 //! reflectors, the Lagrangian Hessian rotated into that basis in O(m n²),
 //! the reduced system (Z^T W Z + μ I) p_z = −r solved by Cholesky.
 
-use super::sqp::{max_abs, Algebra, ConstrainedProblem, Setup};
+use super::sqp::{
+    lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
+};
 use nalgebra::{DMatrix, DVector};
 
 /// Householder factorisation J^T = Q [R; 0] of an n × m matrix (m ≤ n).
@@ -98,12 +100,10 @@ impl DenseAlgebra {
     /// which holds the objective's) and the reduced system.
     pub(super) fn new(
         p: &dyn ConstrainedProblem,
-        x: &[f64],
-        grad: &DVector<f64>,
+        it: &Iterate,
         hess: &mut DMatrix<f64>,
-        c: &DVector<f64>,
-        prev_lambda: &[f64],
     ) -> Setup<Self> {
+        let (x, grad, c, prev_lambda) = (it.x, it.grad, it.c, it.prev_lambda);
         let (n, m) = (p.dim(), p.n_constraints());
         let qr = Householder::new(p.constraint_jacobian_t(x));
         let mut gt = grad.clone();
@@ -147,11 +147,7 @@ impl Algebra for DenseAlgebra {
     }
 
     fn scale(&self) -> f64 {
-        self.wzz
-            .diagonal()
-            .iter()
-            .fold(0.0_f64, |a, &d| a.max(d.abs()))
-            .max(1e-300)
+        max_abs_diagonal(&self.wzz)
     }
 
     fn damped_step(&self, mu: f64) -> Option<DVector<f64>> {
@@ -176,16 +172,7 @@ impl Algebra for DenseAlgebra {
     }
 
     fn curvature_direction(&self) -> DVector<f64> {
-        let eig = self.wzz.clone().symmetric_eigen();
-        let (imin, _) =
-            eig.eigenvalues
-                .iter()
-                .enumerate()
-                .fold(
-                    (0, f64::INFINITY),
-                    |a, (i, &l)| if l < a.1 { (i, l) } else { a },
-                );
-        let v = eig.eigenvectors.column(imin).into_owned();
+        let v = lowest_eigenvector(self.wzz.clone());
         let sgn = if v.dot(&self.rhs) >= 0.0 { 1.0 } else { -1.0 };
         v * sgn
     }

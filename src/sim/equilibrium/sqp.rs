@@ -74,6 +74,17 @@ pub(super) trait Algebra {
     fn correction(&self, c: &DVector<f64>) -> Option<DVector<f64>>;
 }
 
+/// The data of an iterate an [`Algebra`] is built from: the point, the
+/// objective's gradient, the constraint values and the last multipliers
+/// (kept when the new ones cannot be solved for).
+#[derive(Clone, Copy)]
+pub(super) struct Iterate<'a> {
+    pub(super) x: &'a [f64],
+    pub(super) grad: &'a DVector<f64>,
+    pub(super) c: &'a DVector<f64>,
+    pub(super) prev_lambda: &'a [f64],
+}
+
 /// What an [`Algebra`] constructor hands back besides itself.
 pub(super) struct Setup<A> {
     pub(super) alg: A,
@@ -126,6 +137,28 @@ pub struct SqpResult {
     pub stop_reason: String,
 }
 
+/// Largest |diagonal entry| of `m` (at least 1e-300): the damping's scale.
+pub(super) fn max_abs_diagonal(m: &DMatrix<f64>) -> f64 {
+    m.diagonal()
+        .iter()
+        .fold(0.0_f64, |a, &d| a.max(d.abs()))
+        .max(1e-300)
+}
+
+/// The eigenvector of the lowest eigenvalue of the symmetric `m`.
+pub(super) fn lowest_eigenvector(m: DMatrix<f64>) -> DVector<f64> {
+    let eig = m.symmetric_eigen();
+    let (imin, _) = eig
+        .eigenvalues
+        .iter()
+        .enumerate()
+        .fold(
+            (0, f64::INFINITY),
+            |a, (i, &l)| if l < a.1 { (i, l) } else { a },
+        );
+    eig.eigenvectors.column(imin).into_owned()
+}
+
 pub(super) fn max_abs(v: &DVector<f64>) -> f64 {
     v.iter().fold(0.0, |a, &b| a.max(b.abs()))
 }
@@ -148,17 +181,14 @@ fn merit(p: &dyn ConstrainedProblem, x: &[f64], lambda: &[f64], rho: f64) -> f64
 /// blocks (two are as dense as one), dense otherwise.
 fn algebra(
     p: &dyn ConstrainedProblem,
-    x: &[f64],
-    grad: &DVector<f64>,
+    it: &Iterate,
     hess: &mut DMatrix<f64>,
-    c: &DVector<f64>,
-    prev_lambda: &[f64],
 ) -> (Box<dyn Algebra>, Vec<f64>, f64) {
     if let Some(b) = p.blocks().filter(|b| b.len() >= 3) {
-        let s = BlockAlgebra::new(p, &b, x, grad, hess, c, prev_lambda);
+        let s = BlockAlgebra::new(p, &b, it, hess);
         return (Box::new(s.alg), s.lambda, s.rg);
     }
-    let s = DenseAlgebra::new(p, x, grad, hess, c, prev_lambda);
+    let s = DenseAlgebra::new(p, it, hess);
     (Box::new(s.alg), s.lambda, s.rg)
 }
 
@@ -179,7 +209,13 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         hess.fill(0.0);
         value = p.derivatives(&x, &mut grad, &mut hess);
         let c = p.constraints(&x);
-        let alg = algebra(p, &x, &grad, &mut hess, &c, &lambda);
+        let it_data = Iterate {
+            x: &x,
+            grad: &grad,
+            c: &c,
+            prev_lambda: &lambda,
+        };
+        let alg = algebra(p, &it_data, &mut hess);
         lambda = alg.1;
         rg = alg.2;
         let alg = alg.0;
