@@ -18,6 +18,12 @@
 //! left along the direction of most negative curvature, so the iteration
 //! ends at minima, not saddles.
 //!
+//! The linear algebra of an iteration is behind the `Algebra` trait:
+//! dense (`dense.rs`) for one or two cells, blocked (`block.rs`: per-cell
+//! null spaces, envelope Cholesky) when the
+//! problem declares a [`BlockStructure`] of three or more blocks — the same
+//! steps, at O(n b²) instead of O(n³) for a rouleau.
+//!
 //! Written by hand because no crate offers a dense equality-constrained
 //! Newton with negative-curvature handling (argmin's trust region is
 //! unconstrained).
