@@ -414,14 +414,22 @@ pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<Aggregat
 }
 
 /// The two-level relaxation of [`relax_aggregate`]: N/2 from the paper's
-/// start, then N from that equilibrium.
+/// start, then N from that equilibrium. A coarse level that fails or does
+/// not converge is no start: then N is solved from the paper's start.
 fn relax_two_level(model: &RbcModel, p: &AggregateParams) -> Result<AggregateResult> {
     let coarse_params = AggregateParams {
         n: p.n / 2,
         two_level: false,
         ..p.clone()
     };
-    let coarse = relax_aggregate(model, &coarse_params)?;
+    let single = AggregateParams {
+        two_level: false,
+        ..p.clone()
+    };
+    let coarse = match relax_aggregate(model, &coarse_params) {
+        Ok(c) if c.converged => c,
+        _ => return relax_aggregate(model, &single),
+    };
     let fine_params = AggregateParams {
         contours: Some(crate::sim::simulate::contours(&coarse.curves)),
         two_level: false,
