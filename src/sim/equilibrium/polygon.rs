@@ -264,18 +264,30 @@ impl Assembly {
         // M = H_X J as its transpose (nv × np): column r is Jᵀ H_X[:, r].
         // J is block diagonal (a cell's vertices depend on its own
         // variables only), so only the cells a column reaches are pulled back.
+        // `coupled[j·nc + k]`: some position of cell j couples to cell k.
+        let nc = self.cells.len();
         let mut mt = DMatrix::zeros(nv, np);
         let mut col = vec![0.0; nv];
-        let mut reached = vec![false; self.cells.len()];
-        for r in 0..np {
-            let h_r = hpos.column(r);
-            if !self.cells_reached(h_r.as_slice(), &mut reached) {
-                continue;
+        let mut reached = vec![false; nc];
+        let mut coupled = vec![false; nc * nc];
+        for j in 0..nc {
+            let po = self.pos_offset[j];
+            for r in po..po + 2 * self.cells[j].n {
+                let h_r = hpos.column(r);
+                if !self.cells_reached(h_r.as_slice(), &mut reached) {
+                    continue;
+                }
+                self.apply_jt_cells(&edges, h_r.as_slice(), &mut col, &reached);
+                let mut m_r = mt.column_mut(r);
+                for k in (0..nc).filter(|&k| reached[k]) {
+                    coupled[j * nc + k] = true;
+                    for v in self.var_range(k) {
+                        m_r[v] = col[v];
+                    }
+                }
             }
-            self.apply_jt_cells(&edges, h_r.as_slice(), &mut col, &reached);
-            mt.column_mut(r).copy_from_slice(&col);
         }
-        self.add_jt_columns(&edges, &mt, hess);
+        self.add_jt_columns(&edges, &mt, &coupled, hess);
         let flat: Vec<f64> = gpos.iter().flatten().flat_map(|g| [g[0], g[1]]).collect();
         self.apply_jt(&edges, &flat, &mut col);
         for (g, v) in grad.iter_mut().zip(&col) {
@@ -296,48 +308,80 @@ impl Assembly {
         }
     }
 
+    /// Variable indices of cell `i`.
+    fn var_range(&self, i: usize) -> std::ops::Range<usize> {
+        self.var_offset[i]..self.var_offset[i] + self.cells[i].n + 2
+    }
+
     /// hess += Jᵀ M for M given as its transpose `mt` (nv × np): the suffix
     /// sums of [`Assembly::apply_jt`] taken over whole columns of `mt`
-    /// (contiguous) into t = (Jᵀ M)ᵀ, then added transposed in tiles. Entry
-    /// by entry the same sums in the same order as applying Jᵀ to each
-    /// column of M, so the result does not depend on this layout.
-    fn add_jt_columns(&self, edges: &[Vec<[f64; 2]>], mt: &DMatrix<f64>, hess: &mut DMatrix<f64>) {
-        let nv = mt.nrows();
+    /// (contiguous) into t = (Jᵀ M)ᵀ, then added transposed in tiles; only
+    /// the rows of cells `coupled` to the column's cell are nonzero, and
+    /// only those are touched. Entry by entry the same sums in the same
+    /// order as applying Jᵀ to each column of M, so the result does not
+    /// depend on this layout.
+    fn add_jt_columns(
+        &self,
+        edges: &[Vec<[f64; 2]>],
+        mt: &DMatrix<f64>,
+        coupled: &[bool],
+        hess: &mut DMatrix<f64>,
+    ) {
+        let (nv, nc) = (mt.nrows(), self.cells.len());
         let mut t = DMatrix::zeros(nv, nv);
-        let (mut sx, mut sy) = (DVector::zeros(nv), DVector::zeros(nv));
+        let (mut sx, mut sy) = (vec![0.0; nv], vec![0.0; nv]);
         for (i, c) in self.cells.iter().enumerate() {
+            let rows: Vec<std::ops::Range<usize>> = (0..nc)
+                .filter(|&k| coupled[i * nc + k])
+                .map(|k| self.var_range(k))
+                .collect();
             let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
+            let accumulate = |s: &mut [f64], m: usize| {
+                let m_col = mt.column(m);
+                for r in &rows {
+                    for v in r.clone() {
+                        s[v] += m_col[v];
+                    }
+                }
+            };
             sx.fill(0.0);
             sy.fill(0.0);
             for j in (0..c.n).rev() {
                 if j + 1 < c.n {
-                    sx += mt.column(po + 2 * (j + 1));
-                    sy += mt.column(po + 2 * (j + 1) + 1);
+                    accumulate(&mut sx, po + 2 * (j + 1));
+                    accumulate(&mut sy, po + 2 * (j + 1) + 1);
                 }
                 let e = edges[i][j];
-                for (o, (x, y)) in t
-                    .column_mut(vo + j)
-                    .iter_mut()
-                    .zip(sx.iter().zip(sy.iter()))
-                {
-                    *o = -e[1] * x + e[0] * y;
+                let mut t_j = t.column_mut(vo + j);
+                for r in &rows {
+                    for v in r.clone() {
+                        t_j[v] = -e[1] * sx[v] + e[0] * sy[v];
+                    }
                 }
             }
             sx.fill(0.0);
             sy.fill(0.0);
             for k in 0..c.n {
-                sx += mt.column(po + 2 * k);
-                sy += mt.column(po + 2 * k + 1);
+                accumulate(&mut sx, po + 2 * k);
+                accumulate(&mut sy, po + 2 * k + 1);
             }
-            t.column_mut(vo + c.n).copy_from(&sx);
-            t.column_mut(vo + c.n + 1).copy_from(&sy);
-        }
-        const TILE: usize = 32;
-        for c0 in (0..nv).step_by(TILE) {
-            for k0 in (0..nv).step_by(TILE) {
-                for c in c0..(c0 + TILE).min(nv) {
-                    for k in k0..(k0 + TILE).min(nv) {
-                        hess[(k, c)] += t[(c, k)];
+            for r in &rows {
+                for v in r.clone() {
+                    t[(v, vo + c.n)] = sx[v];
+                    t[(v, vo + c.n + 1)] = sy[v];
+                }
+            }
+            // hess[k, v] += t[v, k] for k in cell i, v in the coupled cells.
+            const TILE: usize = 32;
+            let own = self.var_range(i);
+            for r in &rows {
+                for v0 in r.clone().step_by(TILE) {
+                    for k0 in own.clone().step_by(TILE) {
+                        for v in v0..(v0 + TILE).min(r.end) {
+                            for k in k0..(k0 + TILE).min(own.end) {
+                                hess[(k, v)] += t[(v, k)];
+                            }
+                        }
                     }
                 }
             }
