@@ -38,14 +38,12 @@ impl DoubletSimulator for StandIn {
             cell,
             points_um: (0..128).map(|i| [i as f64, eps]).collect(),
         };
-        Ok(SimPoint {
-            eps_uj_m2: eps,
-            amplitude_um: a,
-            amplitude_fixed_um: a,
-            sagitta_um: a,
-            energy_j_m: -eps,
-            contours: vec![contour(0), contour(1)],
-        })
+        Ok(SimPoint::amplitude_only(
+            eps,
+            a,
+            -eps,
+            vec![contour(0), contour(1)],
+        ))
     }
 }
 

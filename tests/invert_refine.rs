@@ -76,17 +76,11 @@ impl DoubletSimulator for StandIn {
             });
         }
         let a = exact(key, eps);
-        Ok(SimPoint {
-            eps_uj_m2: eps,
-            amplitude_um: a,
-            amplitude_fixed_um: a,
-            sagitta_um: a,
-            energy_j_m: -eps,
-            contours: vec![CellContour {
-                cell: 0,
-                points_um: vec![[eps, 0.0]],
-            }],
-        })
+        let contour = CellContour {
+            cell: 0,
+            points_um: vec![[eps, 0.0]],
+        };
+        Ok(SimPoint::amplitude_only(eps, a, -eps, vec![contour]))
     }
 }
 

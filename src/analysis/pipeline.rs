@@ -199,6 +199,7 @@ pub fn analyze_page(
     );
     // The background median on the denoised image's own scale.
     let background_img = stretch.lo as f64 + background / stretch.k as f64;
+    let bound = settings.ridge_end_bound.then_some((&img, background_img));
     let mut measure = settings.measure;
     measure.classify.flat_sagitta_um = settings.flat_sagitta_px * pixel_um;
     let aggregates = found
@@ -207,7 +208,6 @@ pub fn analyze_page(
             let mut interfaces = Vec::new();
             let mut unmeasured = 0;
             for f in &agg.interfaces {
-                let bound = settings.ridge_end_bound.then_some((&img, background_img));
                 match measure_interface(f, &agg.cells, bound, pixel_um, &measure) {
                     Some((zone, frame, polyline_px)) => interfaces.push(InterfaceResult {
                         index: interfaces.len(),

@@ -35,6 +35,25 @@ pub struct SimPoint {
 }
 
 impl SimPoint {
+    /// A point of a curve given by one amplitude (the windowed and pinned-λ
+    /// amplitudes and the sagitta all equal `amplitude_um`), e.g. from a
+    /// stand-in simulator with a known curve.
+    pub fn amplitude_only(
+        eps_uj_m2: f64,
+        amplitude_um: f64,
+        energy_j_m: f64,
+        contours: Vec<CellContour>,
+    ) -> Self {
+        SimPoint {
+            eps_uj_m2,
+            amplitude_um,
+            amplitude_fixed_um: amplitude_um,
+            sagitta_um: amplitude_um,
+            energy_j_m,
+            contours,
+        }
+    }
+
     /// The amplitude in `measure`.
     pub fn measure(&self, measure: AmplitudeMeasure) -> f64 {
         match measure {
@@ -160,14 +179,7 @@ mod tests {
         ) -> Result<SimPoint> {
             self.0.fetch_add(1, Ordering::SeqCst);
             let a = (eps - 2.0).max(0.0).sqrt();
-            Ok(SimPoint {
-                eps_uj_m2: eps,
-                amplitude_um: a,
-                amplitude_fixed_um: a,
-                sagitta_um: a,
-                energy_j_m: -eps,
-                contours: vec![],
-            })
+            Ok(SimPoint::amplitude_only(eps, a, -eps, vec![]))
         }
     }
 

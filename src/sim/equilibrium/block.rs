@@ -344,13 +344,11 @@ fn range_step(
     for (i, q) in qrs.iter().enumerate() {
         let (o, k) = (b.vars[i].start, &b.cons[i]);
         let ci = -c.rows(k.start, k.len());
-        match q.r.tr_solve_upper_triangular(&ci) {
-            Some(y) => {
-                ay += a_t.rows(o, k.len()).dot(&y);
-                yt.rows_mut(o, k.len()).copy_from(&y);
-            }
-            None => yt.fill(f64::NAN),
-        }
+        let Some(y) = q.r.tr_solve_upper_triangular(&ci) else {
+            return (DVector::from_element(a_t.len(), f64::NAN), f64::NAN);
+        };
+        ay += a_t.rows(o, k.len()).dot(&y);
+        yt.rows_mut(o, k.len()).copy_from(&y);
     }
     let y_g = if b.global == 1 {
         (-c[c.len() - 1] - ay) / anorm

@@ -189,13 +189,18 @@ fn algebra(
     p: &dyn ConstrainedProblem,
     it: &Iterate,
     hess: &mut DMatrix<f64>,
-) -> (Box<dyn Algebra>, Vec<f64>, f64) {
-    if let Some(b) = p.blocks().filter(|b| b.len() >= 3) {
-        let s = BlockAlgebra::new(p, &b, it, hess);
-        return (Box::new(s.alg), s.lambda, s.rg);
+) -> Setup<Box<dyn Algebra>> {
+    fn boxed<A: Algebra + 'static>(s: Setup<A>) -> Setup<Box<dyn Algebra>> {
+        Setup {
+            alg: Box::new(s.alg),
+            lambda: s.lambda,
+            rg: s.rg,
+        }
     }
-    let s = DenseAlgebra::new(p, it, hess);
-    (Box::new(s.alg), s.lambda, s.rg)
+    match p.blocks().filter(|b| b.len() >= 3) {
+        Some(b) => boxed(BlockAlgebra::new(p, &b, it, hess)),
+        None => boxed(DenseAlgebra::new(p, it, hess)),
+    }
 }
 
 /// Minimise `p` from `x0`. Never panics on a bad problem: non-finite values
@@ -221,10 +226,9 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
             c: &c,
             prev_lambda: &lambda,
         };
-        let alg = algebra(p, &it_data, &mut hess);
-        lambda = alg.1;
-        rg = alg.2;
-        let alg = alg.0;
+        let setup = algebra(p, &it_data, &mut hess);
+        let alg = setup.alg;
+        (lambda, rg) = (setup.lambda, setup.rg);
         cv = max_abs(&c);
         if !(value.is_finite() && rg.is_finite() && cv.is_finite()) {
             let why = "non-finite energy or gradient";
