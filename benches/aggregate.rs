@@ -2,13 +2,19 @@
 //! equilibrium on the fast path at N = 128 (τ 0.65/0.65 below and above the
 //! buckling threshold, from the paper's start), a 7-cell rouleau, and a
 //! 34-point sweep (0–8.25 µJ/m² step 0.25), as an upward continuation
-//! (sequential, warm-started) and as independent points (rayon).
+//! (sequential, warm-started) and as independent points (rayon); and the
+//! Stokes path with adhesion: 20 time steps of a doublet at N = 128 from the
+//! paper's start (the cost of a step; a whole relaxation takes ~560 steps,
+//! timed by `rouleau simulate --cells 2 --tau 0.65,0.65 --eps-uj-m2 3
+//! --dynamics stokes`).
 //! Run: `cargo bench --bench aggregate` (one core: `RAYON_NUM_THREADS=1`;
 //! the sweep's continuation is sequential by nature, so threads do not help it).
 
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use rouleau::model::RbcModel;
+use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
 use rouleau::sim::aggregate::{relax_aggregate, AggregateParams};
+use rouleau::sim::stepper::StokesOptions;
 use rouleau::sim::sweep::{run_sweep, Continuation};
 use std::hint::black_box;
 
@@ -54,6 +60,18 @@ fn bench(c: &mut Criterion) {
             )
             .unwrap()
         })
+    });
+    let doublet = AggregateParams {
+        tau: vec![0.65],
+        eps_ad_uj_m2: 3.0,
+        ..AggregateParams::default()
+    };
+    let twenty = StokesOptions {
+        max_steps: 20,
+        ..StokesOptions::default()
+    };
+    g.bench_function("stokes_doublet_n128_eps3_20_steps", |b| {
+        b.iter(|| relax_aggregate_stokes(black_box(&model), &doublet, &twenty, None).unwrap())
     });
     g.finish();
 }

@@ -122,3 +122,46 @@ fn stokes_snapshots_are_written() {
     assert!(csv.exists() && dir.join("run.step5.csv").exists());
     let _ = std::fs::remove_dir_all(&dir);
 }
+
+/// An adhering doublet by Stokes dynamics: the JSON says so and carries
+/// the run's steps; a run cut short by the step limit writes its summary,
+/// its snapshots, and exits non-zero saying why.
+#[test]
+fn stokes_aggregate_reports_its_dynamics_and_a_step_limit() {
+    let dir = std::env::temp_dir().join(format!("rouleau-sim-stokes-adh-{}", std::process::id()));
+    let csv = dir.join("doublet.csv");
+    let out = rouleau()
+        .args([
+            "simulate",
+            "--cells",
+            "2",
+            "--tau",
+            "0.65",
+            "--n",
+            "32",
+            "--eps-uj-m2",
+            "3",
+            "--dynamics",
+            "stokes",
+            "--max-steps",
+            "6",
+            "--snapshot-every",
+            "3",
+            "--json",
+        ])
+        .arg("--out")
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("step limit 6"), "{err}");
+    assert!(!err.contains("not converged: not converged"), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["dynamics"], "stokes");
+    assert_eq!(v["stokes"]["steps"], 6);
+    assert_eq!(v["converged"], false);
+    assert!(v["adhesion_energy_j_m"].as_f64().unwrap() < 0.0);
+    assert!(csv.exists() && dir.join("doublet.step3.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}

@@ -5,10 +5,12 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::io::contours::{read_contours, write_contours};
 use rouleau::model::RbcModel;
+use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
 use rouleau::sim::aggregate::{relax_aggregate, AggregateParams, Start};
 use rouleau::sim::plot::{write_plots, SimulationPlot};
 use rouleau::sim::simulate::{contours, simulate, Dynamics, InitialShape, SimulationParams};
-use rouleau::sim::stepper::Progress;
+use rouleau::sim::stepper::{Progress, StokesOptions};
+use serde::Serialize;
 use std::path::PathBuf;
 
 /// How the equilibrium is reached.
@@ -72,7 +74,8 @@ pub struct SimulateArgs {
     /// Stokes: target relative area/perimeter error per step (the step-size controller's tolerance).
     #[arg(long, default_value_t = 1e-5)]
     pub step_tol: f64,
-    /// Adhesion energy ε_ad (µJ/m²): relax an adhering aggregate (fast path).
+    /// Adhesion energy ε_ad (µJ/m²): relax an adhering aggregate (fast path,
+    /// or Stokes dynamics with --dynamics stokes).
     #[arg(long)]
     pub eps_uj_m2: Option<f64>,
     /// κ_B / model κ_B, one value or one per cell (with --eps-uj-m2).
@@ -104,9 +107,6 @@ pub enum StartArg {
 
 /// The adhering-aggregate branch of `rouleau simulate`.
 fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Result<()> {
-    if matches!(args.dynamics, DynamicsArg::Stokes) {
-        bail!("--eps-uj-m2 runs on the fast path only (the Stokes path has no adhesion yet)");
-    }
     let params = AggregateParams {
         cells: args.cells,
         tau: if args.tau.is_empty() {
@@ -130,7 +130,37 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
         },
         ..Default::default()
     };
-    let r = relax_aggregate(model, &params).context("simulate")?;
+    if args.snapshot_every.is_some()
+        && (args.out.is_none() || matches!(args.dynamics, DynamicsArg::Fast))
+    {
+        bail!("--snapshot-every needs --out and --dynamics stokes (snapshots are written next to --out)");
+    }
+    let (r, history, stokes) = match args.dynamics {
+        DynamicsArg::Fast => (
+            relax_aggregate(model, &params).context("simulate")?,
+            Vec::new(),
+            None,
+        ),
+        DynamicsArg::Stokes => {
+            let opts = stokes_options(args)?;
+            let bar = indicatif::ProgressBar::new_spinner();
+            let progress = |p: &Progress| report_progress(&bar, p);
+            let s = relax_aggregate_stokes(model, &params, &opts, Some(&progress))
+                .context("simulate")?;
+            bar.finish_and_clear();
+            let info = StokesInfo {
+                steps: s.run.steps,
+                rejected_steps: s.run.rejected_steps,
+                time_s: s.run.time_s,
+                velocity_m_s: s.run.velocity_norm,
+                max_step_correction: s.run.max_step_correction,
+            };
+            if let Some(path) = &args.out {
+                write_snapshots(path, &s.run.snapshots)?;
+            }
+            (s.result, s.run.energy_history, Some(info))
+        }
+    };
     if let Some(path) = &args.out {
         write_contours(path, &contours(&r.curves))?;
     }
@@ -147,13 +177,18 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
             "simulation",
             &SimulationPlot {
                 curves: &r.curves,
-                energy_history: &[],
+                energy_history: &history,
                 title,
             },
         )?;
     }
     if args.json {
-        println!("{}", serde_json::to_string_pretty(&r)?);
+        let out = AggregateJson {
+            result: &r,
+            dynamics: if stokes.is_some() { "stokes" } else { "fast" },
+            stokes: stokes.as_ref(),
+        };
+        println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
         for (i, c) in r.cells.iter().enumerate() {
             println!(
@@ -174,11 +209,83 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
             r.energy_j_m, r.bending_energy_j_m, r.adhesion_energy_j_m, r.area_drift,
             r.perimeter_drift, r.iterations, r.stop_reason
         );
+        if let Some(s) = &stokes {
+            println!(
+                "Stokes: {} steps ({} rejected), t = {:.4e} s, max|u| = {:.2e} m/s",
+                s.steps, s.rejected_steps, s.time_s, s.velocity_m_s
+            );
+        }
     }
     if !r.converged {
-        bail!("not converged: {}", r.stop_reason);
+        bail!("{}", not_converged(&r.stop_reason));
     }
     Ok(())
+}
+
+/// The JSON summary of an aggregate: the result, and on the Stokes path its dynamics.
+#[derive(Serialize)]
+struct AggregateJson<'a> {
+    #[serde(flatten)]
+    result: &'a rouleau::sim::aggregate::AggregateResult,
+    dynamics: &'static str,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    stokes: Option<&'a StokesInfo>,
+}
+
+/// What a Stokes run of an aggregate adds to its summary.
+#[derive(Serialize)]
+struct StokesInfo {
+    steps: usize,
+    rejected_steps: usize,
+    time_s: f64,
+    velocity_m_s: f64,
+    max_step_correction: f64,
+}
+
+/// Snapshots (step, time, shapes) next to `path`, as <stem>.step<K>.csv.
+fn write_snapshots(path: &std::path::Path, snapshots: &[Snapshot]) -> anyhow::Result<()> {
+    let stem = path
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    for (step, _, curves) in snapshots {
+        let snap = path.with_file_name(format!("{stem}.step{step}.csv"));
+        write_contours(&snap, &contours(curves))?;
+    }
+    Ok(())
+}
+
+type Snapshot = (usize, f64, Vec<rouleau::sim::geometry::Curve>);
+
+/// The error line of a run that did not converge (reasons that already say so are kept as they are).
+fn not_converged(reason: &str) -> String {
+    if reason.starts_with("not converged") {
+        reason.to_string()
+    } else {
+        format!("not converged: {reason}")
+    }
+}
+
+fn stokes_options(args: &SimulateArgs) -> anyhow::Result<StokesOptions> {
+    if !(args.step_tol.is_finite() && args.step_tol > 0.0 && args.step_tol < 1e-2) {
+        bail!("--step-tol {} must lie in (0, 1e-2)", args.step_tol);
+    }
+    Ok(StokesOptions {
+        max_steps: args.max_steps,
+        step_tol: args.step_tol,
+        snapshot_every: args.snapshot_every.unwrap_or(0),
+        ..StokesOptions::default()
+    })
+}
+
+fn report_progress(bar: &indicatif::ProgressBar, p: &Progress) {
+    if p.step.is_multiple_of(10) {
+        bar.set_message(format!(
+            "step {} t = {:.3e} s, dt = {:.1e} s, E = {:.5e} J/m, max|u| = {:.2e} m/s",
+            p.step, p.time_s, p.dt_s, p.energy_j_m, p.velocity_m_s
+        ));
+        bar.tick();
+    }
 }
 
 /// Run `rouleau simulate`.
@@ -212,35 +319,19 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         initial,
         ..Default::default()
     };
-    params.stokes.max_steps = args.max_steps;
-    if !(args.step_tol.is_finite() && args.step_tol > 0.0 && args.step_tol < 1e-2) {
-        bail!("--step-tol {} must lie in (0, 1e-2)", args.step_tol);
-    }
-    params.stokes.step_tol = args.step_tol;
-    params.stokes.snapshot_every = args.snapshot_every.unwrap_or(0);
+    params.stokes = stokes_options(&args)?;
     let bar = indicatif::ProgressBar::new_spinner();
     let show = matches!(params.dynamics, Dynamics::Stokes);
     let progress = |p: &Progress| {
-        if show && p.step.is_multiple_of(10) {
-            bar.set_message(format!(
-                "step {} t = {:.3e} s, dt = {:.1e} s, E = {:.5e} J/m, max|u| = {:.2e} m/s",
-                p.step, p.time_s, p.dt_s, p.energy_j_m, p.velocity_m_s
-            ));
-            bar.tick();
+        if show {
+            report_progress(&bar, p);
         }
     };
     let out = simulate(&model, &params, Some(&progress)).context("simulate")?;
     bar.finish_and_clear();
     if let Some(path) = &args.out {
         write_contours(path, &contours(&out.curves))?;
-        for (step, _, curves) in &out.snapshots {
-            let stem = path
-                .file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_default();
-            let snap = path.with_file_name(format!("{stem}.step{step}.csv"));
-            write_contours(&snap, &contours(curves))?;
-        }
+        write_snapshots(path, &out.snapshots)?;
     }
     if let Some(dir) = &args.plot {
         let s = &out.summary;
@@ -281,7 +372,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
         );
     }
     if !out.summary.converged {
-        bail!("not converged: {}", out.summary.stop_reason);
+        bail!("{}", not_converged(&out.summary.stop_reason));
     }
     Ok(())
 }

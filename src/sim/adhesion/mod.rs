@@ -23,10 +23,12 @@
 //!
 //! Stokes path: [`adhesion_force_density`] gives the explicit force per unit
 //! length f^φ = −(1/h) ∂E/∂X. The LJ well is stiff; [`lj_time_step`] states
-//! the rule dt = 0.2·µ·d0³/(ε_ad·h): with the single-layer mobility
-//! ~1/(4πµ)·|ln h| and the well's force scale ε_ad/σ per area, a membrane
-//! point then moves at most ~1/5 of the well's width σ/12 per explicit step.
-//! (Not yet wired into `stepper`; the fast path is the production path.)
+//! the fully explicit limit dt = 0.2·µ·d0³/(ε_ad·h): with the single-layer
+//! mobility ~1/(4πµ)·|ln h| and the well's force scale ε_ad/σ per area, a
+//! membrane point then moves at most ~1/5 of the well's width σ/12 per
+//! step. The Stokes aggregates (`aggregate::stokes`) avoid that limit by
+//! taking the stiffness implicitly, with the Hessian of convexified pair
+//! blocks ([`LjAdhesion::psd_pairs`]).
 //!
 //! Quadrature note: both membranes are upsampled (pairs of interpolant
 //! points, weight h_a h_b/f²), so the energy is symmetric and the contact
@@ -128,6 +130,12 @@ pub struct LjAdhesion {
     pub upsample: usize,
     /// Side length (quadrature weight) of each cell, assembly units.
     pub sides: Vec<f64>,
+    /// Hessian of the convexified pair potential: each sub-point pair's
+    /// 2×2 block with its negative eigenvalues set to zero (the attractive
+    /// tail beyond the inflection r ≈ 1.24σ), so the Hessian is positive
+    /// semi-definite and still translation invariant. For the Stokes
+    /// path's implicit stiffness; off (the true Hessian) on the fast path.
+    pub psd_pairs: bool,
 }
 
 impl LjAdhesion {
@@ -138,6 +146,7 @@ impl LjAdhesion {
             lj,
             upsample: upsample.max(1),
             sides: sides.to_vec(),
+            psd_pairs: false,
         }
     }
 
@@ -223,11 +232,14 @@ impl LjAdhesion {
                 }
                 let (ux, uy) = (d[0] / r, d[1] / r);
                 let (a2, a1) = (w * f2, w * f1 / r);
-                let blk = [
+                let mut blk = [
                     a2 * ux * ux + a1 * (1.0 - ux * ux),
                     (a2 - a1) * ux * uy,
                     a2 * uy * uy + a1 * (1.0 - uy * uy),
                 ];
+                if self.psd_pairs {
+                    blk = psd_part(blk);
+                }
                 for q in 0..3 {
                     da[i][q] += blk[q];
                     db[p][q] += blk[q];
@@ -381,6 +393,28 @@ fn add_own_blocks(h: &mut DMatrix<f64>, d: &[[f64; 3]], n: usize, f: usize, o: u
             }
         }
     }
+}
+
+/// The positive semi-definite part of the symmetric 2×2 [a, b, c]
+/// (negative eigenvalues set to zero).
+pub fn psd_part([a, b, c]: [f64; 3]) -> [f64; 3] {
+    let m = 0.5 * (a + c);
+    let d = (0.25 * (a - c) * (a - c) + b * b).sqrt();
+    let (l1, l2) = (m + d, m - d);
+    if l2 >= 0.0 {
+        return [a, b, c];
+    }
+    if l1 <= 0.0 {
+        return [0.0; 3];
+    }
+    // Eigenvector of l1: (b, l1 − a) or (l1 − c, b), whichever is longer.
+    let (v1, v2) = if (l1 - a).abs() >= (l1 - c).abs() {
+        (b, l1 - a)
+    } else {
+        (l1 - c, b)
+    };
+    let nn = v1 * v1 + v2 * v2;
+    [l1 * v1 * v1 / nn, l1 * v1 * v2 / nn, l1 * v2 * v2 / nn]
 }
 
 fn bounds(p: &[[f64; 2]]) -> [f64; 4] {

@@ -576,5 +576,7 @@ pub fn polygon_perimeter(c: &Curve) -> f64 {
         .sum()
 }
 
+pub mod stokes;
+
 #[cfg(test)]
 mod tests;

@@ -29,6 +29,17 @@
 //! decay rate −(dE/dt)/E < `energy_rate_tol` on the same step (both in the
 //! units below); else the time or step limit is reported as "not converged".
 //!
+//! With an extra force ([`ExplicitForce`], the adhesion) three things
+//! change. Its stiffness can be taken implicitly across cells
+//! ([`ExplicitForce::stiffness`], module `coupling`). A step that raises
+//! the total energy by more than `step_tol` × the bending energy is
+//! rejected and halved (a gradient flow cannot; such a step is the
+//! explicit remainder going unstable). And the run is also an equilibrium
+//! when the total energy changed by less than `stationary_tol` × the
+//! bending energy over `stationary_window` steps: adhering cells keep a
+//! residual drift (max |u| ~ 10⁻³, a slow rotation and sliding of the pair
+//! with the energy constant to 10⁻⁶) that never meets `velocity_tol`.
+//!
 //! Units: the solve is nondimensional — lengths in ℓ = R0 of the first cell,
 //! energies in its κ_B, time in µℓ³/κ_B, tension in κ_B/ℓ², velocity in
 //! κ_B/(µℓ²); the public API takes and returns SI.
@@ -38,6 +49,8 @@ use super::geometry::{Curve, Spectral};
 use super::stokes::{single_layer_eval, single_layer_matrix};
 use super::tension::{divergence_matrix, ds_matrix, tension_matrix};
 use crate::error::{Error, Result};
+use coupling::ImplicitCoupling;
+pub use coupling::Stiffness;
 use nalgebra::{DMatrix, DVector};
 use rayon::prelude::*;
 use rustfft::num_complex::Complex;
@@ -62,6 +75,12 @@ pub struct StokesOptions {
     pub max_time: f64,
     /// Keep a snapshot every k accepted steps (0 = none).
     pub snapshot_every: usize,
+    /// With an extra force: also an equilibrium when the total energy
+    /// changed by less than `stationary_tol` × the bending energy over the
+    /// last `stationary_window` accepted steps (see [`relax_stokes_with_force`]).
+    pub stationary_window: usize,
+    /// See `stationary_window`.
+    pub stationary_tol: f64,
 }
 
 impl Default for StokesOptions {
@@ -75,6 +94,8 @@ impl Default for StokesOptions {
             max_steps: 4000,
             max_time: 1e5,
             snapshot_every: 0,
+            stationary_window: 50,
+            stationary_tol: 1e-5,
         }
     }
 }
@@ -151,6 +172,12 @@ pub fn relax_stokes(
     relax_stokes_with_force(initial, kappa, mu, opts, progress, None)
 }
 
+/// The solver's length unit ℓ (m): R0 = √(S/π) of the first cell. An
+/// [`ExplicitForce`] sees lengths in ℓ and energies in κ_B of the first cell.
+pub fn solver_length_unit(initial: &[Curve]) -> f64 {
+    (initial[0].area() / PI).sqrt()
+}
+
 /// An extra membrane force treated explicitly (e.g. the Lennard-Jones
 /// adhesion of the next issue), in the solver's nondimensional units (see
 /// the module header): lengths in ℓ = R0 of cell 0, energies in its κ_B.
@@ -158,6 +185,20 @@ pub trait ExplicitForce: Sync {
     /// Force density on every point of every cell for the shapes `curves`,
     /// and the energy it derives from (added to the energy budget).
     fn evaluate(&self, curves: &[Curve]) -> (Vec<ForceDensity>, f64);
+
+    /// The energy alone (default: from [`ExplicitForce::evaluate`]).
+    fn energy(&self, curves: &[Curve]) -> f64 {
+        self.evaluate(curves).1
+    }
+
+    /// A stiffness to take implicitly: K with f(X + δ) ≈ f(X) − K δ for
+    /// displacements δ of the points of all cells (see [`Stiffness`]). The
+    /// step then solves with f^n − K (X^{n+1} − X^n), the same force at a
+    /// fixed point (equilibria do not depend on K), but the stiff modes K
+    /// describes are implicit. Default: none (fully explicit).
+    fn stiffness(&self, _curves: &[Curve]) -> Option<Stiffness> {
+        None
+    }
 }
 
 /// A force density (f_x, f_y) at a cell's points.
@@ -181,7 +222,7 @@ pub fn relax_stokes_with_force(
         ));
     }
     let sc = Scales {
-        length: (initial[0].area() / PI).sqrt(),
+        length: solver_length_unit(initial),
         kappa: kappa[0],
         mu,
     };
@@ -193,7 +234,13 @@ pub fn relax_stokes_with_force(
     let mut sources: Vec<Option<Source>> = vec![None; curves.len()];
     let energy = |cs: &[Curve]| {
         let eb: f64 = cs.iter().zip(&kap).map(|(c, k)| c.bending_energy(*k)).sum();
-        eb + extra.map(|x| x.evaluate(cs).1).unwrap_or(0.0)
+        eb + extra.map(|x| x.energy(cs)).unwrap_or(0.0)
+    };
+    // With an extra force the energy can be near zero or negative: the
+    // decay rate is then measured against the bending energy.
+    let rate_scale = |cs: &[Curve], e: f64| match extra {
+        Some(_) => cs.iter().zip(&kap).map(|(c, k)| c.bending_energy(*k)).sum(),
+        None => e,
     };
     let mut e_old = energy(&curves);
     let mut run = StokesRun {
@@ -211,6 +258,7 @@ pub fn relax_stokes_with_force(
         snapshots: Vec::new(),
     };
     let (mut t, mut dt) = (0.0, opts.dt_initial);
+    let mut energies = vec![e_old];
     let mut attempts = 0;
     loop {
         if run.steps >= opts.max_steps {
@@ -255,21 +303,32 @@ pub fn relax_stokes_with_force(
                 vmax = vmax.max(u);
             }
         }
+        let mut fixed = Vec::with_capacity(new.len());
+        let mut step_correction: f64 = 0.0;
         for (i, o) in new.into_iter().enumerate() {
-            let (fixed, corr) = reparametrise_and_correct(&o.curve, a0[i], l0[i]).map_err(|m| {
+            let (c, corr) = reparametrise_and_correct(&o.curve, a0[i], l0[i]).map_err(|m| {
                 Error::Simulation {
                     step: run.steps,
                     cell: Some(i),
                     message: m,
                 }
             })?;
-            run.max_step_correction = run.max_step_correction.max(corr);
-            curves[i] = fixed;
+            step_correction = step_correction.max(corr);
+            fixed.push(c);
         }
+        let e_new = energy(&fixed);
+        let e_scale = rate_scale(&fixed, e_new);
+        if rises(extra.is_some(), e_old, e_new, e_scale, opts.step_tol) && dt > 1e-12 {
+            dt *= 0.5;
+            run.rejected_steps += 1;
+            continue;
+        }
+        run.max_step_correction = run.max_step_correction.max(step_correction);
+        curves = fixed;
         t += dt;
         run.steps += 1;
-        let e_new = energy(&curves);
-        let rate = (e_old - e_new) / (dt * e_new);
+        let rate = (e_old - e_new) / (dt * e_scale);
+        energies.push(e_new);
         e_old = e_new;
         run.energy_history
             .push((t * sc.time(), e_new * sc.kappa / sc.length));
@@ -286,6 +345,17 @@ pub fn relax_stokes_with_force(
                 energy_j_m: e_new * sc.kappa / sc.length,
                 velocity_m_s: run.velocity_norm,
             });
+        }
+        if let (true, Some(change)) = (extra.is_some(), window_change(&energies, opts)) {
+            if change < opts.stationary_tol * e_scale.abs() {
+                run.converged = true;
+                run.stop_reason = format!(
+                    "equilibrium: energy stationary, changed by {:.1e} of the bending energy over the last {} steps (max|u| = {vmax:.2e}, units κ/(µR0²))",
+                    change / e_scale.abs(),
+                    opts.stationary_window
+                );
+                break;
+            }
         }
         if vmax < opts.velocity_tol && rate.abs() < opts.energy_rate_tol {
             run.converged = true;
@@ -308,6 +378,21 @@ pub fn relax_stokes_with_force(
     run.curves = to_si(&curves, sc.length);
     run.time_s = t * sc.time();
     Ok(run)
+}
+
+/// |E_now − E| over the last `stationary_window` accepted steps (solver units).
+fn window_change(energies: &[f64], opts: &StokesOptions) -> Option<f64> {
+    let w = opts.stationary_window;
+    (w > 0 && energies.len() > w)
+        .then(|| (energies[energies.len() - 1] - energies[energies.len() - 1 - w]).abs())
+}
+
+/// A gradient flow never raises its energy: with an extra (stiff, partly
+/// explicit) force a step that does, by more than the per-step shape
+/// tolerance allows, is the explicit part going unstable and is rejected.
+/// Without one the area/perimeter controller alone decides (as before).
+fn rises(has_extra: bool, e_old: f64, e_new: f64, e_scale: f64, step_tol: f64) -> bool {
+    has_extra && e_new - e_old > step_tol * e_scale.abs()
 }
 
 fn to_si(curves: &[Curve], length: f64) -> Vec<Curve> {
@@ -377,7 +462,8 @@ pub struct StepOutcome {
     pub curve: Curve,
     /// σ^{n+1}.
     pub sigma: Vec<f64>,
-    /// The implicit membrane force −κ B^n X^{n+1} + T^n σ^{n+1} at the points of X^n.
+    /// The implicit membrane force −κ B^n X^{n+1} + T^n σ^{n+1} at the points
+    /// of X^n, plus the implicit part −K (X^{n+1} − X^n) of an extra force.
     pub force: (Vec<f64>, Vec<f64>),
 }
 
@@ -485,6 +571,16 @@ impl CellSystem {
         step: usize,
         cell: usize,
     ) -> Result<StepOutcome> {
+        let sol = self.solve_rhs(&self.rhs(uext, extra), step, cell)?;
+        Ok(self.outcome(&sol))
+    }
+
+    /// The right-hand side [X^n + Δt (u_ext + S f); Div X^n].
+    fn rhs(
+        &self,
+        uext: &(Vec<f64>, Vec<f64>),
+        extra: Option<&(Vec<f64>, Vec<f64>)>,
+    ) -> DVector<f64> {
         let n = self.n;
         let mut rhs = DVector::zeros(3 * n);
         for k in 0..n {
@@ -499,6 +595,11 @@ impl CellSystem {
                 rhs[n + k] += self.dt * uy[k];
             }
         }
+        rhs
+    }
+
+    /// [X^{n+1}; σ^{n+1}] for a right-hand side.
+    fn solve_rhs(&self, rhs: &DVector<f64>, step: usize, cell: usize) -> Result<DVector<f64>> {
         let bad = |m: &str| Error::Simulation {
             step,
             cell: Some(cell),
@@ -506,15 +607,21 @@ impl CellSystem {
         };
         let sol = self
             .lu
-            .solve(&rhs)
+            .solve(rhs)
             .ok_or_else(|| bad("singular implicit system"))?;
         if sol.iter().any(|v| !v.is_finite()) {
             return Err(bad("NaN in the implicit solve (blow-up)"));
         }
+        Ok(sol)
+    }
+
+    /// The shape, tension and membrane force of a solution.
+    fn outcome(&self, sol: &DVector<f64>) -> StepOutcome {
+        let n = self.n;
         let xn = sol.rows(0, 2 * n).into_owned();
         let sig = sol.rows(2 * n, n).into_owned();
         let f = (&self.bb * &xn) * (-self.kappa) + &self.tm * &sig;
-        Ok(StepOutcome {
+        StepOutcome {
             curve: Curve::new(
                 xn.rows(0, n).iter().copied().collect(),
                 xn.rows(n, n).iter().copied().collect(),
@@ -524,7 +631,7 @@ impl CellSystem {
                 f.rows(0, n).iter().copied().collect(),
                 f.rows(n, n).iter().copied().collect(),
             ),
-        })
+        }
     }
 }
 
@@ -584,16 +691,39 @@ fn coupled_step(
         .into_par_iter()
         .map(|i| CellSystem::assemble(&curves[i], kap[i], dt))
         .collect();
+    let coupling = match extra.and_then(|x| x.stiffness(curves)) {
+        Some(k) => Some(ImplicitCoupling::new(&systems, k, step)?),
+        None => None,
+    };
+    // What the solves see as the given force: f^n, plus K X^n when K is implicit.
+    let given: Option<Vec<ForceDensity>> = match (&forces, &coupling) {
+        (Some(f), Some(c)) => Some(c.with_k_times_x(f, curves)),
+        _ => forces.clone(),
+    };
     let sweeps = if curves.len() > 1 { COUPLING_SWEEPS } else { 1 };
     let mut prev: Option<Vec<(Vec<f64>, Vec<f64>)>> = None;
     let mut out = Vec::new();
     for _ in 0..sweeps {
         let uext = external_velocities(curves, sources);
-        let results: Vec<Result<StepOutcome>> = (0..curves.len())
+        let sols: Vec<Result<DVector<f64>>> = (0..curves.len())
             .into_par_iter()
-            .map(|i| systems[i].solve_with_force(&uext[i], forces.as_ref().map(|f| &f[i]), step, i))
+            .map(|i| {
+                let rhs = systems[i].rhs(&uext[i], given.as_ref().map(|f| &f[i]));
+                systems[i].solve_rhs(&rhs, step, i)
+            })
             .collect();
-        out = results.into_iter().collect::<Result<Vec<_>>>()?;
+        let mut sols = sols.into_iter().collect::<Result<Vec<_>>>()?;
+        if let Some(c) = &coupling {
+            c.correct(&mut sols, step)?;
+        }
+        out = systems
+            .iter()
+            .zip(&sols)
+            .map(|(s, x)| s.outcome(x))
+            .collect();
+        if let Some(c) = &coupling {
+            c.add_force_change(&mut out, curves);
+        }
         if curves.len() == 1 {
             break;
         }
@@ -691,5 +821,6 @@ pub fn reparametrise_and_correct(
     Ok((cur, corr))
 }
 
+mod coupling;
 #[cfg(test)]
 mod tests;

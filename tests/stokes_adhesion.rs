@@ -1,0 +1,91 @@
+//! The Stokes path with Lennard-Jones adhesion (`sim::aggregate::stokes`)
+//! against the fast path (an independent method: direct constrained
+//! minimisation of the polygon energy) and against the physics: no
+//! aggregation without adhesion, a contact at the LJ distance, area and
+//! perimeter conserved, the same buckled equilibrium.
+//!
+//! N = 64 keeps the run to seconds; there the two discretisations (spectral
+//! curve vs polygon) differ by ~0.7% in energy (0.15% at N = 128).
+
+use rouleau::model::RbcModel;
+use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
+use rouleau::sim::aggregate::{relax_aggregate, AggregateParams};
+use rouleau::sim::stepper::StokesOptions;
+
+fn params(eps: f64) -> AggregateParams {
+    AggregateParams {
+        tau: vec![0.65],
+        n: 64,
+        eps_ad_uj_m2: eps,
+        two_level: false,
+        ..Default::default()
+    }
+}
+
+fn stokes_options() -> StokesOptions {
+    StokesOptions {
+        max_steps: 3000,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn stokes_doublet_buckles_into_the_fast_paths_equilibrium() {
+    let model = RbcModel::default();
+    let p = params(3.0);
+    let fast = relax_aggregate(&model, &p).unwrap();
+    let stokes = relax_aggregate_stokes(&model, &p, &stokes_options(), None).unwrap();
+    let s = &stokes.result;
+    assert!(s.converged, "{}", s.stop_reason);
+    assert!(s.area_drift < 1e-6 && s.perimeter_drift < 1e-6);
+    let (a, b) = (&s.interfaces[0], &fast.interfaces[0]);
+    assert_eq!(a.shape, "sigmoid");
+    assert_eq!(a.shape, b.shape);
+    assert!(
+        (a.amplitude_um - b.amplitude_um).abs() < 0.1 * b.amplitude_um,
+        "A {} vs fast {}",
+        a.amplitude_um,
+        b.amplitude_um
+    );
+    // Contact at the LJ distance: d0 = 489 nm, the fast path's gap.
+    assert!(
+        (a.gap_um - b.gap_um).abs() < 0.02,
+        "gap {} vs {}",
+        a.gap_um,
+        b.gap_um
+    );
+    let rel = (s.energy_j_m - fast.energy_j_m).abs() / fast.energy_j_m.abs();
+    assert!(
+        rel < 0.012,
+        "E {} vs fast {}",
+        s.energy_j_m,
+        fast.energy_j_m
+    );
+    // A gradient flow: the energy never rose by more than the step tolerance.
+    let e_b = s.bending_energy_j_m;
+    let worst_rise = stokes
+        .run
+        .energy_history
+        .windows(2)
+        .map(|w| w[1].1 - w[0].1)
+        .fold(f64::NEG_INFINITY, f64::max);
+    assert!(worst_rise <= 1e-5 * e_b, "rise {worst_rise} vs E_B {e_b}");
+}
+
+#[test]
+fn stokes_doublet_without_adhesion_does_not_aggregate() {
+    let model = RbcModel::default();
+    let p = params(0.0);
+    let s = relax_aggregate_stokes(&model, &p, &stokes_options(), None).unwrap();
+    assert!(s.result.converged, "{}", s.result.stop_reason);
+    assert_eq!(s.result.adhesion_energy_j_m, 0.0);
+    // The cells stay apart: placed 600 nm apart, they never come closer.
+    let (a, b) = (&s.result.curves[0], &s.result.curves[1]);
+    let mut closest = f64::INFINITY;
+    for k in 0..a.len() {
+        for j in 0..b.len() {
+            closest = closest.min((a.x[k] - b.x[j]).hypot(a.y[k] - b.y[j]));
+        }
+    }
+    assert!(closest > 0.59e-6, "closest approach {closest} m");
+}
