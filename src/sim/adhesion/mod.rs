@@ -92,6 +92,40 @@ impl SwitchedLj {
         }
     }
 
+    /// (r, 1/r, φ, φ', φ'') at r = √`r2`, with one square root and one
+    /// division (the pair loop's hot path; [`SwitchedLj::eval`] is the
+    /// plain form it is tested against).
+    #[inline]
+    pub fn eval_r2(&self, r2: f64) -> (f64, f64, f64, f64, f64) {
+        let r = r2.sqrt();
+        let inv_r2 = 1.0 / r2;
+        let inv_r = r * inv_r2;
+        if r >= self.r_cut {
+            return (r, inv_r, 0.0, 0.0, 0.0);
+        }
+        let s2 = self.sigma * self.sigma * inv_r2;
+        let s6 = s2 * s2 * s2;
+        let e4 = 4.0 * self.epsilon;
+        let p = e4 * (s6 * s6 - s6);
+        let p1 = e4 * (-12.0 * s6 * s6 + 6.0 * s6) * inv_r;
+        let p2 = e4 * (156.0 * s6 * s6 - 42.0 * s6) * inv_r2;
+        if r <= self.r_switch {
+            return (r, inv_r, p, p1, p2);
+        }
+        let (f0, f1, f2) = self.switched(r, p, p1, p2);
+        (r, inv_r, f0, f1, f2)
+    }
+
+    /// The switch S(r) applied to (φ, φ', φ'') of the bare potential.
+    fn switched(&self, r: f64, p: f64, p1: f64, p2: f64) -> (f64, f64, f64) {
+        let w = self.r_cut - self.r_switch;
+        let t = (r - self.r_switch) / w;
+        let s = 1.0 - t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let s1 = -30.0 * t * t * (1.0 - t) * (1.0 - t) / w;
+        let s2 = -60.0 * t * (1.0 - t) * (1.0 - 2.0 * t) / (w * w);
+        (p * s, p1 * s + p * s1, p2 * s + 2.0 * p1 * s1 + p * s2)
+    }
+
     /// (φ, φ', φ'') at r.
     pub fn eval(&self, r: f64) -> (f64, f64, f64) {
         if r >= self.r_cut {
@@ -105,12 +139,7 @@ impl SwitchedLj {
         if r <= self.r_switch {
             return (p, p1, p2);
         }
-        let w = self.r_cut - self.r_switch;
-        let t = (r - self.r_switch) / w;
-        let s = 1.0 - t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
-        let s1 = -30.0 * t * t * (1.0 - t) * (1.0 - t) / w;
-        let s2 = -60.0 * t * (1.0 - t) * (1.0 - 2.0 * t) / (w * w);
-        (p * s, p1 * s + p * s1, p2 * s + 2.0 * p1 * s1 + p * s2)
+        self.switched(r, p, p1, p2)
     }
 }
 
@@ -216,13 +245,12 @@ impl LjAdhesion {
                 if r2 >= rc2 {
                     continue;
                 }
-                let r = r2.sqrt();
-                let (f0, f1, f2) = self.lj.eval(r);
+                let (_, inv_r, f0, f1, f2) = self.lj.eval_r2(r2);
                 e += w * f0;
                 if !want_d {
                     continue;
                 }
-                let g = [w * f1 * d[0] / r, w * f1 * d[1] / r];
+                let g = [w * f1 * d[0] * inv_r, w * f1 * d[1] * inv_r];
                 ga[i][0] += g[0];
                 ga[i][1] += g[1];
                 gb[p][0] -= g[0];
@@ -230,8 +258,8 @@ impl LjAdhesion {
                 if !want_h {
                     continue;
                 }
-                let (ux, uy) = (d[0] / r, d[1] / r);
-                let (a2, a1) = (w * f2, w * f1 / r);
+                let (ux, uy) = (d[0] * inv_r, d[1] * inv_r);
+                let (a2, a1) = (w * f2, w * f1 * inv_r);
                 let mut blk = [
                     a2 * ux * ux + a1 * (1.0 - ux * ux),
                     (a2 - a1) * ux * uy,

@@ -169,3 +169,20 @@ fn force_density_is_attractive_between_separated_cells() {
     assert!(adhesion_energy(&curves, &p, &q) < 0.0);
     assert!(lj_time_step(2e-6, 489e-9, 1e-3, 1.8e-7).is_finite());
 }
+
+/// The pair loop's fast form (one root, one division) is the plain one.
+#[test]
+fn eval_r2_matches_eval() {
+    let lj = SwitchedLj::new(&params(3.0), &AdhesionQuadrature::default(), 1e-6, 4e-13);
+    for k in 0..400 {
+        let r = lj.sigma * (0.8 + 5.5 * k as f64 / 400.0);
+        let (rr, inv_r, f0, f1, f2) = lj.eval_r2(r * r);
+        let (g0, g1, g2) = lj.eval(r);
+        let close = |a: f64, b: f64| (a - b).abs() <= 1e-13 * b.abs().max(1e-300);
+        assert!(close(rr, r) && close(inv_r, 1.0 / r), "r {r}");
+        assert!(
+            close(f0, g0) && close(f1, g1) && close(f2, g2),
+            "r {r}: {f0} {f1} {f2} vs {g0} {g1} {g2}"
+        );
+    }
+}
