@@ -89,3 +89,33 @@ fn stokes_doublet_without_adhesion_does_not_aggregate() {
     }
     assert!(closest > 0.59e-6, "closest approach {closest} m");
 }
+
+/// Cells, the coupling's columns and the sweeps run in parallel; the
+/// result must not depend on the thread count (a 3-cell rouleau, 20 steps).
+#[test]
+fn stokes_aggregate_is_identical_across_thread_counts() {
+    let model = RbcModel::default();
+    let p = AggregateParams {
+        cells: 3,
+        n: 32,
+        ..params(3.0)
+    };
+    let opts = StokesOptions {
+        max_steps: 20,
+        ..Default::default()
+    };
+    let run = |threads: usize| {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        pool.install(|| relax_aggregate_stokes(&model, &p, &opts, None).unwrap())
+    };
+    let (a, b) = (run(1), run(2));
+    assert_eq!(a.run.steps, b.run.steps);
+    for (c, d) in a.result.curves.iter().zip(&b.result.curves) {
+        assert_eq!(c.x, d.x);
+        assert_eq!(c.y, d.y);
+    }
+    assert_eq!(a.result.energy_j_m, b.result.energy_j_m);
+}
