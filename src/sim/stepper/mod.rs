@@ -31,12 +31,13 @@
 //!
 //! With an extra force ([`ExplicitForce`], the adhesion) three things
 //! change. Its stiffness can be taken implicitly across cells
-//! ([`ExplicitForce::stiffness`], module `coupling`). A step that raises
-//! the total energy by more than `step_tol` × the bending energy is
+//! ([`ExplicitForce::stiffness`], module `coupling`). A step whose solve
+//! raises the total energy by more than `step_tol` × the bending energy is
 //! rejected and halved (a gradient flow cannot; such a step is the
 //! explicit remainder going unstable). And the run is also an equilibrium
 //! when the total energy changed by less than `stationary_tol` × the
-//! bending energy over `stationary_window` steps: adhering cells keep a
+//! bending energy over `stationary_window` steps spanning at least
+//! `stationary_time`: adhering cells keep a
 //! residual drift (max |u| ~ 10⁻³, a slow rotation and sliding of the pair
 //! with the energy constant to 10⁻⁶) that never meets `velocity_tol`.
 //!
@@ -81,6 +82,9 @@ pub struct StokesOptions {
     pub stationary_window: usize,
     /// See `stationary_window`.
     pub stationary_tol: f64,
+    /// The window must also span at least this much time (solver units):
+    /// a run whose steps collapsed is not stationary, only slow.
+    pub stationary_time: f64,
 }
 
 impl Default for StokesOptions {
@@ -96,6 +100,7 @@ impl Default for StokesOptions {
             snapshot_every: 0,
             stationary_window: 50,
             stationary_tol: 1e-5,
+            stationary_time: 5.0,
         }
     }
 }
@@ -258,7 +263,7 @@ pub fn relax_stokes_with_force(
         snapshots: Vec::new(),
     };
     let (mut t, mut dt) = (0.0, opts.dt_initial);
-    let mut energies = vec![e_old];
+    let mut energies = vec![(0.0, e_old)];
     let mut attempts = 0;
     loop {
         if run.steps >= opts.max_steps {
@@ -303,6 +308,12 @@ pub fn relax_stokes_with_force(
                 vmax = vmax.max(u);
             }
         }
+        // The energy of the solve's own shapes: what the reparametrisation
+        // and area/perimeter correction change on top is not the dynamics'.
+        let e_raw = match extra {
+            Some(_) => energy(&new.iter().map(|o| o.curve.clone()).collect::<Vec<_>>()),
+            None => 0.0,
+        };
         let mut fixed = Vec::with_capacity(new.len());
         let mut step_correction: f64 = 0.0;
         for (i, o) in new.into_iter().enumerate() {
@@ -318,7 +329,7 @@ pub fn relax_stokes_with_force(
         }
         let e_new = energy(&fixed);
         let e_scale = rate_scale(&fixed, e_new);
-        if rises(extra.is_some(), e_old, e_new, e_scale, opts.step_tol) && dt > 1e-12 {
+        if rises(extra.is_some(), e_old, e_raw, e_scale, opts.step_tol) && dt > 1e-12 {
             dt *= 0.5;
             run.rejected_steps += 1;
             continue;
@@ -328,7 +339,7 @@ pub fn relax_stokes_with_force(
         t += dt;
         run.steps += 1;
         let rate = (e_old - e_new) / (dt * e_scale);
-        energies.push(e_new);
+        energies.push((t, e_new));
         e_old = e_new;
         run.energy_history
             .push((t * sc.time(), e_new * sc.kappa / sc.length));
@@ -380,19 +391,31 @@ pub fn relax_stokes_with_force(
     Ok(run)
 }
 
-/// |E_now − E| over the last `stationary_window` accepted steps (solver units).
-fn window_change(energies: &[f64], opts: &StokesOptions) -> Option<f64> {
+/// |E_now − E| over the last `stationary_window` accepted steps (solver
+/// units), when they span at least `stationary_time`.
+fn window_change(energies: &[(f64, f64)], opts: &StokesOptions) -> Option<f64> {
     let w = opts.stationary_window;
-    (w > 0 && energies.len() > w)
-        .then(|| (energies[energies.len() - 1] - energies[energies.len() - 1 - w]).abs())
+    if w == 0 || energies.len() <= w {
+        return None;
+    }
+    let (now, then) = (
+        energies[energies.len() - 1],
+        energies[energies.len() - 1 - w],
+    );
+    (now.0 - then.0 >= opts.stationary_time).then(|| (now.1 - then.1).abs())
 }
 
 /// A gradient flow never raises its energy: with an extra (stiff, partly
-/// explicit) force a step that does, by more than the per-step shape
-/// tolerance allows, is the explicit part going unstable and is rejected.
-/// Without one the area/perimeter controller alone decides (as before).
-fn rises(has_extra: bool, e_old: f64, e_new: f64, e_scale: f64, step_tol: f64) -> bool {
-    has_extra && e_new - e_old > step_tol * e_scale.abs()
+/// explicit) force a step whose solve does, by more than the per-step shape
+/// tolerance allows, is the explicit remainder going unstable and is
+/// rejected. The solve's own shapes are judged (`e_raw`), not the
+/// reparametrised and corrected ones: restoring area and perimeter moves
+/// the energy by tension × length error, which under adhesion's high
+/// tension exceeds the tolerance at any Δt (measured: ~10⁻³ of the energy
+/// per step for τ 0.50/0.65, while the solve itself lowered it).
+/// Without an extra force the area/perimeter controller alone decides.
+fn rises(has_extra: bool, e_old: f64, e_raw: f64, e_scale: f64, step_tol: f64) -> bool {
+    has_extra && e_raw - e_old > step_tol * e_scale.abs()
 }
 
 fn to_si(curves: &[Curve], length: f64) -> Vec<Curve> {
