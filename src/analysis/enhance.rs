@@ -8,8 +8,10 @@
 //!   sparse, so the refit sees background only).
 //! - [`gaussian_blur`]: separable Gaussian, kernel truncated at 3σ, edges
 //!   clamped. Written here rather than taken from `imageproc` because it runs
-//!   in place on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in
-//!   the hot path of the 3 ms budget.
+//!   on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in the hot
+//!   path of the 3 ms budget; the horizontal pass feeds the vertical one
+//!   through a ring of 2r + 1 rows, so the half-blurred image is never
+//!   written out whole.
 //! - [`Stretch`]: linear contrast stretch between two percentiles (from a
 //!   4096-bin histogram of a 1-in-4 subsample) onto 0..=65535, the scale of
 //!   the 16-bit Otsu.
@@ -93,29 +95,37 @@ pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
         fit_plane(page, None).map(|first| fit_plane(page, Some(first)).unwrap_or(first))
     };
     let (w, h) = (page.width, page.height);
+    // b·x once per column: the integer-to-float conversion does not
+    // vectorise, the f64 add and the narrowing to f32 do (same bits).
+    let bx: Vec<f64> = match plane {
+        Some([_, b, _]) => (0..w).map(|x| b * x as f64).collect(),
+        None => Vec::new(),
+    };
     let fill = |y: usize, out: &mut [f32]| {
         let row = &page.data[y * w..(y + 1) * w];
         match plane {
-            Some([a, b, c]) => {
+            Some([a, _, c]) => {
                 let base = a + c * y as f64;
-                for (x, (o, &v)) in out.iter_mut().zip(row).enumerate() {
-                    *o = v - (base + b * x as f64) as f32;
+                for ((o, &v), &bx) in out.iter_mut().zip(row).zip(&bx) {
+                    *o = v - (base + bx) as f32;
                 }
             }
             None => out.copy_from_slice(row),
         }
     };
-    let mut out = Gray::zeros(w, h);
     if !(sigma_px > 0.0) || page.data.is_empty() {
+        let mut out = Gray::zeros(w, h);
         for y in 0..h {
             fill(y, &mut out.data[y * w..(y + 1) * w]);
         }
         return out;
     }
     let kernel = gaussian_kernel(sigma_px);
-    let tmp = horizontal_pass(w, h, &kernel, fill);
-    vertical_pass(&tmp, &mut out.data, w, h, &kernel);
-    out
+    Gray {
+        width: w,
+        height: h,
+        data: separable_blur(w, h, &kernel, fill),
+    }
 }
 
 /// Blur `img` with a Gaussian of standard deviation `sigma_px` (no-op for σ ≤ 0).
@@ -125,10 +135,9 @@ pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
     }
     let (w, h) = (img.width, img.height);
     let kernel = gaussian_kernel(sigma_px);
-    let tmp = horizontal_pass(w, h, &kernel, |y, out| {
+    img.data = separable_blur(w, h, &kernel, |y, out| {
         out.copy_from_slice(&img.data[y * w..(y + 1) * w])
     });
-    vertical_pass(&tmp, &mut img.data, w, h, &kernel);
 }
 
 /// Normalised Gaussian kernel of standard deviation `sigma_px`, truncated at 3σ.
@@ -144,57 +153,123 @@ fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
     k.iter().map(|v| (v / sum) as f32).collect()
 }
 
-/// Horizontal pass of the blur into a new buffer; `fill(y, row)` writes
-/// row `y` of the input, rows are padded by clamping.
-fn horizontal_pass(
+/// The separable blur of the rows `fill(y, row)` writes (edges clamped,
+/// symmetric taps paired). The horizontal pass runs one row ahead of the
+/// vertical one into a ring of 2r + 1 rows, so the intermediate image never
+/// leaves the L1 cache: the same sums in the same order as a full
+/// horizontal pass followed by a full vertical one ([`two_pass_blur`]).
+fn separable_blur(
     w: usize,
     h: usize,
     kernel: &[f32],
     mut fill: impl FnMut(usize, &mut [f32]),
 ) -> Vec<f32> {
     let r = (kernel.len() - 1) / 2;
-    let mut tmp = vec![0f32; w * h];
+    let taps = 2 * r + 1;
+    let mut ring = vec![0f32; taps * w];
     let mut padded = vec![0f32; w + 2 * r];
+    let mut done = 0; // rows of the input blurred horizontally so far
+    let mut out = Vec::with_capacity(w * h);
     for y in 0..h {
-        fill(y, &mut padded[r..r + w]);
-        let (first, last) = (padded[r], padded[r + w - 1]);
-        padded[..r].fill(first);
-        padded[r + w..].fill(last);
-        let out = &mut tmp[y * w..(y + 1) * w];
-        // The kernel is symmetric: pair the taps (half the multiplies).
-        for (o, &p) in out.iter_mut().zip(&padded[r..r + w]) {
-            *o = kernel[r] * p;
+        while done < (y + r + 1).min(h) {
+            fill(done, &mut padded[r..r + w]);
+            let slot = done % taps;
+            horizontal_row(&mut padded, kernel, &mut ring[slot * w..(slot + 1) * w]);
+            done += 1;
         }
-        for j in 1..=r {
-            let (left, right) = (&padded[r - j..r - j + w], &padded[r + j..r + j + w]);
-            for ((o, &a), &b) in out.iter_mut().zip(left).zip(right) {
-                *o += kernel[r + j] * (a + b);
-            }
-        }
+        let src = |d: i64| {
+            let s = (y as i64 + d).clamp(0, h as i64 - 1) as usize % taps;
+            &ring[s * w..(s + 1) * w]
+        };
+        let start = out.len();
+        out.resize(start + w, 0.0);
+        let pairs: Vec<[&[f32]; 2]> = (1..=r as i64).map(|j| [src(-j), src(j)]).collect();
+        symmetric_taps(&mut out[start..], kernel, src(0), &pairs);
     }
-    tmp
+    out
 }
 
-/// Vertical pass from `tmp` into `out`: whole rows at a time so the inner
-/// loop vectorises, edges clamped, symmetric taps paired.
-fn vertical_pass(tmp: &[f32], out: &mut [f32], w: usize, h: usize, kernel: &[f32]) {
+/// Horizontal pass of one row: `padded` holds the row at `r..r + w`; its
+/// margins are filled by clamping here.
+fn horizontal_row(padded: &mut [f32], kernel: &[f32], out: &mut [f32]) {
     let r = (kernel.len() - 1) / 2;
-    for y in 0..h {
-        let row = &mut out[y * w..(y + 1) * w];
-        let src = |d: i64| {
-            let s = (y as i64 + d).clamp(0, h as i64 - 1) as usize;
-            &tmp[s * w..(s + 1) * w]
-        };
-        for (o, &p) in row.iter_mut().zip(src(0)) {
-            *o = kernel[r] * p;
-        }
-        for j in 1..=r {
-            let (up, down) = (src(-(j as i64)), src(j as i64));
-            for ((o, &a), &b) in row.iter_mut().zip(up).zip(down) {
-                *o += kernel[r + j] * (a + b);
+    let w = out.len();
+    let (first, last) = (padded[r], padded[r + w - 1]);
+    padded[..r].fill(first);
+    padded[r + w..].fill(last);
+    let pairs: Vec<[&[f32]; 2]> = (1..=r)
+        .map(|j| [&padded[r - j..r - j + w], &padded[r + j..r + j + w]])
+        .collect();
+    symmetric_taps(out, kernel, &padded[r..r + w], &pairs);
+}
+
+/// `out[x] = k[r]·centre[x] + Σ_j k[r+j]·(pairs[j−1][0][x] + pairs[j−1][1][x])`,
+/// summed in the order j = 1, 2, … For the short kernels of the default σ
+/// every tap is summed in one pass over x (the partial sums stay in
+/// registers); longer kernels add one tap per pass. The same operations in
+/// the same order either way, so the same bits.
+fn symmetric_taps(out: &mut [f32], kernel: &[f32], centre: &[f32], pairs: &[[&[f32]; 2]]) {
+    match pairs.len() {
+        1 => taps_fixed::<1>(out, kernel, centre, pairs),
+        2 => taps_fixed::<2>(out, kernel, centre, pairs),
+        3 => taps_fixed::<3>(out, kernel, centre, pairs),
+        4 => taps_fixed::<4>(out, kernel, centre, pairs),
+        r => {
+            for (o, &p) in out.iter_mut().zip(centre) {
+                *o = kernel[r] * p;
+            }
+            for (j, [a, b]) in pairs.iter().enumerate() {
+                for ((o, &a), &b) in out.iter_mut().zip(*a).zip(*b) {
+                    *o += kernel[r + 1 + j] * (a + b);
+                }
             }
         }
     }
+}
+
+/// [`symmetric_taps`] for a kernel radius `R` known at compile time.
+fn taps_fixed<const R: usize>(
+    out: &mut [f32],
+    kernel: &[f32],
+    centre: &[f32],
+    pairs: &[[&[f32]; 2]],
+) {
+    let w = out.len();
+    let centre = &centre[..w];
+    let k: [f32; R] = std::array::from_fn(|j| kernel[R + 1 + j]);
+    let a: [&[f32]; R] = std::array::from_fn(|j| &pairs[j][0][..w]);
+    let b: [&[f32]; R] = std::array::from_fn(|j| &pairs[j][1][..w]);
+    let k0 = kernel[R];
+    for x in 0..w {
+        let mut v = k0 * centre[x];
+        for j in 0..R {
+            v += k[j] * (a[j][x] + b[j][x]);
+        }
+        out[x] = v;
+    }
+}
+
+/// Reference for [`separable_blur`]: a whole horizontal pass, then a whole
+/// vertical one, each tap read with clamped indices.
+#[cfg(test)]
+fn two_pass_blur(img: &Gray, kernel: &[f32]) -> Vec<f32> {
+    let (w, h) = (img.width as i64, img.height as i64);
+    let r = (kernel.len() - 1) as i64 / 2;
+    let at = |d: &[f32], x: i64, y: i64| d[(y.clamp(0, h - 1) * w + x.clamp(0, w - 1)) as usize];
+    let pass = |d: &[f32], dx: i64, dy: i64| -> Vec<f32> {
+        (0..h * w)
+            .map(|i| {
+                let (x, y) = (i % w, i / w);
+                let mut v = kernel[r as usize] * at(d, x, y);
+                for j in 1..=r {
+                    let pair = at(d, x - j * dx, y - j * dy) + at(d, x + j * dx, y + j * dy);
+                    v += kernel[(r + j) as usize] * pair;
+                }
+                v
+            })
+            .collect()
+    };
+    pass(&pass(&img.data, 1, 0), 0, 1)
 }
 
 /// A linear contrast stretch onto the 16-bit range: `v ↦ clamp((v − lo)·k, 0, 65535)`.
@@ -218,29 +293,13 @@ impl Stretch {
                 .step_by(2)
                 .map(move |y| &img.data[y * w..(y + 1) * w])
         };
-        let (mut min, mut max, mut count) = (f32::INFINITY, f32::NEG_INFINITY, 0usize);
-        for row in rows() {
-            for &v in row.iter().step_by(2) {
-                if v.is_finite() {
-                    min = min.min(v);
-                    max = max.max(v);
-                    count += 1;
-                }
-            }
-        }
+        let (min, max, count) = subsample_range(rows());
         if !(max > min) {
             return None;
         }
         const BINS: usize = 4096;
         let scale = (BINS - 1) as f32 / (max - min);
-        let mut hist = [0usize; BINS];
-        for row in rows() {
-            for &v in row.iter().step_by(2) {
-                if v.is_finite() {
-                    hist[((v - min) * scale) as usize] += 1;
-                }
-            }
-        }
+        let hist = subsample_histogram::<BINS>(rows(), min, scale);
         let at = |pct: f64| -> f32 {
             let target = (pct / 100.0 * count as f64) as usize;
             let mut acc = 0;
@@ -271,6 +330,80 @@ impl Stretch {
             0
         }
     }
+}
+
+/// Smallest and largest finite value, and how many are finite, over every
+/// other value of each row (columns 0, 2, 4, …). Eight running minima and
+/// maxima, one per lane, so the loop vectorises; min and max do not depend
+/// on the order they are taken in, so this equals the one-by-one scan.
+fn subsample_range<'a>(rows: impl Iterator<Item = &'a [f32]>) -> (f32, f32, usize) {
+    const LANES: usize = 8;
+    let mut lo = [f32::INFINITY; LANES];
+    let mut hi = [f32::NEG_INFINITY; LANES];
+    let mut count = [0u32; LANES];
+    let mut tail = (f32::INFINITY, f32::NEG_INFINITY, 0usize);
+    for row in rows {
+        let mut blocks = row.chunks_exact(2 * LANES);
+        for b in blocks.by_ref() {
+            for l in 0..LANES {
+                let v = b[2 * l];
+                let finite = v.is_finite();
+                lo[l] = lo[l].min(if finite { v } else { f32::INFINITY });
+                hi[l] = hi[l].max(if finite { v } else { f32::NEG_INFINITY });
+                count[l] += finite as u32;
+            }
+        }
+        for &v in blocks.remainder().iter().step_by(2) {
+            if v.is_finite() {
+                tail = (tail.0.min(v), tail.1.max(v), tail.2 + 1);
+            }
+        }
+    }
+    let min = lo.iter().fold(tail.0, |a, &b| a.min(b));
+    let max = hi.iter().fold(tail.1, |a, &b| a.max(b));
+    let n = count.iter().map(|&c| c as usize).sum::<usize>() + tail.2;
+    (min, max, n)
+}
+
+/// `BINS`-bin histogram of `(v − min)·scale` over the same subsample as
+/// [`subsample_range`] (finite values only; every finite v lies in
+/// [min, max] and `scale` = (BINS − 1)/(max − min), so the bin is in range
+/// up to rounding, which the last bin takes). Four tables filled in turn
+/// and summed at the end: the background falls into a few bins, and
+/// back-to-back increments of one counter would each wait on the last one's
+/// store. Non-finite values go to a discarded extra bin, so there is no branch.
+fn subsample_histogram<'a, const BINS: usize>(
+    rows: impl Iterator<Item = &'a [f32]>,
+    min: f32,
+    scale: f32,
+) -> Vec<usize> {
+    let mut parts = vec![0u32; 4 * (BINS + 1)];
+    let (a, rest) = parts.split_at_mut(BINS + 1);
+    let (b, rest) = rest.split_at_mut(BINS + 1);
+    let (c, d) = rest.split_at_mut(BINS + 1);
+    let bin = |v: f32| {
+        let i = (((v - min) * scale) as usize).min(BINS - 1);
+        if v.is_finite() {
+            i
+        } else {
+            BINS
+        }
+    };
+    for row in rows {
+        let mut blocks = row.chunks_exact(8);
+        for q in blocks.by_ref() {
+            a[bin(q[0])] += 1;
+            b[bin(q[2])] += 1;
+            c[bin(q[4])] += 1;
+            d[bin(q[6])] += 1;
+        }
+        for &v in blocks.remainder().iter().step_by(2) {
+            a[bin(v)] += 1;
+        }
+    }
+    (0..BINS)
+        .map(|i| (a[i] + b[i] + c[i] + d[i]) as usize)
+        .collect()
 }
 
 /// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
@@ -320,6 +453,25 @@ mod tests {
     }
 
     #[test]
+    fn ring_blur_equals_two_full_passes_bit_for_bit() {
+        // Seeded noise on sizes around the kernel's length (edge rows clamp
+        // into the ring) and a wider one.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for (w, h, sigma) in [(5, 3, 1.0), (9, 7, 1.0), (64, 41, 1.0), (33, 20, 2.3)] {
+            let mut g = Gray::zeros(w, h);
+            for v in g.data.iter_mut() {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                *v = (state >> 40) as f32 / 1000.0;
+            }
+            let reference = two_pass_blur(&g, &gaussian_kernel(sigma));
+            gaussian_blur(&mut g, sigma);
+            assert_eq!(g.data, reference, "{w}x{h} sigma {sigma}");
+        }
+    }
+
+    #[test]
     fn blur_keeps_mass_and_spreads_a_point_like_a_gaussian() {
         let mut g = Gray::zeros(41, 41);
         g.data[20 * 41 + 20] = 1.0;
@@ -332,6 +484,68 @@ mod tests {
             .map(|(x, y)| g.at(x, y) * (x as f32 - 20.0).powi(2))
             .sum();
         assert!((var - 4.0).abs() < 0.15, "var {var}");
+    }
+
+    #[test]
+    fn subsample_range_equals_the_one_by_one_scan() {
+        // Seeded values with NaN and infinities sprinkled in, rows of odd
+        // and even lengths around the block size.
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for w in [1, 2, 15, 16, 17, 33, 40] {
+            let data: Vec<f32> = (0..w * 5)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1);
+                    match state >> 60 {
+                        0 => f32::NAN,
+                        1 => f32::INFINITY,
+                        2 => f32::NEG_INFINITY,
+                        _ => (state >> 32) as f32 / 7.0 - 3e8,
+                    }
+                })
+                .collect();
+            let rows = || data.chunks(w);
+            let (mut lo, mut hi, mut n) = (f32::INFINITY, f32::NEG_INFINITY, 0);
+            for &v in rows().flat_map(|r| r.iter().step_by(2)) {
+                if v.is_finite() {
+                    (lo, hi, n) = (lo.min(v), hi.max(v), n + 1);
+                }
+            }
+            assert_eq!(subsample_range(rows()), (lo, hi, n), "w {w}");
+        }
+    }
+
+    #[test]
+    fn subsample_histogram_equals_the_one_by_one_count() {
+        let mut state = 0x0123_4567_89ab_cdefu64;
+        for w in [1, 7, 8, 9, 30] {
+            let data: Vec<f32> = (0..w * 6)
+                .map(|_| {
+                    state = state
+                        .wrapping_mul(6_364_136_223_846_793_005)
+                        .wrapping_add(1);
+                    match state >> 61 {
+                        0 => f32::NAN,
+                        1 => f32::INFINITY,
+                        _ => ((state >> 40) % 1000) as f32 / 3.0,
+                    }
+                })
+                .collect();
+            let rows = || data.chunks(w);
+            let (min, max, _) = subsample_range(rows());
+            if !(max > min) {
+                continue;
+            }
+            let scale = 63.0 / (max - min);
+            let mut reference = vec![0usize; 64];
+            for &v in rows().flat_map(|r| r.iter().step_by(2)) {
+                if v.is_finite() {
+                    reference[((v - min) * scale) as usize] += 1;
+                }
+            }
+            assert_eq!(subsample_histogram::<64>(rows(), min, scale), reference);
+        }
     }
 
     #[test]

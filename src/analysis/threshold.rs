@@ -111,8 +111,42 @@ pub fn level(method: Threshold, hist: &[u64]) -> Option<u16> {
 }
 
 /// Median and robust standard deviation (1.4826 × median absolute
-/// deviation) of the values counted in `hist`.
+/// deviation) of the values counted in `hist`. The deviations are not
+/// binned: the count within distance d of the median grows by the two bins
+/// at median ± d, so the MAD is found by walking d outwards from 0 (a few
+/// noise σ, not the whole histogram).
 pub fn median_and_robust_sigma(hist: &[u64]) -> Option<(f64, f64)> {
+    let total: u64 = hist.iter().sum();
+    if total == 0 {
+        return None;
+    }
+    let mut acc = 0;
+    let med = hist
+        .iter()
+        .position(|&c| {
+            acc += c;
+            acc * 2 > total
+        })
+        .unwrap_or(hist.len() - 1);
+    let mut within = 0;
+    let mut mad = 0;
+    loop {
+        within += hist.get(med + mad).copied().unwrap_or(0);
+        if mad > 0 && mad <= med {
+            within += hist[med - mad];
+        }
+        if within * 2 > total || (mad >= med && med + mad >= hist.len()) {
+            break;
+        }
+        mad += 1;
+    }
+    Some((med as f64, 1.4826 * mad.min(hist.len() - 1) as f64))
+}
+
+/// [`median_and_robust_sigma`] through a histogram of the deviations (the
+/// reference it is tested against).
+#[cfg(test)]
+fn median_and_robust_sigma_reference(hist: &[u64]) -> Option<(f64, f64)> {
     let total: u64 = hist.iter().sum();
     if total == 0 {
         return None;
@@ -187,6 +221,49 @@ mod tests {
         };
         for probe in [500u16, 998, 1500, 2999, 3500] {
             assert!(crit(t) >= crit(probe) - 1e-6);
+        }
+    }
+
+    /// Seeded histograms: sparse, dense, one-sided, spikes at both ends.
+    fn random_histograms() -> Vec<Vec<u64>> {
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            state >> 33
+        };
+        let mut out = Vec::new();
+        for case in 0..40 {
+            let len = [4, 300, 1000, 65536][case % 4];
+            let mut h = vec![0u64; len];
+            let occupied = 1 + next() as usize % len.min(5000);
+            let centre = next() as usize % len;
+            for _ in 0..occupied {
+                let spread = 1 + [3, 50, len][case % 3];
+                let i = (centre + next() as usize % spread).min(len - 1);
+                h[i] += 1 + next() % [1, 10, 100_000][case % 3];
+            }
+            if case % 5 == 0 {
+                h[0] += 7;
+                h[len - 1] += 3;
+            }
+            out.push(h);
+        }
+        out.push(vec![0; 10]);
+        out.push(vec![5; 1]);
+        out
+    }
+
+    #[test]
+    fn walked_mad_equals_the_deviation_histogram() {
+        for h in random_histograms() {
+            assert_eq!(
+                median_and_robust_sigma(&h),
+                median_and_robust_sigma_reference(&h),
+                "len {}",
+                h.len()
+            );
         }
     }
 

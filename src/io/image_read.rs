@@ -169,7 +169,7 @@ fn read_tiff_page<R: std::io::Read + std::io::Seek>(
     let data = dec
         .read_image()
         .map_err(|e| format!("cannot decode pixels: {e}"))?;
-    let values: Vec<f32> = match data {
+    let mut values: Vec<f32> = match data {
         DecodingResult::U8(v) => v.into_iter().map(f32::from).collect(),
         DecodingResult::U16(v) => v.into_iter().map(f32::from).collect(),
         DecodingResult::U32(v) => v.into_iter().map(|x| x as f32).collect(),
@@ -188,7 +188,8 @@ fn read_tiff_page<R: std::io::Read + std::io::Seek>(
         ));
     }
     let data = if channels == 1 {
-        values[..w * h].to_vec()
+        values.truncate(w * h);
+        values
     } else {
         values
             .chunks_exact(channels)
