@@ -74,17 +74,19 @@ pub fn find_aggregates(
 ) -> Vec<FoundAggregate> {
     let width = skel.width;
     let comps = components_8(skel);
-    let mut comp_of = vec![u32::MAX; skel.data.len()];
-    for (c, comp) in comps.iter().enumerate() {
-        for &i in comp {
-            comp_of[i] = c as u32;
-        }
-    }
+    // Pixel → component through the sorted skeleton pixels (a few thousand),
+    // not a whole-image table.
+    let mut comp_of: Vec<(usize, usize)> = comps
+        .iter()
+        .enumerate()
+        .flat_map(|(c, comp)| comp.iter().map(move |&i| (i, c)))
+        .collect();
+    comp_of.sort_unstable();
     let mut branches_of: Vec<Vec<usize>> = vec![Vec::new(); comps.len()];
     for (k, b) in graph.branches.iter().enumerate() {
         if let Some(&p) = b.pixels.first() {
-            if comp_of[p] != u32::MAX {
-                branches_of[comp_of[p] as usize].push(k);
+            if let Ok(at) = comp_of.binary_search_by_key(&p, |e| e.0) {
+                branches_of[comp_of[at].1].push(k);
             }
         }
     }

@@ -140,16 +140,15 @@ pub fn measure_contact_zone(
         chord_len,
     } = prepare(points_um, cells_um, settings)?;
     let w = settings.window_fraction;
-    let fit = windowed_fit(&fitter, shape, cell_diameter_um, chord_len, settings);
-    let (fixed, range) = if shape.is_bulge() {
+    let (fit, fixed, range) = if shape.is_bulge() {
+        // The windowed fit and the range share the window 2D·(1 ± w).
         let nominal = 2.0 * cell_diameter_um;
-        (
-            fitter.fit_fixed(nominal).amplitude,
-            fitter.amplitude_range(nominal * (1.0 - w), nominal * (1.0 + w)),
-        )
+        let (fit, range) = fitter.fit_bounded_with_range(nominal * (1.0 - w), nominal * (1.0 + w));
+        (fit, fitter.fit_fixed(nominal).amplitude, range)
     } else {
+        let fit = windowed_fit(&fitter, shape, cell_diameter_um, chord_len, settings);
         let range = fitter.amplitude_range(fit.wavelength * (1.0 - w), fit.wavelength * (1.0 + w));
-        (fit.amplitude, range)
+        (fit, fit.amplitude, range)
     };
     let quality = if fitter.len() < settings.min_points {
         FitQuality::Short

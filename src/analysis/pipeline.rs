@@ -339,12 +339,19 @@ fn measure_interface(
             let lo = lo.min(hi);
             // Never farther than the slide reach from where the end started.
             let s0 = start[k];
+            // A candidate's distance from s0 is at least its distance along
+            // the frame's axis: those too far along it are dropped before
+            // the sine is evaluated (the margin covers rounding).
+            let x_s0 = frame.to_local(s0)[0];
             let best = (0..=120)
-                .map(|i| curve(lo + (hi - lo) * i as f64 / 120.0))
-                .filter(|p| (p[0] - s0[0]).hypot(p[1] - s0[1]) <= reach)
+                .map(|i| lo + (hi - lo) * i as f64 / 120.0)
+                .filter(|x| (x - x_s0).abs() <= reach * (1.0 + 1e-9))
+                .map(curve)
+                .filter(|p| within(p[0] - s0[0], p[1] - s0[1], reach))
                 .filter(|p| !bounds[k].is_some_and(|b| b.beyond(to_px(p))))
-                .min_by(|a, b| lines_cost(to_px(a), lines).total_cmp(&lines_cost(to_px(b), lines)))
-                .unwrap_or(points[end]);
+                .map(|p| (p, lines_cost(to_px(&p), lines)))
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+                .map_or(points[end], |(p, _)| p);
             moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
             points[end] = best;
         }
@@ -354,6 +361,21 @@ fn measure_interface(
     }
     let (zone, frame) = measure_contact_zone(&points, &refs, diameter_um, settings).ok()?;
     Some((zone, frame, points.iter().map(to_px).collect()))
+}
+
+/// `dx.hypot(dy) <= reach`, with the square root and hypot's scaling
+/// skipped unless the squared distance is within 1e-9 of the squared reach
+/// (the squares' rounding is ~1e-16, so outside that band they decide as
+/// hypot does; non-finite values fall through to hypot).
+fn within(dx: f64, dy: f64, reach: f64) -> bool {
+    let (d2, r2) = (dx * dx + dy * dy, reach * reach);
+    if d2 < r2 * (1.0 - 1e-9) {
+        true
+    } else if d2 > r2 * (1.0 + 1e-9) {
+        false
+    } else {
+        dx.hypot(dy) <= reach
+    }
 }
 
 /// The bounds of the interface's two ends ([`EndBound`]), when the image
@@ -406,6 +428,37 @@ fn clip_to_bounds(points: &mut Vec<[f64; 2]>, bounds: &[Option<EndBound>; 2], pi
                 new.reverse();
             }
             *points = new;
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn within_decides_as_hypot_does() {
+        // Seeded offsets, many of them on the circle's edge to the last bits.
+        let mut state = 0x4d59_5df4_d0f3_3173u64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..100_000 {
+            let reach = 0.1 + 2.0 * next();
+            let angle = 6.3 * next();
+            let r = reach * (1.0 + (next() - 0.5) * [1.0, 1e-8, 1e-15][(next() * 3.0) as usize]);
+            let (dx, dy) = (r * angle.cos(), r * angle.sin());
+            assert_eq!(
+                within(dx, dy, reach),
+                dx.hypot(dy) <= reach,
+                "{dx} {dy} {reach}"
+            );
+        }
+        for (dx, dy) in [(f64::NAN, 0.0), (f64::INFINITY, 1.0), (0.0, 0.0)] {
+            assert_eq!(within(dx, dy, 1.0), dx.hypot(dy) <= 1.0);
         }
     }
 }

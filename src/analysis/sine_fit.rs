@@ -110,10 +110,34 @@ impl SineFitter {
         if !(hi > lo) {
             return self.fit_fixed(lo);
         }
-        let grid: Vec<f64> = (0..LAMBDA_GRID)
-            .map(|i| lo * (hi / lo).powf(i as f64 / (LAMBDA_GRID - 1) as f64))
-            .collect();
+        let grid = lambda_grid(lo, hi);
         let ssr: Vec<f64> = grid.iter().map(|&l| self.solve(l).1).collect();
+        self.refined_best(&grid, &ssr)
+    }
+
+    /// [`Self::fit_bounded`] and [`Self::amplitude_range`] over the same
+    /// window, for `lo < hi`: both walk the same λ grid, so its fixed-λ
+    /// solves are done once (the same numbers as the two calls).
+    pub fn fit_bounded_with_range(&self, lo: f64, hi: f64) -> (SineFit, (f64, f64)) {
+        if !(hi > lo) {
+            return (self.fit_bounded(lo, hi), self.amplitude_range(lo, hi));
+        }
+        let grid = lambda_grid(lo, hi);
+        let solves: Vec<([f64; 3], f64)> = grid.iter().map(|&l| self.solve(l)).collect();
+        let ssr: Vec<f64> = solves.iter().map(|s| s.1).collect();
+        let range = grid
+            .iter()
+            .zip(&solves)
+            .map(|(&l, &(coef, ssr))| self.to_fit(l, coef, ssr).amplitude)
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
+                (a.min(v), b.max(v))
+            });
+        (self.refined_best(&grid, &ssr), range)
+    }
+
+    /// The fit at the grid's best λ, refined by Brent inside the
+    /// neighbouring grid cells (kept only if it does not do worse).
+    fn refined_best(&self, grid: &[f64], ssr: &[f64]) -> SineFit {
         let best = (0..grid.len())
             .min_by(|&a, &b| ssr[a].total_cmp(&ssr[b]))
             .unwrap_or(0);
@@ -127,8 +151,8 @@ impl SineFitter {
     /// (sampled on the grid and at both ends): the honest error bar of a
     /// windowed amplitude.
     pub fn amplitude_range(&self, lo: f64, hi: f64) -> (f64, f64) {
-        (0..LAMBDA_GRID)
-            .map(|i| lo * (hi / lo).powf(i as f64 / (LAMBDA_GRID - 1) as f64))
+        lambda_grid(lo, hi)
+            .into_iter()
             .map(|l| self.fit_fixed(l).amplitude)
             .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {
                 (a.min(v), b.max(v))
@@ -199,6 +223,13 @@ impl SineFitter {
             r2,
         }
     }
+}
+
+/// The log-spaced λ grid over [lo, hi] of the bounded fit and the range.
+fn lambda_grid(lo: f64, hi: f64) -> Vec<f64> {
+    (0..LAMBDA_GRID)
+        .map(|i| lo * (hi / lo).powf(i as f64 / (LAMBDA_GRID - 1) as f64))
+        .collect()
 }
 
 struct LambdaCost<'a>(&'a SineFitter);
@@ -321,6 +352,25 @@ mod tests {
             .map(|l| fitter.fit_fixed(l).rms)
             .fold(f64::INFINITY, f64::min);
         assert!(f.rms <= brute + 1e-9, "fit {} vs brute {}", f.rms, brute);
+    }
+
+    #[test]
+    fn shared_grid_equals_the_two_calls() {
+        let pts: Vec<[f64; 2]> = (0..37)
+            .map(|i| {
+                let x = i as f64 * 0.23;
+                [
+                    x,
+                    0.6 * (x / 1.3).sin() + 0.05 * ((i * 7919) % 13) as f64 / 13.0,
+                ]
+            })
+            .collect();
+        let fitter = SineFitter::new(&pts).unwrap();
+        for (lo, hi) in [(3.0, 9.0), (6.4, 9.6), (5.0, 5.0), (9.0, 4.0)] {
+            let (fit, range) = fitter.fit_bounded_with_range(lo, hi);
+            assert_eq!(fit, fitter.fit_bounded(lo, hi), "{lo} {hi}");
+            assert_eq!(range, fitter.amplitude_range(lo, hi), "{lo} {hi}");
+        }
     }
 
     #[test]

@@ -49,7 +49,65 @@ pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
 
 /// Otsu's level: pixels `> level` are foreground. `None` when the histogram
 /// has fewer than two occupied bins.
+///
+/// Only occupied bins can change the criterion (an empty bin leaves both
+/// classes as they were); they are listed first without a branch (a stretched
+/// 16-bit histogram occupies about one bin in ten, at random, and skipping
+/// the others bin by bin mispredicts), then visited with the arithmetic of
+/// [`otsu_level_reference`], so the same level.
 pub fn otsu_level(hist: &[u64]) -> Option<u16> {
+    let first = hist.iter().position(|&c| c > 0)?;
+    let last = hist.iter().rposition(|&c| c > 0)?;
+    let total: f64 = hist.iter().sum::<u64>() as f64;
+    let sum_all = weighted_sum(hist);
+    let mut occupied = vec![0u32; last - first + 1];
+    let mut n = 0;
+    for (i, &c) in hist[first..=last].iter().enumerate() {
+        occupied[n] = (first + i) as u32;
+        n += (c != 0) as usize;
+    }
+    let (mut w0, mut sum0) = (0.0f64, 0.0f64);
+    let mut best: Option<(f64, usize)> = None;
+    for &t in &occupied[..n] {
+        let (t, c) = (t as usize, hist[t as usize]);
+        w0 += c as f64;
+        sum0 += t as f64 * c as f64;
+        let w1 = total - w0;
+        if w0 == 0.0 || w1 == 0.0 {
+            continue;
+        }
+        let (m0, m1) = (sum0 / w0, (sum_all - sum0) / w1);
+        let between = w0 * w1 * (m0 - m1).powi(2);
+        if best.is_none_or(|(b, _)| between > b) {
+            best = Some((between, t));
+        }
+    }
+    best.map(|(_, t)| t as u16)
+}
+
+/// Σ i·hist[i] as the f64 sum taken bin by bin. While every partial sum is
+/// below 2⁵³ (any image under 1.3·10¹¹ pixels) that f64 sum is exact, so it
+/// equals the integer sum, which has no chain of dependent float additions.
+fn weighted_sum(hist: &[u64]) -> f64 {
+    let total: u64 = hist.iter().sum();
+    let exact = (total as u128) * (hist.len() as u128) < (1u128 << 53);
+    if exact {
+        hist.iter()
+            .enumerate()
+            .map(|(i, &c)| i as u64 * c)
+            .sum::<u64>() as f64
+    } else {
+        hist.iter()
+            .enumerate()
+            .map(|(i, &c)| i as f64 * c as f64)
+            .sum()
+    }
+}
+
+/// Otsu's level one bin at a time (the reference [`otsu_level`] is tested
+/// against).
+#[cfg(test)]
+fn otsu_level_reference(hist: &[u64]) -> Option<u16> {
     let total: f64 = hist.iter().sum::<u64>() as f64;
     let sum_all: f64 = hist
         .iter()
@@ -253,6 +311,13 @@ mod tests {
         out.push(vec![0; 10]);
         out.push(vec![5; 1]);
         out
+    }
+
+    #[test]
+    fn otsu_over_listed_bins_equals_the_one_bin_loop() {
+        for h in random_histograms() {
+            assert_eq!(otsu_level(&h), otsu_level_reference(&h), "len {}", h.len());
+        }
     }
 
     #[test]
