@@ -266,20 +266,7 @@ pub fn simulate(
         Dynamics::Stokes => {
             // Start exactly at the targets: the sampled initial shape misses
             // them by its resolution (~1e-5 for τ = 0.4 at N = 128).
-            let exact: Vec<Curve> = init
-                .iter()
-                .zip(&tg)
-                .enumerate()
-                .map(|(i, (c, &(l, a)))| {
-                    super::stepper::reparametrise_and_correct(c, a, l)
-                        .map(|r| r.0)
-                        .map_err(|m| Error::Simulation {
-                            step: 0,
-                            cell: Some(i),
-                            message: m,
-                        })
-                })
-                .collect::<Result<_>>()?;
+            let exact = super::stepper::onto_targets(&init, &tg)?;
             let placed = layout_side_by_side(&exact, gap);
             let kap = vec![kappa; placed.len()];
             let run = relax_stokes(

@@ -36,8 +36,8 @@ use crate::sim::equilibrium::PositionTerm;
 use crate::sim::geometry::Curve;
 use crate::sim::lennard_jones::LjParams;
 use crate::sim::stepper::{
-    relax_stokes_with_force, reparametrise_and_correct, solver_length_unit, ExplicitForce,
-    ForceDensity, Progress, Stiffness, StokesOptions, StokesRun,
+    onto_targets, relax_stokes_with_force, solver_length_unit, ExplicitForce, ForceDensity,
+    Progress, Stiffness, StokesOptions, StokesRun,
 };
 use nalgebra::DMatrix;
 use std::f64::consts::PI;
@@ -142,20 +142,8 @@ pub fn relax_aggregate_stokes(
     let init = initial_state(model, p)?;
     // Start on the targets exactly: the polygon's interpolant misses them
     // by its resolution.
-    let start: Vec<Curve> = init
-        .iter()
-        .zip(&tg)
-        .enumerate()
-        .map(|(i, (c, t))| {
-            reparametrise_and_correct(c, t.1, t.0)
-                .map(|r| r.0)
-                .map_err(|m| Error::Simulation {
-                    step: 0,
-                    cell: Some(i),
-                    message: m,
-                })
-        })
-        .collect::<Result<_>>()?;
+    let lengths: Vec<(f64, f64)> = tg.iter().map(|t| (t.0, t.1)).collect();
+    let start = onto_targets(&init, &lengths)?;
     let lj_si = LjParams::from_eps_ad(
         p.eps_ad_uj_m2 * 1e-6,
         model.adhesion.d0_nm * 1e-9,

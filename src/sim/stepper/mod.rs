@@ -788,6 +788,26 @@ fn relative_change(a: &[(Vec<f64>, Vec<f64>)], b: &[(Vec<f64>, Vec<f64>)]) -> f6
     }
 }
 
+/// Each curve reparametrised and corrected onto its (perimeter, area)
+/// target exactly, as a run starts: a sampled initial shape misses its
+/// targets by its resolution.
+pub fn onto_targets(curves: &[Curve], targets: &[(f64, f64)]) -> Result<Vec<Curve>> {
+    curves
+        .iter()
+        .zip(targets)
+        .enumerate()
+        .map(|(i, (c, &(l, a)))| {
+            reparametrise_and_correct(c, a, l)
+                .map(|r| r.0)
+                .map_err(|m| Error::Simulation {
+                    step: 0,
+                    cell: Some(i),
+                    message: m,
+                })
+        })
+        .collect()
+}
+
 /// Equal-arclength reparametrisation, anti-aliasing filter, and the
 /// area/perimeter correction to `a0`, `l0` (any length unit); returns the
 /// curve and the relative size of the correction. Errors say why (blow-up,
