@@ -4,9 +4,9 @@
 //! noisy 16-bit field barely compresses, 470 of 664 kB, and `weezl` spends
 //! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
-//! Last measured (machine shared with other jobs, load ≈ 5 on 2 cores):
-//! 10.3 ms LZW, 5.2 ms uncompressed (before the `analyze-speed` pass: 10.9
-//! and 6.6 ms). Stage minima on this page after it (ms): decode 0.2, plane
+//! Last measured (idle machine): 10.0 ms LZW, 4.9 ms uncompressed, the
+//! 100-image batch 0.50 s on 2 cores (before the `analyze-speed` pass,
+//! machine shared: 10.9 and 6.6 ms). Stage minima on this page after it (ms): decode 0.2, plane
 //! fit + blur 0.70, stretch percentiles 0.33, stretch map 0.36, histogram
 //! 0.20, Otsu + noise floor 0.17, mask clean-up and valley cuts 0.57,
 //! thinning 0.12, graph 0.17, aggregates 0.78, fits and end slides 1.12.

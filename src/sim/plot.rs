@@ -1,7 +1,7 @@
 //! Pictures of a simulation: the final shapes (µm, equal aspect) and the
-//! bending energy against time, as SVG and PNG (plotters; the PNG is drawn
-//! into a buffer and encoded with `image`; text uses the embedded DejaVu
-//! Sans Mono so no system fonts are needed).
+//! energy (bending, plus adhesion for aggregates) against time, as SVG and
+//! PNG (plotters; the PNG is drawn into a buffer and encoded with `image`;
+//! text uses the embedded DejaVu Sans Mono so no system fonts are needed).
 
 use super::geometry::Curve;
 use crate::error::{Error, Result};
@@ -25,7 +25,7 @@ fn register_font() {
 pub struct SimulationPlot<'a> {
     /// Final shapes (m).
     pub curves: &'a [Curve],
-    /// (time s, total bending energy J/m); empty for the fast path.
+    /// (time s, total energy J/m: bending, plus adhesion for aggregates); empty for the fast path.
     pub energy_history: &'a [(f64, f64)],
     /// Title line.
     pub title: String,
@@ -142,7 +142,10 @@ fn draw_energy<DB: DrawingBackend>(
     let pad = 0.05 * (hi - lo).max(1e-3 * hi.abs());
     let mut chart = ChartBuilder::on(area)
         .margin(10)
-        .caption("bending energy (J/m) vs time (s, log)", (FONT, 14))
+        .caption(
+            "energy (J/m; bending + adhesion) vs time (s, log)",
+            (FONT, 14),
+        )
         .x_label_area_size(30)
         .y_label_area_size(80)
         .build_cartesian_2d((t_min..t_max).log_scale(), (lo - pad)..(hi + pad))

@@ -183,8 +183,8 @@ pub fn solver_length_unit(initial: &[Curve]) -> f64 {
     (initial[0].area() / PI).sqrt()
 }
 
-/// An extra membrane force treated explicitly (e.g. the Lennard-Jones
-/// adhesion of the next issue), in the solver's nondimensional units (see
+/// An extra membrane force treated explicitly (the Lennard-Jones adhesion,
+/// `aggregate::stokes`), in the solver's nondimensional units (see
 /// the module header): lengths in ℓ = R0 of cell 0, energies in its κ_B.
 pub trait ExplicitForce: Sync {
     /// Force density on every point of every cell for the shapes `curves`,
@@ -788,82 +788,8 @@ fn relative_change(a: &[(Vec<f64>, Vec<f64>)], b: &[(Vec<f64>, Vec<f64>)]) -> f6
     }
 }
 
-/// Each curve reparametrised and corrected onto its (perimeter, area)
-/// target exactly, as a run starts: a sampled initial shape misses its
-/// targets by its resolution.
-pub fn onto_targets(curves: &[Curve], targets: &[(f64, f64)]) -> Result<Vec<Curve>> {
-    curves
-        .iter()
-        .zip(targets)
-        .enumerate()
-        .map(|(i, (c, &(l, a)))| {
-            reparametrise_and_correct(c, a, l)
-                .map(|r| r.0)
-                .map_err(|m| Error::Simulation {
-                    step: 0,
-                    cell: Some(i),
-                    message: m,
-                })
-        })
-        .collect()
-}
-
-/// Equal-arclength reparametrisation, anti-aliasing filter, and the
-/// area/perimeter correction to `a0`, `l0` (any length unit); returns the
-/// curve and the relative size of the correction. Errors say why (blow-up,
-/// non-positive area).
-pub fn reparametrise_and_correct(
-    c: &Curve,
-    a0: f64,
-    l0: f64,
-) -> std::result::Result<(Curve, f64), String> {
-    if !c.is_finite() {
-        return Err("non-finite shape (blow-up)".into());
-    }
-    let n = c.len();
-    let eq = c.equal_arclength(n);
-    let sp = Spectral::new(n);
-    let filt = |k: i64| {
-        Complex::new(
-            (-36.0 * (k.abs() as f64 / (n as f64 / 2.0)).powi(36)).exp(),
-            0.0,
-        )
-    };
-    let mut cur = Curve::new(sp.apply_symbol(&eq.x, filt), sp.apply_symbol(&eq.y, filt));
-    let (a_start, l_start) = (cur.area(), cur.perimeter());
-    if a_start.is_nan() || a_start <= 0.0 {
-        return Err("cell area became non-positive (self-intersection or blow-up)".into());
-    }
-    for _ in 0..4 {
-        let g = cur.geometry_with(&sp);
-        let (a, l) = (cur.area(), cur.perimeter());
-        let (da, dl) = (a0 - a, l0 - l);
-        if da.abs() < 1e-15 * a0 && dl.abs() < 1e-15 * l0 {
-            break;
-        }
-        let h = 2.0 * PI / n as f64;
-        let cbar = 2.0 * PI / l;
-        let m2: f64 = (0..n)
-            .map(|k| g.curvature[k] * (g.curvature[k] - cbar) * g.speed[k] * h)
-            .sum();
-        let alpha = da / l;
-        let beta = if m2.abs() > 1e-12 * cbar * cbar * l {
-            (dl - 2.0 * PI * alpha) / m2
-        } else {
-            0.0
-        };
-        let disp: Vec<f64> = (0..n)
-            .map(|k| alpha + beta * (g.curvature[k] - cbar))
-            .collect();
-        cur = Curve::new(
-            (0..n).map(|k| cur.x[k] + disp[k] * g.nx[k]).collect(),
-            (0..n).map(|k| cur.y[k] + disp[k] * g.ny[k]).collect(),
-        );
-    }
-    let corr = ((a_start - a0) / a0).abs().max(((l_start - l0) / l0).abs());
-    Ok((cur, corr))
-}
-
 mod coupling;
+mod reparametrise;
+pub use reparametrise::{onto_targets, reparametrise_and_correct};
 #[cfg(test)]
 mod tests;
