@@ -19,13 +19,22 @@
 //! semi-definite, so the implicit part cannot destabilise, and translation
 //! invariant, so membranes moving together (the buckling mode) feel no
 //! artificial stiffness. What K leaves out (the attractive tail's negative
-//! curvature) stays explicit; it is soft.
+//! curvature) stays explicit, as do the cells' mutual flow and the frozen
+//! geometry of each step.
 //!
 //! At a fixed point X^{n+1} = X^n the implicit part vanishes, so the
 //! equilibrium is the one of the full force whatever K is. The stepper
-//! also rejects (and halves) any step that raises the total energy by more
-//! than its shape tolerance: a gradient flow cannot, so such a step is the
-//! explicit remainder going unstable.
+//! also rejects (and halves) any step whose solve raises the total energy
+//! by more than its shape tolerance: a gradient flow cannot, so such a step
+//! is the explicit remainder going unstable.
+//!
+//! Limits (measured): τ 0.65/0.65 converges (flat at 1.16 µJ/m², buckled
+//! at 3, the fast path's states to 0.2% in energy). For τ 0.60/0.60,
+//! 0.60/0.65 and 0.50/0.65 at 1.16 an instability at Δt ~ 10⁻³ µR0³/κ
+//! remains (without the energy check: a blow-up at step ~460); the check
+//! keeps the run stable but its steps collapse and it ends at the step
+//! limit, reported as not converged. Which explicit part it is has not
+//! been found.
 
 use super::{initial_state, targets, AggregateCell, AggregateParams, AggregateResult};
 use crate::error::{Error, Result};
