@@ -77,9 +77,10 @@ fn stokes_keeps_the_fast_paths_buckled_equilibrium() {
 }
 
 /// From the paper's start (600 nm apart) the cells close to the LJ
-/// distance within a few hundred steps, the energy falls (up to the
-/// area/perimeter correction's ~1e-3 of E_B per step), area and perimeter
-/// are kept.
+/// distance within a few hundred steps into the fast path's contact
+/// (adhesion energy, contact length), the energy never rises by more than
+/// the area/perimeter correction's ~1e-3 of E_B per step, area and
+/// perimeter are kept.
 #[test]
 fn stokes_doublet_closes_to_the_lj_distance() {
     let model = RbcModel::default();
@@ -94,13 +95,19 @@ fn stokes_doublet_closes_to_the_lj_distance() {
     let fast = relax_aggregate(&model, &p).unwrap();
     let gap = s.interfaces[0].gap_um;
     assert!((gap - fast.interfaces[0].gap_um).abs() < 0.03, "gap {gap}");
-    let h = &stokes.run.energy_history;
+    // The contact has formed: the adhesion energy and contact length of
+    // the fast path's equilibrium (its own buckling still to come).
+    let (adh, adh_fast) = (s.adhesion_energy_j_m, fast.adhesion_energy_j_m);
     assert!(
-        h.last().unwrap().1 < 0.5 * h[0].1,
-        "{:?} -> {:?}",
-        h[0],
-        h.last()
+        (adh - adh_fast).abs() < 0.05 * adh_fast.abs(),
+        "E_adh {adh} vs {adh_fast}"
     );
+    let (lc, lc_fast) = (
+        s.interfaces[0].contact_length_um,
+        fast.interfaces[0].contact_length_um,
+    );
+    assert!((lc - lc_fast).abs() < 0.5, "contact {lc} vs {lc_fast} um");
+    let h = &stokes.run.energy_history;
     let e_b = s.bending_energy_j_m;
     let worst_rise = h
         .windows(2)

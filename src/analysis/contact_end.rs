@@ -100,8 +100,8 @@ impl RidgeLevels {
             .collect();
         let near_interface =
             |p: &[f64; 2]| interface.iter().any(|q| dist(*p, *q) <= FREE_CLEARANCE_PX);
-        // Outline pixels are unordered: the ridge peak over a square window
-        // (both axes) needs no normal.
+        // Outline pixels are unordered: the larger of the ridge peaks along
+        // the two axes (a cross through the pixel) needs no normal.
         let mut single: Vec<f64> = outlines
             .iter()
             .flat_map(|o| o.iter())
@@ -114,7 +114,7 @@ impl RidgeLevels {
             .collect();
         let double = median(&mut double)?;
         let single = median(&mut single)?;
-        (double - single > MIN_CONTRAST * (single - background).max(0.0) && double > single)
+        (double - single > MIN_CONTRAST * (single - background).max(0.0))
             .then_some(RidgeLevels { double, single })
     }
 
@@ -157,10 +157,10 @@ pub fn end_along(
     {
         return None;
     }
-    for k in 1..profile.len() {
-        let stays_below =
-            (k..(k + run).min(profile.len())).all(|j| profile[j].is_some_and(|v| v < half));
-        if stays_below && k + run <= profile.len() {
+    // run ≥ 1, so k + run ≤ len keeps the window inside the profile.
+    for k in 1..=profile.len().saturating_sub(run) {
+        let stays_below = (k..k + run).all(|j| profile[j].is_some_and(|v| v < half));
+        if stays_below {
             let (v0, v1) = (profile[k - 1]?, profile[k]?);
             let f = if v0 > v1 {
                 (v0 - half) / (v0 - v1)

@@ -235,7 +235,12 @@ impl BlockAlgebra {
         let a_n = gather(&a_t);
         let anorm = a_n.norm();
         let ahat = if b.global == 1 { &a_n / anorm } else { a_n };
-        let lambda_g = -ahat.dot(&g_n) / anorm;
+        // No global constraint (per-cell gauges): no global multiplier.
+        let lambda_g = if b.global == 1 {
+            -ahat.dot(&g_n) / anorm
+        } else {
+            0.0
+        };
         let lambda =
             block_multipliers(&qrs, b, &gt, &a_t, lambda_g).unwrap_or_else(|| prev_lambda.to_vec());
         p.add_constraint_hessians(x, &lambda, hess);

@@ -593,9 +593,7 @@ impl ConstrainedProblem for Assembly {
             k += m;
         }
         Some(super::sqp::BlockStructure {
-            vars: (0..self.cells.len())
-                .map(|i| self.var_offset[i]..self.var_offset[i] + self.cells[i].n + 2)
-                .collect(),
+            vars: (0..self.cells.len()).map(|i| self.var_range(i)).collect(),
             cons,
             global: usize::from(self.gauge == Gauge::Global),
         })

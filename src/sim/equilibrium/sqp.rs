@@ -21,8 +21,12 @@
 //! The linear algebra of an iteration is behind the `Algebra` trait:
 //! dense (`dense.rs`) for one or two cells, blocked (`block.rs`: per-cell
 //! null spaces, envelope Cholesky) when the
-//! problem declares a [`BlockStructure`] of three or more blocks — the same
-//! steps, at O(n b²) instead of O(n³) for a rouleau.
+//! problem declares a [`BlockStructure`] of three or more blocks, at O(n b²)
+//! instead of O(n³) for a rouleau. The two reach the same minimum; their
+//! steps agree where the Hessian is positive definite along the global
+//! gauge direction too (the blocked algebra factors one direction more, so
+//! it raises the damping there where the dense one may not; tested equal on
+//! a 3-cell LJ problem).
 //!
 //! Written by hand because no crate offers a dense equality-constrained
 //! Newton with negative-curvature handling (argmin's trust region is

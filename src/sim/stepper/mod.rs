@@ -237,17 +237,14 @@ pub fn relax_stokes_with_force(
     let l0: Vec<f64> = curves.iter().map(|c| c.perimeter()).collect();
     // The force each cell's last implicit solve exerted, with the curve it sat on.
     let mut sources: Vec<Option<Source>> = vec![None; curves.len()];
-    let energy = |cs: &[Curve]| {
+    // (bending, total) energy. With an extra force the total can be near
+    // zero or negative: rates and tolerances are then measured against the
+    // bending energy.
+    let energies = |cs: &[Curve]| {
         let eb: f64 = cs.iter().zip(&kap).map(|(c, k)| c.bending_energy(*k)).sum();
-        eb + extra.map(|x| x.energy(cs)).unwrap_or(0.0)
+        (eb, eb + extra.map(|x| x.energy(cs)).unwrap_or(0.0))
     };
-    // With an extra force the energy can be near zero or negative: the
-    // decay rate is then measured against the bending energy.
-    let rate_scale = |cs: &[Curve], e: f64| match extra {
-        Some(_) => cs.iter().zip(&kap).map(|(c, k)| c.bending_energy(*k)).sum(),
-        None => e,
-    };
-    let mut e_old = energy(&curves);
+    let mut e_old = energies(&curves).1;
     let mut run = StokesRun {
         curves: Vec::new(),
         steps: 0,
@@ -263,7 +260,6 @@ pub fn relax_stokes_with_force(
         snapshots: Vec::new(),
     };
     let (mut t, mut dt) = (0.0, opts.dt_initial);
-    let mut energies = vec![(0.0, e_old)];
     let mut attempts = 0;
     loop {
         if run.steps >= opts.max_steps {
@@ -311,7 +307,7 @@ pub fn relax_stokes_with_force(
         // The energy of the solve's own shapes: what the reparametrisation
         // and area/perimeter correction change on top is not the dynamics'.
         let e_raw = match extra {
-            Some(_) => energy(&new.iter().map(|o| o.curve.clone()).collect::<Vec<_>>()),
+            Some(_) => energies(&new.iter().map(|o| o.curve.clone()).collect::<Vec<_>>()).1,
             None => 0.0,
         };
         let mut fixed = Vec::with_capacity(new.len());
@@ -327,8 +323,8 @@ pub fn relax_stokes_with_force(
             step_correction = step_correction.max(corr);
             fixed.push(c);
         }
-        let e_new = energy(&fixed);
-        let e_scale = rate_scale(&fixed, e_new);
+        let (e_bending, e_new) = energies(&fixed);
+        let e_scale = if extra.is_some() { e_bending } else { e_new };
         if rises(extra.is_some(), e_old, e_raw, e_scale, opts.step_tol) && dt > 1e-12 {
             dt *= 0.5;
             run.rejected_steps += 1;
@@ -339,7 +335,6 @@ pub fn relax_stokes_with_force(
         t += dt;
         run.steps += 1;
         let rate = (e_old - e_new) / (dt * e_scale);
-        energies.push((t, e_new));
         e_old = e_new;
         run.energy_history
             .push((t * sc.time(), e_new * sc.kappa / sc.length));
@@ -357,12 +352,14 @@ pub fn relax_stokes_with_force(
                 velocity_m_s: run.velocity_norm,
             });
         }
-        if let (true, Some(change)) = (extra.is_some(), window_change(&energies, opts)) {
-            if change < opts.stationary_tol * e_scale.abs() {
+        let window = window_change(&run.energy_history, opts, sc.time());
+        if let (true, Some(change)) = (extra.is_some(), window) {
+            let scale = e_scale.abs() * sc.kappa / sc.length;
+            if change < opts.stationary_tol * scale {
                 run.converged = true;
                 run.stop_reason = format!(
                     "equilibrium: energy stationary, changed by {:.1e} of the bending energy over the last {} steps (max|u| = {vmax:.2e}, units κ/(µR0²))",
-                    change / e_scale.abs(),
+                    change / scale,
                     opts.stationary_window
                 );
                 break;
@@ -391,18 +388,16 @@ pub fn relax_stokes_with_force(
     Ok(run)
 }
 
-/// |E_now − E| over the last `stationary_window` accepted steps (solver
-/// units), when they span at least `stationary_time`.
-fn window_change(energies: &[(f64, f64)], opts: &StokesOptions) -> Option<f64> {
+/// |E_now − E| (J/m) over the last `stationary_window` accepted steps of
+/// the (time s, energy J/m) `history`, when they span at least
+/// `stationary_time` (solver units; `time_unit` s each).
+fn window_change(history: &[(f64, f64)], opts: &StokesOptions, time_unit: f64) -> Option<f64> {
     let w = opts.stationary_window;
-    if w == 0 || energies.len() <= w {
+    if w == 0 || history.len() <= w {
         return None;
     }
-    let (now, then) = (
-        energies[energies.len() - 1],
-        energies[energies.len() - 1 - w],
-    );
-    (now.0 - then.0 >= opts.stationary_time).then(|| (now.1 - then.1).abs())
+    let (now, then) = (history[history.len() - 1], history[history.len() - 1 - w]);
+    (now.0 - then.0 >= opts.stationary_time * time_unit).then(|| (now.1 - then.1).abs())
 }
 
 /// A gradient flow never raises its energy: with an extra (stiff, partly
