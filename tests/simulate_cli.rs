@@ -161,7 +161,50 @@ fn stokes_aggregate_reports_its_dynamics_and_a_step_limit() {
     assert_eq!(v["dynamics"], "stokes");
     assert_eq!(v["stokes"]["steps"], 6);
     assert_eq!(v["converged"], false);
+    assert!(v["stokes"]["coupling_iterations"].as_u64().unwrap() > 0);
     assert!(v["adhesion_energy_j_m"].as_f64().unwrap() < 0.0);
     assert!(csv.exists() && dir.join("doublet.step3.csv").exists());
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+/// Continuation from a contour file: without --tau the contours' own τ is
+/// kept, so a doublet's equilibrium written with --out is again an
+/// equilibrium when read back (same energy, few iterations), for a τ other
+/// than the model's.
+#[test]
+fn aggregate_contour_start_keeps_the_contours_tau() {
+    let dir = std::env::temp_dir().join(format!("rouleau-sim-cont-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let csv = dir.join("eq.csv");
+    let run = |extra: &[&str]| {
+        let out = rouleau()
+            .args([
+                "simulate",
+                "--cells",
+                "2",
+                "--n",
+                "64",
+                "--eps-uj-m2",
+                "2",
+                "--json",
+            ])
+            .args(extra)
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&out.stderr).to_string();
+        assert!(out.status.success(), "{err}");
+        serde_json::from_slice::<serde_json::Value>(&out.stdout).unwrap()
+    };
+    let first = run(&["--tau", "0.55,0.6", "--out", csv.to_str().unwrap()]);
+    let again = run(&["--contours", csv.to_str().unwrap()]);
+    let (e0, e1) = (
+        first["energy_j_m"].as_f64().unwrap(),
+        again["energy_j_m"].as_f64().unwrap(),
+    );
+    assert!((e1 - e0).abs() < 1e-3 * e0.abs(), "E {e1} vs {e0}");
+    for (i, want) in [0.55, 0.6].iter().enumerate() {
+        let tau = again["cells"][i]["tau"].as_f64().unwrap();
+        assert!((tau - want).abs() < 2e-3, "cell {i}: tau {tau}");
+    }
     let _ = std::fs::remove_dir_all(&dir);
 }

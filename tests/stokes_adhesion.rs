@@ -5,9 +5,9 @@
 //! perimeter conserved, the same buckled equilibrium.
 //!
 //! The two discretisations (spectral curve vs polygon) differ by ~0.7% in
-//! energy at N = 64 and 0.15% at N = 128. That the
-//! Stokes path buckles from the paper's start is shown at N = 128 (README:
-//! ~500 steps, ~45 s), too long for a test.
+//! energy at N = 64 and 0.15% at N = 128. Runs from the paper's start to
+//! a buckled contact take 20–200 s at N = 128 (README), too long for a
+//! test: the tests start from the fast path's equilibria.
 
 use rouleau::model::RbcModel;
 use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
@@ -70,6 +70,60 @@ fn stokes_keeps_the_fast_paths_buckled_equilibrium() {
     let rel = (s.energy_j_m - fast.energy_j_m).abs() / fast.energy_j_m.abs();
     assert!(
         rel < 0.012,
+        "E {} vs fast {}",
+        s.energy_j_m,
+        fast.energy_j_m
+    );
+}
+
+/// The cells' mutual flow solved with each step (GMRES, `stepper::coupled`):
+/// at τ 0.50/0.65, 1.16 µJ/m² (the paper's male-female case, Fig. 4 a1),
+/// started from the fast path's equilibrium, the Stokes run stays there
+/// and comes to rest by the velocity criterion within a few steps and
+/// without rejected ones. (With the fixed-point sweeps this replaced: 129
+/// steps, 120 rejected, a residual drift max|u| ~ 10⁻², stopped only by
+/// the energy-stationarity criterion.)
+#[test]
+fn stokes_rests_at_the_fast_male_female_equilibrium() {
+    let model = RbcModel::default();
+    let p = AggregateParams {
+        tau: vec![0.5, 0.65],
+        n: 128,
+        eps_ad_uj_m2: 1.16,
+        ..Default::default()
+    };
+    let fast = relax_aggregate(&model, &p).unwrap();
+    assert_eq!(fast.interfaces[0].shape, "male-female");
+    let from_fast = AggregateParams {
+        contours: Some(contours(&fast.curves)),
+        ..p
+    };
+    let stokes = relax_aggregate_stokes(&model, &from_fast, &stokes_options(), None).unwrap();
+    let (s, run) = (&stokes.result, &stokes.run);
+    assert!(s.converged, "{}", s.stop_reason);
+    assert!(
+        s.stop_reason.starts_with("equilibrium: max|u|"),
+        "{}",
+        s.stop_reason
+    );
+    assert!(
+        run.steps <= 60 && run.rejected_steps <= 2,
+        "{} steps, {} rejected",
+        run.steps,
+        run.rejected_steps
+    );
+    assert!(run.coupling_iterations > 0);
+    let (a, b) = (&s.interfaces[0], &fast.interfaces[0]);
+    assert_eq!(a.shape, b.shape);
+    assert!(
+        (a.amplitude_um - b.amplitude_um).abs() < 0.05 * b.amplitude_um,
+        "A {} vs {}",
+        a.amplitude_um,
+        b.amplitude_um
+    );
+    let rel = (s.energy_j_m - fast.energy_j_m).abs() / fast.energy_j_m.abs();
+    assert!(
+        rel < 0.005,
         "E {} vs fast {}",
         s.energy_j_m,
         fast.energy_j_m

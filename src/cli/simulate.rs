@@ -3,7 +3,7 @@
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
-use rouleau::io::contours::{read_contours, write_contours};
+use rouleau::io::contours::{read_contours, write_contours, CellContour};
 use rouleau::model::RbcModel;
 use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
 use rouleau::sim::aggregate::{relax_aggregate, AggregateParams, Start};
@@ -74,6 +74,11 @@ pub struct SimulateArgs {
     /// Stokes: target relative area/perimeter error per step (the step-size controller's tolerance).
     #[arg(long, default_value_t = 1e-5)]
     pub step_tol: f64,
+    /// Stokes: equilibrium when max |u| falls below this (units κ_B/(µ R0²)
+    /// of the first cell) with the energy decay rate below 1e-7 (µR0³/κ_B);
+    /// aggregates also stop when their energy is stationary over 5 time units.
+    #[arg(long, default_value_t = 1e-5)]
+    pub velocity_tol: f64,
     /// Adhesion energy ε_ad (µJ/m²): relax an adhering aggregate (fast path,
     /// or Stokes dynamics with --dynamics stokes).
     #[arg(long)]
@@ -107,13 +112,20 @@ pub enum StartArg {
 
 /// The adhering-aggregate branch of `rouleau simulate`.
 fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Result<()> {
+    let start_contours = match &args.contours {
+        Some(p) => Some(read_contours(p)?),
+        None => None,
+    };
+    // A contour start keeps the contours' own τ unless --tau says otherwise:
+    // the model's τ would ask the first step to change every cell's shape.
+    let tau = match (&start_contours, args.tau.is_empty()) {
+        (_, false) => args.tau.clone(),
+        (Some(cs), true) => contour_taus(cs, args.n)?,
+        (None, true) => vec![model.cell.tau],
+    };
     let params = AggregateParams {
         cells: args.cells,
-        tau: if args.tau.is_empty() {
-            vec![model.cell.tau]
-        } else {
-            args.tau.clone()
-        },
+        tau,
         kappa_scale: args.kappa_scale.clone(),
         n: args.n,
         eps_ad_uj_m2: eps,
@@ -124,10 +136,7 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
         },
         seed: args.seed,
         two_level: !args.single_level,
-        contours: match &args.contours {
-            Some(p) => Some(read_contours(p)?),
-            None => None,
-        },
+        contours: start_contours,
         ..Default::default()
     };
     if args.snapshot_every.is_some()
@@ -153,6 +162,7 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
                 rejected_steps: s.run.rejected_steps,
                 time_s: s.run.time_s,
                 velocity_m_s: s.run.velocity_norm,
+                coupling_iterations: s.run.coupling_iterations,
                 max_step_correction: s.run.max_step_correction,
             };
             if let Some(path) = &args.out {
@@ -211,8 +221,8 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
         );
         if let Some(s) = &stokes {
             println!(
-                "Stokes: {} steps ({} rejected), t = {:.4e} s, max|u| = {:.2e} m/s",
-                s.steps, s.rejected_steps, s.time_s, s.velocity_m_s
+                "Stokes: {} steps ({} rejected), t = {:.4e} s, max|u| = {:.2e} m/s, {} coupled-solve iterations",
+                s.steps, s.rejected_steps, s.time_s, s.velocity_m_s, s.coupling_iterations
             );
         }
     }
@@ -240,6 +250,8 @@ struct StokesInfo {
     time_s: f64,
     velocity_m_s: f64,
     max_step_correction: f64,
+    /// GMRES iterations of the cells' coupled solves, summed over the steps.
+    coupling_iterations: usize,
 }
 
 /// Snapshots (step, time, shapes) next to `path`, as <stem>.step<K>.csv.
@@ -266,13 +278,32 @@ fn not_converged(reason: &str) -> String {
     }
 }
 
+/// Each contour's reduced area 4πS/L² as the polygon it is (shoelace area,
+/// chord lengths): what the fast path, itself a polygon model, conserves.
+fn contour_taus(contours: &[CellContour], n: usize) -> anyhow::Result<Vec<f64>> {
+    contours
+        .iter()
+        .enumerate()
+        .map(|(i, c)| {
+            // Validates the contour as a start would (points, size).
+            rouleau::sim::shapes::from_contour(c, n, false)
+                .with_context(|| format!("contour of cell {i}"))?;
+            Ok(c.reduced_area())
+        })
+        .collect()
+}
+
 fn stokes_options(args: &SimulateArgs) -> anyhow::Result<StokesOptions> {
     if !(args.step_tol.is_finite() && args.step_tol > 0.0 && args.step_tol < 1e-2) {
         bail!("--step-tol {} must lie in (0, 1e-2)", args.step_tol);
     }
+    if !(args.velocity_tol.is_finite() && args.velocity_tol > 0.0) {
+        bail!("--velocity-tol {} must be > 0", args.velocity_tol);
+    }
     Ok(StokesOptions {
         max_steps: args.max_steps,
         step_tol: args.step_tol,
+        velocity_tol: args.velocity_tol,
         snapshot_every: args.snapshot_every.unwrap_or(0),
         ..StokesOptions::default()
     })

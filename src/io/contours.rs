@@ -20,6 +20,23 @@ impl CellContour {
     pub fn signed_area_um2(&self) -> f64 {
         shoelace(&self.points_um)
     }
+
+    /// Perimeter (µm) of the closed polyline.
+    pub fn perimeter_um(&self) -> f64 {
+        let p = &self.points_um;
+        (0..p.len())
+            .map(|i| {
+                let (a, b) = (p[i], p[(i + 1) % p.len()]);
+                (b[0] - a[0]).hypot(b[1] - a[1])
+            })
+            .sum()
+    }
+
+    /// Reduced area 4πS/L² of the polyline.
+    pub fn reduced_area(&self) -> f64 {
+        let l = self.perimeter_um();
+        4.0 * std::f64::consts::PI * self.signed_area_um2().abs() / (l * l)
+    }
 }
 
 fn shoelace(p: &[[f64; 2]]) -> f64 {
@@ -136,6 +153,28 @@ pub fn parse_contours(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn perimeter_and_reduced_area_of_a_square_and_a_fine_circle() {
+        let square = CellContour {
+            cell: 0,
+            points_um: vec![[0.0, 0.0], [2.0, 0.0], [2.0, 2.0], [0.0, 2.0]],
+        };
+        assert!((square.perimeter_um() - 8.0).abs() < 1e-12);
+        assert!((square.reduced_area() - std::f64::consts::PI / 4.0).abs() < 1e-12);
+        let n = 2000;
+        let circle = CellContour {
+            cell: 0,
+            points_um: (0..n)
+                .map(|k| {
+                    let t = 2.0 * std::f64::consts::PI * k as f64 / n as f64;
+                    [3.0 * t.cos(), 3.0 * t.sin()]
+                })
+                .collect(),
+        };
+        // A regular n-gon: τ = (π/n) / tan(π/n) ≈ 1 − (π/n)²/3.
+        assert!((circle.reduced_area() - 1.0).abs() < 1e-6);
+    }
 
     #[test]
     fn round_trip_and_orientation() {

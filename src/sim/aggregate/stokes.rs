@@ -19,8 +19,11 @@
 //! semi-definite, so the implicit part cannot destabilise, and translation
 //! invariant, so membranes moving together (the buckling mode) feel no
 //! artificial stiffness. What K leaves out (the attractive tail's negative
-//! curvature) stays explicit, as do the cells' mutual flow and the frozen
-//! geometry of each step.
+//! curvature) stays explicit, as does the frozen geometry of each step; the
+//! cells' mutual flow is solved with the step (`stepper::coupled`, GMRES):
+//! near a contact a force on one membrane moves the other almost as much,
+//! and the fixed-point sweeps first used for it diverged under the stiff
+//! adhesion (the τ ≤ 0.60 pairs never converged with them).
 //!
 //! At a fixed point X^{n+1} = X^n the implicit part vanishes, so the
 //! equilibrium is the one of the full force whatever K is. The stepper
@@ -28,13 +31,19 @@
 //! by more than its shape tolerance: a gradient flow cannot, so such a step
 //! is the explicit remainder going unstable.
 //!
-//! Limits (measured): τ 0.65/0.65 converges (flat at 1.16 µJ/m², buckled
-//! at 3, the fast path's states to 0.2% in energy). For τ 0.60/0.60,
-//! 0.60/0.65 and 0.50/0.65 at 1.16 an instability at Δt ~ 10⁻³ µR0³/κ
-//! remains (without the energy check: a blow-up at step ~460); the check
-//! keeps the run stable but its steps collapse and it ends at the step
-//! limit, reported as not converged. Which explicit part it is has not
-//! been found.
+//! Measured (N 128, paper start unless said; fast path in brackets):
+//! at 1.16 µJ/m², τ 0.50/0.65 male-female A 1.32 µm, E 0.17% above
+//! (1.38 µm); 0.60/0.65 parachute 0.31 µm, 0.19% above (0.29 µm);
+//! 0.65/0.65 flat (flat). τ 0.60/0.60 stays flat (E −9.2836e-12 J/m) where
+//! the fast path buckles (sigmoid 0.79 µm, −9.3188e-12); started from the
+//! fast path's state the Stokes run keeps the sigmoid (−9.3015e-12 J/m,
+//! 0.19% above the fast one), started S-shaped (0.4 µm) it goes flat: both
+//! are stable for the Stokes dynamics here, the buckled one lower. τ
+//! 0.65/0.65 at 3 µJ/m² from the paper start stops flat at t = 8.6 s (E
+//! 0.56% above the fast sigmoid) while the unstable mode is still small;
+//! `--start buckled` gives the sigmoid, A 0.84 µm (0.84), 0.15% above. So
+//! near and above the threshold run both starts and compare energies, as
+//! the sweeps' hysteresis branches do.
 
 use super::{initial_state, targets, AggregateCell, AggregateParams, AggregateResult};
 use crate::error::{Error, Result};

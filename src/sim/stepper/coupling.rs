@@ -115,9 +115,28 @@ impl ImplicitCoupling {
     /// Add the implicit part −K (X^{n+1} − X^n) to the solves' forces.
     pub(super) fn add_force_change(&self, out: &mut [StepOutcome], curves: &[Curve]) {
         let d = self.gather(|c, r| coordinate(&out[c].curve, r) - coordinate(&curves[c], r));
-        let kd = &self.k * d;
-        for (&(c, r), v) in self.rows.iter().zip(kd.iter()) {
-            add_at(&mut out[c].force, r, -v);
+        let mut forces: Vec<ForceDensity> = out.iter().map(|o| o.force.clone()).collect();
+        self.subtract_k_times(&mut forces, d);
+        for (o, f) in out.iter_mut().zip(forces) {
+            o.force = f;
+        }
+    }
+
+    /// Subtract K x from the forces, for solutions `sols` (the [x; y; σ]
+    /// of each cell): the linear part of the implicit force, for the
+    /// coupled step's operator.
+    pub(super) fn subtract_k_times_solution(
+        &self,
+        forces: &mut [ForceDensity],
+        sols: &[DVector<f64>],
+    ) {
+        self.subtract_k_times(forces, self.gather(|c, r| sols[c][r]));
+    }
+
+    fn subtract_k_times(&self, forces: &mut [ForceDensity], x: DVector<f64>) {
+        let kx = &self.k * x;
+        for (&(c, r), v) in self.rows.iter().zip(kx.iter()) {
+            add_at(&mut forces[c], r, -v);
         }
     }
 }

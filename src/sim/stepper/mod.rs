@@ -1,13 +1,16 @@
 //! Stokes relaxation of inextensible vesicles: the semi-implicit scheme of
 //! Veerapaneni, Gueyffier, Zorin & Biros (J. Comput. Phys. 2009, §4):
 //!
-//! X^{n+1} − X^n = Δt [S^n(−κ B^n X^{n+1} + T^n σ^{n+1}) + u_ext^n],
+//! X^{n+1} − X^n = Δt [S^n(−κ B^n X^{n+1} + T^n σ^{n+1}) + u_ext^{n+1}],
 //! Div^n X^{n+1} = Div^n X^n,
 //!
 //! with S the self single layer, B = d⁴/ds⁴, T and Div the tension and
 //! divergence operators, all with geometry frozen at step n (`stokes`,
-//! `bending`, `tension`), one dense 3N × 3N LU per cell per step; the
-//! velocity that other cells induce (u_ext) is explicit. A 1e-10 multiple of
+//! `bending`, `tension`), one dense 3N × 3N LU per cell per step. The
+//! velocity that other cells induce (u_ext, their single layers on the
+//! frozen geometry applied to their step-(n+1) forces) is implicit too:
+//! all cells are solved together by GMRES preconditioned with the cells'
+//! own solves (module `coupled`). A 1e-10 multiple of
 //! the mean tension is added to the divergence rows: on a circle the tension
 //! is defined only up to a constant (a constant σ makes a uniform normal
 //! force, which moves no fluid), and this picks σ of zero mean there while
@@ -37,9 +40,14 @@
 //! explicit remainder going unstable). And the run is also an equilibrium
 //! when the total energy changed by less than `stationary_tol` × the
 //! bending energy over `stationary_window` steps spanning at least
-//! `stationary_time`: adhering cells keep a
-//! residual drift (max |u| ~ 10⁻³, a slow rotation and sliding of the pair
-//! with the energy constant to 10⁻⁶) that never meets `velocity_tol`.
+//! `stationary_time`: strongly adhering cells keep a residual drift (with
+//! the cells' mutual flow implicit, measured max |u| 4·10⁻³ for τ
+//! 0.50/0.65 at 1.16 µJ/m² and 3·10⁻² for the buckled 0.65/0.65 pair at
+//! 3 µJ/m², with the energy constant to 10⁻⁶; weaker contacts reach
+//! `velocity_tol`) whose cause has not been found. Near a saddle (a flat
+//! contact about to buckle) both criteria can stop a run before the
+//! instability has grown: dynamics cannot tell a saddle with a slow
+//! unstable mode from a minimum in finite time (see `aggregate::stokes`).
 //!
 //! Units: the solve is nondimensional — lengths in ℓ = R0 of the first cell,
 //! energies in its κ_B, time in µℓ³/κ_B, tension in κ_B/ℓ², velocity in
@@ -47,13 +55,11 @@
 
 use super::bending::{bending_force, d4_matrix};
 use super::geometry::{Curve, Spectral};
-use super::stokes::{single_layer_eval, single_layer_matrix};
+use super::stokes::single_layer_matrix;
 use super::tension::{divergence_matrix, ds_matrix, tension_matrix};
 use crate::error::{Error, Result};
-use coupling::ImplicitCoupling;
 pub use coupling::Stiffness;
 use nalgebra::{DMatrix, DVector};
-use rayon::prelude::*;
 use rustfft::num_complex::Complex;
 use std::f64::consts::PI;
 
@@ -139,6 +145,9 @@ pub struct StokesRun {
     pub perimeter_drift: f64,
     /// Largest per-step relative area/perimeter correction applied.
     pub max_step_correction: f64,
+    /// GMRES iterations of the cells' coupled solves (module `coupled`),
+    /// summed over the accepted steps (0 for one cell).
+    pub coupling_iterations: usize,
     /// Reached the equilibrium criterion.
     pub converged: bool,
     /// Why the run stopped.
@@ -254,6 +263,7 @@ pub fn relax_stokes_with_force(
         area_drift: 0.0,
         perimeter_drift: 0.0,
         max_step_correction: 0.0,
+        coupling_iterations: 0,
         converged: false,
         stop_reason: String::new(),
         energy_history: vec![(0.0, e_old * sc.kappa / sc.length)],
@@ -278,7 +288,12 @@ pub fn relax_stokes_with_force(
             run.stop_reason = "not converged: too many rejected steps".into();
             break;
         }
-        let new = coupled_step(&curves, &kap, dt, &mut sources, run.steps, extra)?;
+        let Some(solved) = coupled_step(&curves, &kap, dt, &sources, run.steps, extra)? else {
+            dt *= 0.5;
+            run.rejected_steps += 1;
+            continue;
+        };
+        let new = solved.outcomes;
         let mut err: f64 = 0.0;
         for (i, o) in new.iter().enumerate() {
             err = err.max(((o.curve.area() - curves[i].area()) / a0[i]).abs());
@@ -331,6 +346,8 @@ pub fn relax_stokes_with_force(
             continue;
         }
         run.max_step_correction = run.max_step_correction.max(step_correction);
+        run.coupling_iterations += solved.iterations;
+        sources = solved.sources;
         curves = fixed;
         t += dt;
         run.steps += 1;
@@ -415,46 +432,6 @@ fn rises(has_extra: bool, e_old: f64, e_raw: f64, e_scale: f64, step_tol: f64) -
 
 fn to_si(curves: &[Curve], length: f64) -> Vec<Curve> {
     curves.iter().map(|c| c.scaled(length)).collect()
-}
-
-/// A cell's membrane force density on its (pre-reparametrisation) points.
-#[derive(Clone)]
-struct Source {
-    curve: Curve,
-    fx: Vec<f64>,
-    fy: Vec<f64>,
-}
-
-/// Velocities that the other cells induce on each cell's points (explicit).
-/// The source force is the one the other cell's last implicit solve exerted
-/// (−κ B^n X^{n+1} + T^n σ^{n+1}); recomputing it from the new shape with a
-/// lagged σ makes the explicit coupling unstable at the large steps the
-/// implicit self-interaction allows. Before the first solve there is none.
-fn external_velocities(curves: &[Curve], sources: &[Option<Source>]) -> Vec<(Vec<f64>, Vec<f64>)> {
-    let n = curves.len();
-    (0..n)
-        .into_par_iter()
-        .map(|i| {
-            let m = curves[i].len();
-            let (mut ux, mut uy) = (vec![0.0; m], vec![0.0; m]);
-            for (_, src) in sources.iter().enumerate().filter(|&(j, _)| j != i) {
-                let Some(src) = src else { continue };
-                let (a, b) = single_layer_eval(
-                    &src.curve,
-                    &src.fx,
-                    &src.fy,
-                    &curves[i].x,
-                    &curves[i].y,
-                    1.0,
-                );
-                for k in 0..m {
-                    ux[k] += a[k];
-                    uy[k] += b[k];
-                }
-            }
-            (ux, uy)
-        })
-        .collect()
 }
 
 /// f = −κ X_ssss + (σ X_s)_s at the points.
@@ -633,22 +610,37 @@ impl CellSystem {
         Ok(sol)
     }
 
+    /// [Δt u; 0]: the right-hand side of a velocity alone (linear in u).
+    fn velocity_rhs(&self, u: &(Vec<f64>, Vec<f64>)) -> DVector<f64> {
+        let n = self.n;
+        let mut rhs = DVector::zeros(3 * n);
+        for k in 0..n {
+            rhs[k] = self.dt * u.0[k];
+            rhs[n + k] = self.dt * u.1[k];
+        }
+        rhs
+    }
+
+    /// −κ B X + T σ of a solution [X; σ] (linear in it).
+    fn force_of(&self, sol: &DVector<f64>) -> ForceDensity {
+        let n = self.n;
+        let f = (&self.bb * sol.rows(0, 2 * n)) * (-self.kappa) + &self.tm * sol.rows(2 * n, n);
+        (
+            f.rows(0, n).iter().copied().collect(),
+            f.rows(n, n).iter().copied().collect(),
+        )
+    }
+
     /// The shape, tension and membrane force of a solution.
     fn outcome(&self, sol: &DVector<f64>) -> StepOutcome {
         let n = self.n;
-        let xn = sol.rows(0, 2 * n).into_owned();
-        let sig = sol.rows(2 * n, n).into_owned();
-        let f = (&self.bb * &xn) * (-self.kappa) + &self.tm * &sig;
         StepOutcome {
             curve: Curve::new(
-                xn.rows(0, n).iter().copied().collect(),
-                xn.rows(n, n).iter().copied().collect(),
+                sol.rows(0, n).iter().copied().collect(),
+                sol.rows(n, n).iter().copied().collect(),
             ),
-            sigma: sig.iter().copied().collect(),
-            force: (
-                f.rows(0, n).iter().copied().collect(),
-                f.rows(n, n).iter().copied().collect(),
-            ),
+            sigma: sol.rows(2 * n, n).iter().copied().collect(),
+            force: self.force_of(sol),
         }
     }
 }
@@ -685,105 +677,10 @@ fn right_multiply_circulant(
     out
 }
 
-/// Largest number of fixed-point sweeps of the inter-cell coupling per step.
-pub const COUPLING_SWEEPS: usize = 8;
-
-/// One step of all cells. The inter-cell velocity is explicit in the
-/// sense of Veerapaneni et al. (each cell's solve sees the others' force as
-/// a given right-hand side), but the step is repeated with the just-solved
-/// forces, reusing the factorisations, until the external velocities change
-/// by less than 1e-9 (relative) or [`COUPLING_SWEEPS`] sweeps: a Jacobi
-/// iteration on the coupled implicit system. Pure one-sweep explicit
-/// coupling with lagged forces was found unstable at the large steps the
-/// implicit self-interaction allows (energy creeping up).
-fn coupled_step(
-    curves: &[Curve],
-    kap: &[f64],
-    dt: f64,
-    sources: &mut [Option<Source>],
-    step: usize,
-    extra: Option<&dyn ExplicitForce>,
-) -> Result<Vec<StepOutcome>> {
-    let forces = extra.map(|x| x.evaluate(curves).0);
-    let systems: Vec<CellSystem> = (0..curves.len())
-        .into_par_iter()
-        .map(|i| CellSystem::assemble(&curves[i], kap[i], dt))
-        .collect();
-    let coupling = match extra.and_then(|x| x.stiffness(curves)) {
-        Some(k) => Some(ImplicitCoupling::new(&systems, k, step)?),
-        None => None,
-    };
-    // What the solves see as the given force: f^n, plus K X^n when K is implicit.
-    let given: Option<Vec<ForceDensity>> = match (&forces, &coupling) {
-        (Some(f), Some(c)) => Some(c.with_k_times_x(f, curves)),
-        _ => forces.clone(),
-    };
-    let sweeps = if curves.len() > 1 { COUPLING_SWEEPS } else { 1 };
-    let mut prev: Option<Vec<(Vec<f64>, Vec<f64>)>> = None;
-    let mut out = Vec::new();
-    for _ in 0..sweeps {
-        let uext = external_velocities(curves, sources);
-        let sols: Vec<Result<DVector<f64>>> = (0..curves.len())
-            .into_par_iter()
-            .map(|i| {
-                let rhs = systems[i].rhs(&uext[i], given.as_ref().map(|f| &f[i]));
-                systems[i].solve_rhs(&rhs, step, i)
-            })
-            .collect();
-        let mut sols = sols.into_iter().collect::<Result<Vec<_>>>()?;
-        if let Some(c) = &coupling {
-            c.correct(&mut sols, step)?;
-        }
-        out = systems
-            .iter()
-            .zip(&sols)
-            .map(|(s, x)| s.outcome(x))
-            .collect();
-        if let Some(c) = &coupling {
-            c.add_force_change(&mut out, curves);
-        }
-        if curves.len() == 1 {
-            break;
-        }
-        for (i, o) in out.iter().enumerate() {
-            let (mut fx, mut fy) = (o.force.0.clone(), o.force.1.clone());
-            if let Some(f) = &forces {
-                for k in 0..fx.len() {
-                    fx[k] += f[i].0[k];
-                    fy[k] += f[i].1[k];
-                }
-            }
-            sources[i] = Some(Source {
-                curve: curves[i].clone(),
-                fx,
-                fy,
-            });
-        }
-        let change = prev.as_ref().map(|p| relative_change(p, &uext));
-        prev = Some(uext);
-        if change.is_some_and(|c| c < 1e-9) {
-            break;
-        }
-    }
-    Ok(out)
-}
-
-fn relative_change(a: &[(Vec<f64>, Vec<f64>)], b: &[(Vec<f64>, Vec<f64>)]) -> f64 {
-    let (mut d, mut s) = (0.0_f64, 0.0_f64);
-    for (p, q) in a.iter().zip(b) {
-        for k in 0..p.0.len() {
-            d = d.max((p.0[k] - q.0[k]).abs()).max((p.1[k] - q.1[k]).abs());
-            s = s.max(q.0[k].abs()).max(q.1[k].abs());
-        }
-    }
-    if s > 0.0 {
-        d / s
-    } else {
-        0.0
-    }
-}
-
+mod coupled;
 mod coupling;
+mod gmres;
+use coupled::{coupled_step, Source};
 mod reparametrise;
 pub use reparametrise::{onto_targets, reparametrise_and_correct};
 #[cfg(test)]
