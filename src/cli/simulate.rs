@@ -75,10 +75,17 @@ pub struct SimulateArgs {
     #[arg(long, default_value_t = 1e-5)]
     pub step_tol: f64,
     /// Stokes: equilibrium when max |u| falls below this (units κ_B/(µ R0²)
-    /// of the first cell) with the energy decay rate below 1e-7 (µR0³/κ_B);
-    /// aggregates also stop when their energy is stationary over 5 time units.
+    /// of the first cell) with the energy decay rate below 1e-7 (µR0³/κ_B).
     #[arg(long, default_value_t = 1e-5)]
     pub velocity_tol: f64,
+    /// Stokes, aggregates: also an equilibrium when the energy changed by
+    /// less than 1e-5 of the bending energy over the last 50 steps, if they
+    /// span at least this time (units µR0³/κ_B of the first cell, ~0.07 s
+    /// for an RBC). A flat contact about to buckle can sit still for tens
+    /// of seconds before its unstable mode shows: raise this (with
+    /// --max-steps) to wait for it, or compare with --start buckled.
+    #[arg(long, default_value_t = StokesOptions::default().stationary_time)]
+    pub stationary_time: f64,
     /// Adhesion energy ε_ad (µJ/m²): relax an adhering aggregate (fast path,
     /// or Stokes dynamics with --dynamics stokes).
     #[arg(long)]
@@ -300,10 +307,14 @@ fn stokes_options(args: &SimulateArgs) -> anyhow::Result<StokesOptions> {
     if !(args.velocity_tol.is_finite() && args.velocity_tol > 0.0) {
         bail!("--velocity-tol {} must be > 0", args.velocity_tol);
     }
+    if !(args.stationary_time.is_finite() && args.stationary_time >= 0.0) {
+        bail!("--stationary-time {} must be >= 0", args.stationary_time);
+    }
     Ok(StokesOptions {
         max_steps: args.max_steps,
         step_tol: args.step_tol,
         velocity_tol: args.velocity_tol,
+        stationary_time: args.stationary_time,
         snapshot_every: args.snapshot_every.unwrap_or(0),
         ..StokesOptions::default()
     })

@@ -89,7 +89,13 @@ pub struct StokesOptions {
     /// See `stationary_window`.
     pub stationary_tol: f64,
     /// The window must also span at least this much time (solver units):
-    /// a run whose steps collapsed is not stationary, only slow.
+    /// a run whose steps collapsed is not stationary, only slow. A flat
+    /// contact about to buckle also sits still for a long time (τ 0.65/0.65
+    /// at 3 µJ/m²: flat from 0.1 s to beyond 8.6 s ≈ 120 units, where the
+    /// default window stopped it; with this criterion off, buckled, 0.15%
+    /// lower, by 52 s). A longer window waits for such modes but also for
+    /// every slow drift (500 units: the same run had not stopped after
+    /// 12 min), so the default stays short and the CLI lets a user wait.
     pub stationary_time: f64,
 }
 
