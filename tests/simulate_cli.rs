@@ -85,6 +85,17 @@ fn bad_input_fails_cleanly() {
         vec!["simulate", "--n", "8"],
         vec!["simulate", "--shape", "discocyte", "--tau", "0.95"],
         vec!["simulate", "--tau", "nan"],
+        vec!["simulate", "--dynamics", "stokes", "--velocity-tol", "0"],
+        vec![
+            "simulate",
+            "--cells",
+            "2",
+            "--eps-uj-m2",
+            "1",
+            "--dynamics",
+            "stokes",
+            "--stationary-time=-1",
+        ],
     ] {
         let out = rouleau().args(&args).output().unwrap();
         assert!(!out.status.success(), "{args:?} should fail");
