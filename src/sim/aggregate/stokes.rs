@@ -34,7 +34,8 @@
 //! Measured (N 128, paper start unless said; fast path in brackets):
 //! at 1.16 µJ/m², τ 0.50/0.65 male-female A 1.32 µm, E 0.17% above
 //! (1.38 µm); 0.60/0.65 parachute 0.31 µm, 0.19% above (0.29 µm);
-//! 0.65/0.65 flat (flat). τ 0.60/0.60 stays flat (E −9.2836e-12 J/m) where
+//! 0.65/0.65 flat (flat); the parachute case (τ 0.55/0.40, κ_B/4, 0.025
+//! µJ/m²) parachute 1.07 µm, 0.4% above (1.02 µm). τ 0.60/0.60 stays flat (E −9.2836e-12 J/m) where
 //! the fast path buckles (sigmoid 0.79 µm, −9.3188e-12); started from the
 //! fast path's state the Stokes run keeps the sigmoid (−9.3015e-12 J/m,
 //! 0.19% above the fast one), started S-shaped (0.4 µm) it goes flat: both
