@@ -3,9 +3,10 @@
 //! `rouleau render --set`, see fixtures/PROVENANCE.md).
 //!
 //! Interfaces are matched to truth by their junctions (sum of the two
-//! junction distances, either order, below 8 pixels). Criteria the pipeline
-//! does not meet yet are asserted at the level reached, and at the issue's
-//! level in an ignored test (run with `cargo test --release -- --ignored`).
+//! junction distances, either order, below 8 pixels). Every criterion is
+//! asserted at the issue's level (`fixture_set_acceptance_issue_levels`)
+//! and, where the pipeline does better, at the level reached
+//! (`fixture_set_acceptance_met`).
 
 use rouleau::analysis::batch::{analyze_file, BatchSettings, PageReport, PageSelect};
 use rouleau::analysis::{AnalyzeSettings, Gray, InterfaceResult, PageAnalysis};
@@ -227,46 +228,48 @@ fn fixture_set_acceptance_met() {
         "doublets found {:?}",
         r.doublets_found
     );
-    // Not yet at the issue's level: held at the level reached (see the ignored test).
-    assert!(frac(r.bulge) >= 0.80, "bulge {:?}", r.bulge);
+    // Held at the level reached (ends at the membranes' meeting point,
+    // src/analysis/contact_end.rs): found 65/65, sigmoid 15/16, bulge 23/24
+    // (img_037's windowed range tops at 2.14 µm vs truth 1.99 but its fixed
+    // amplitude is 0.45 µm low), class 23/24.
+    assert_eq!(r.found, (65, 65), "found {:?}", r.found);
+    assert!(r.sigmoid.0 >= 15, "sigmoid {:?}", r.sigmoid);
+    assert!(r.bulge.0 >= 23, "bulge {:?}", r.bulge);
+    assert!(r.class.0 >= 23, "class {:?}", r.class);
 }
 
-/// The ends bounded by where the interface's ridge becomes single
-/// (`ridge_end_bound`, src/analysis/contact_end.rs; off by default, see
-/// its doc): bulges one better than the default (21/24), class one worse
-/// (22/24: img_027 is then read as male-female), the rest the same.
+/// Without the meeting-point bound (`ridge_end_bound: false`, the ends
+/// where the slide towards the leaving membranes puts them, about a pixel
+/// beyond the meeting point and up to 2 px along a membrane that continues
+/// the interface): bulges 20/24, the rest the same.
 #[test]
-fn fixture_set_with_ridge_end_bound() {
+fn fixture_set_without_ridge_end_bound() {
     let r = rates_with(AnalyzeSettings {
-        ridge_end_bound: true,
+        ridge_end_bound: false,
         ..AnalyzeSettings::default()
     });
     assert_eq!(r.found, (65, 65), "found {:?}", r.found);
     assert_eq!(r.false_on_lone, 0, "false interfaces on lone cells");
     assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
     assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
-    assert!(r.bulge.0 >= 21, "bulge {:?}", r.bulge);
+    assert!(r.bulge.0 >= 20, "bulge {:?}", r.bulge);
     assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
 }
 
+/// The issue's levels. Reached with the ends at the membranes' meeting
+/// point (src/analysis/contact_end.rs): before it, three faint parachutes
+/// (img_002, img_012, img_027) had one junction 1.4–2.2 px too far out
+/// along the membrane that continues the interface (sagitta +0.18 to
+/// +0.27 µm), and the old half-level bound alone (no blur/angle
+/// correction) still left img_002 and img_012 1.2–1.4 px out.
 #[test]
-// Reached after the valley cut (thin cell interiors the threshold closed are
-// re-opened, src/analysis/valley_cut.rs): found 65/65, sigmoid 15/16,
-// class 23/24, bulge 20/24 (need 22). Three faint parachutes (img_002,
-// img_012, img_027) have one junction 1.4-2.2 px too far out along the
-// membrane that continues the interface, which inflates the sagitta by
-// 0.18-0.28 µm; img_037's windowed range tops at 1.91 µm vs truth 1.99.
-// With `ridge_end_bound` (ends bounded by where the interface's ridge
-// becomes single, src/analysis/contact_end.rs) bulges are 21/24 (class
-// 22/24): img_027 is fixed; img_002 and img_012 keep an end 1.2-1.4 px out
-// (sagitta +0.16/+0.20 µm), since the half-level bound itself lies ~0.8
-// blur σ beyond the meeting point. The fix needs the meeting point itself:
-// the bound corrected by the blur (σ measured across the ridge) and by the
-// angle at which the second membrane leaves.
-#[ignore = "not met yet: bulge 20/24 (see the comment)"]
 fn fixture_set_acceptance_issue_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);
     assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);
     assert!(frac(r.bulge) >= 0.90, "bulge {:?}", r.bulge);
+    assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
+    assert_eq!(r.false_on_lone, 0, "false interfaces on lone cells");
+    assert_eq!(r.order.0, r.order.1, "rouleau order {:?}", r.order);
+    assert_eq!(r.best_page.0, r.best_page.1, "best page {:?}", r.best_page);
 }

@@ -407,17 +407,28 @@ pub struct MembraneCurve {
     origin: [f64; 2],
     axis: [f64; 2],
     coef: [f64; 3],
+    /// Abscissae of the first and last fitted points.
+    span: [f64; 2],
 }
 
 impl MembraneCurve {
     /// Fit to `pts` (at least 4).
     pub fn fit(pts: &[[f64; 2]]) -> Option<Self> {
         let p = Parabola::fit(pts, pts[0])?;
-        Some(MembraneCurve {
+        let mut c = MembraneCurve {
             origin: p.origin,
             axis: p.axis,
             coef: p.coef,
-        })
+            span: [0.0; 2],
+        };
+        c.span = [c.param(pts[0]), c.param(pts[pts.len() - 1])];
+        Some(c)
+    }
+
+    /// Abscissae of the first and last points the curve was fitted to
+    /// (for a membrane at a junction: the nearest to the node first).
+    pub fn span(&self) -> [f64; 2] {
+        self.span
     }
 
     /// Abscissa of `x` along the curve's axis.

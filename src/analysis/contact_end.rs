@@ -1,36 +1,58 @@
-//! How far a contact zone can reach on an image: no farther than where the
-//! double membrane of the interface has become single.
+//! Where a contact zone ends on an image: the meeting point of the
+//! interface's two membranes, read off the ridge intensity and the blur.
 //!
 //! In a confocal section both cells' membranes run along the interface, so
 //! its ridge is brighter than a free membrane's (about twice, less when the
-//! membranes sit d0 apart under the blur); where the two membranes separate
-//! by more than the blur resolves, the ridge falls to a single membrane's
-//! level (or to the background between two rims that diverge
-//! symmetrically). The bound of an end is where the ridge intensity,
-//! followed outwards along a parabola through the interface's last pixels,
-//! first falls below the mean of the two levels, both measured on the same
-//! image:
+//! membranes sit d0 apart under the blur); beyond the meeting point each
+//! membrane leaves on its own. Two levels are measured on the same image:
 //! - the **double** level: median ridge peak of the interface's middle
 //!   (points more than `END_MARGIN_PX` from either end),
 //! - the **single** level: median ridge peak of the cells' outlines farther
-//!   than `FREE_CLEARANCE_PX` from the interface (the free membranes).
+//!   than `FREE_CLEARANCE_PX` from the interface (the free membranes),
 //!
-//! The ridge peak at a point is the largest bilinear sample across the
-//! curve within ±`ACROSS_PX`, so the curve need not sit on the ridge
-//! exactly (it is an extrapolation near the ends).
+//! and the **blur σ**: the median half width at half maximum of the free
+//! membranes' cross profiles, over √(2 ln 2) (it includes the pipeline's
+//! own denoise). The ridge peak at a point is the largest bilinear sample
+//! across the curve within ±`ACROSS_PX`, so the curve need not sit on the
+//! ridge exactly (it is an extrapolation near the ends).
 //!
-//! Why a bound from intensity: where one membrane continues the interface
+//! The end is found in two steps:
+//! 1. **crossing**: followed outwards along a parabola through the
+//!    interface's last pixels, the ridge peak first falls below the mean of
+//!    the two levels at `s_half`;
+//! 2. **meeting point**: the crossing is not the meeting point. Under a
+//!    blur σ, at the meeting point itself the arriving double membrane
+//!    shows half its level and each leaving membrane half of its own, and
+//!    where the leaving membranes go decides how fast the ridge falls
+//!    beyond it: for two membranes leaving at ±55° the crossing lies about
+//!    0.8 σ beyond, for one continuing straight on and one leaving at a
+//!    right angle about 0.95 σ — a pixel or more at confocal blurs. So the same measurement
+//!    (same window, samples and level) is made on a model of the meeting —
+//!    the double membrane arriving along the path, one single membrane
+//!    leaving along each direction measured on the image (the membranes
+//!    fitted at the junction, seen from the crossing `LEAVING_SIGMAS` σ
+//!    out), each a line integral of a Gaussian PSF of the measured σ,
+//!    which is closed-form ([`ray`]) — and its crossing, the offset of the
+//!    measurement from the model's known meeting point, is taken off
+//!    `s_half`.
+//!
+//! σ, the levels and the angles are read on each image, and the model is
+//! the optics every confocal image shares (a Gaussian-blurred line). Its
+//! assumption: the membranes are straight over about 2 σ from the meeting
+//! point. On straight blurred lines the meeting point comes out within
+//! 0.25 σ beyond the true one, at any blur and sub-pixel shift (the tests
+//! below; the residual is the directions' view from the crossing, see
+//! [`leaving_direction`]); the crossing alone lies 0.8–1 σ beyond.
+//!
+//! The pipeline ([`super::pipeline`]) drops interface points beyond the
+//! meeting point and clamps the ends' slide to it.
+//!
+//! Why intensity at all: where one membrane continues the interface
 //! tangentially (S shapes, parachutes), the skeleton's junction and the
 //! lines of the branches leaving it say little about where along that
 //! continuing membrane the other one peeled off (the thinning of the wide
 //! blob there moves the node by pixels), and an end placed by closeness to
-//! those lines slides out along the continuing membrane. The intensity drop
-//! is where the second membrane leaves, whatever the angles. It is a bound,
-//! not the end itself: on the renderer's geometry (membranes leaving a
-//! point at 55°) the half level falls about one pixel (≈ 0.8 σ of the blur)
-//! beyond the geometric meeting point, which the junction refinement
-//! ([`super::aggregate::refine_junction`]) finds better when nothing
-//! misleads it.
+//! those lines slides out along the continuing membrane.
 
 use super::aggregate::MembraneCurve;
 use super::raster::Gray;
@@ -49,32 +71,45 @@ const BELOW_RUN_PX: f64 = 0.75;
 /// faint to tell one membrane from two).
 const MIN_CONTRAST: f64 = 0.15;
 
+/// Intensity at a sub-pixel position (pixels); `None` outside the image.
+type Sampler<'a> = &'a dyn Fn([f64; 2]) -> Option<f64>;
+
 /// Largest bilinear sample of `img` on the segment `p ± ACROSS_PX·n` (pixels).
 pub fn ridge_peak(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
+    ridge_peak_of(&|q| bilinear(img, q[0], q[1]), p, n)
+}
+
+/// [`ridge_peak`] of any intensity (the image, or the model of a meeting).
+fn ridge_peak_of(sample: Sampler, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
     const STEPS: usize = 17;
     let mut best: Option<f64> = None;
     for k in 0..STEPS {
         let t = -ACROSS_PX + 2.0 * ACROSS_PX * k as f64 / (STEPS - 1) as f64;
-        if let Some(v) = bilinear(img, p[0] + t * n[0], p[1] + t * n[1]) {
+        if let Some(v) = sample([p[0] + t * n[0], p[1] + t * n[1]]) {
             best = Some(best.map_or(v, |b: f64| b.max(v)));
         }
     }
     best
 }
 
-/// The double and single ridge levels (and the mid level between them).
+/// The ridge levels of an interface and its cells, and the blur.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RidgeLevels {
     /// Median ridge peak along the interface's middle.
     pub double: f64,
     /// Median ridge peak along the free membranes.
     pub single: f64,
+    /// Background level of the image.
+    pub background: f64,
+    /// Gaussian σ of a single membrane's cross profile (pixels).
+    pub sigma_px: f64,
 }
 
 impl RidgeLevels {
-    /// Measure both levels: `interface` is the interface polyline and
-    /// `outlines` the two cells' outlines (pixels). `None` when either is
-    /// too short or the two levels are too close to tell apart.
+    /// Measure the levels and the blur: `interface` is the interface
+    /// polyline and `outlines` the two cells' outlines (pixels). `None`
+    /// when either is too short, the blur cannot be measured, or the two
+    /// levels are too close to tell apart.
     pub fn measure(
         img: &Gray,
         interface: &[[f64; 2]],
@@ -98,30 +133,125 @@ impl RidgeLevels {
                 )
             })
             .collect();
-        let near_interface =
-            |p: &[f64; 2]| interface.iter().any(|q| dist(*p, *q) <= FREE_CLEARANCE_PX);
+        let free = |p: &[f64; 2]| !interface.iter().any(|q| dist(*p, *q) <= FREE_CLEARANCE_PX);
         // Outline pixels are unordered: the larger of the ridge peaks along
         // the two axes (a cross through the pixel) needs no normal.
         let mut single: Vec<f64> = outlines
             .iter()
             .flat_map(|o| o.iter())
-            .filter(|p| !near_interface(p))
+            .filter(|p| free(p))
             .filter_map(|&p| {
                 let h = ridge_peak(img, p, [1.0, 0.0])?;
                 let v = ridge_peak(img, p, [0.0, 1.0])?;
                 Some(h.max(v))
             })
             .collect();
+        let mut sigmas: Vec<f64> = outlines
+            .iter()
+            .flat_map(|o| membrane_sigmas(img, o, &free, background))
+            .collect();
         let double = median(&mut double)?;
         let single = median(&mut single)?;
-        (double - single > MIN_CONTRAST * (single - background).max(0.0))
-            .then_some(RidgeLevels { double, single })
+        let sigma_px = median(&mut sigmas)?;
+        (double - single > MIN_CONTRAST * (single - background).max(0.0)).then_some(RidgeLevels {
+            double,
+            single,
+            background,
+            sigma_px,
+        })
     }
 
     /// The level whose crossing marks the end of the contact.
     pub fn half(&self) -> f64 {
         0.5 * (self.double + self.single)
     }
+}
+
+/// Outline points within this distance define the local normal (pixels).
+const NORMAL_RADIUS_PX: f64 = 2.5;
+/// Half-length of the cross profile a membrane's width is read on (pixels).
+const PROFILE_PX: f64 = 4.0;
+/// The profile's peak is searched this close to the outline point (pixels).
+const PEAK_SEARCH_PX: f64 = 1.5;
+/// Half width at half maximum of a unit Gaussian: √(2 ln 2).
+const HWHM_PER_SIGMA: f64 = 1.177_410_022_515_474_7;
+
+/// The blur σ read at each kept point of a cell outline (pixels): the half
+/// width at half maximum (above `background`) of the cross profile along
+/// the outline's local normal, divided by √(2 ln 2). Half maximum, not the
+/// profile's moments: the halves stay within about 1.2 σ of the ridge, clear
+/// of the cell's other membranes and of the tails' noise.
+fn membrane_sigmas(
+    img: &Gray,
+    outline: &[[f64; 2]],
+    keep: &dyn Fn(&[f64; 2]) -> bool,
+    background: f64,
+) -> Vec<f64> {
+    const STEP: f64 = 0.25;
+    let half_n = (PROFILE_PX / STEP) as i32;
+    let peak_n = (PEAK_SEARCH_PX / STEP) as i32;
+    let mut out = Vec::new();
+    for &p in outline.iter().filter(|p| keep(p)) {
+        let near: Vec<[f64; 2]> = outline
+            .iter()
+            .copied()
+            .filter(|q| dist(p, *q) <= NORMAL_RADIUS_PX)
+            .collect();
+        let Some(n) = principal_normal(&near) else {
+            continue;
+        };
+        let at = |k: i32| {
+            let t = k as f64 * STEP;
+            bilinear(img, p[0] + t * n[0], p[1] + t * n[1])
+        };
+        let Some(prof) = (-half_n..=half_n).map(at).collect::<Option<Vec<f64>>>() else {
+            continue;
+        };
+        let c = half_n as usize;
+        let pk = (c - peak_n as usize..=c + peak_n as usize)
+            .max_by(|&i, &j| prof[i].total_cmp(&prof[j]))
+            .unwrap_or(c);
+        let half = 0.5 * (prof[pk] + background);
+        if prof[pk] <= background {
+            continue;
+        }
+        let side = |dir: isize| -> Option<f64> {
+            let mut i = pk as isize;
+            loop {
+                let j = i + dir;
+                let v = *prof.get(usize::try_from(j).ok()?)?;
+                if v < half {
+                    let f = (prof[i as usize] - half) / (prof[i as usize] - v);
+                    return Some((i as f64 + dir as f64 * f - pk as f64).abs() * STEP);
+                }
+                i = j;
+            }
+        };
+        if let (Some(l), Some(r)) = (side(-1), side(1)) {
+            out.push(0.5 * (l + r) / HWHM_PER_SIGMA);
+        }
+    }
+    out
+}
+
+/// Unit normal of the principal axis of `pts` (at least 3).
+fn principal_normal(pts: &[[f64; 2]]) -> Option<[f64; 2]> {
+    if pts.len() < 3 {
+        return None;
+    }
+    let n = pts.len() as f64;
+    let m = pts
+        .iter()
+        .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in pts {
+        let (dx, dy) = (p[0] - m[0], p[1] - m[1]);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    Some([-angle.sin(), angle.cos()])
 }
 
 /// The first place along `curve(s)`, s from `s_in` (inside the interface)
@@ -138,7 +268,23 @@ pub fn end_along(
     step: f64,
     levels: &RidgeLevels,
 ) -> Option<f64> {
-    let half = levels.half();
+    crossing(
+        &|q| bilinear(img, q[0], q[1]),
+        curve,
+        [s_in, s_out],
+        step,
+        levels.half(),
+    )
+}
+
+/// [`end_along`] on any intensity, for the level `half`.
+fn crossing(
+    sample: Sampler,
+    curve: &dyn Fn(f64) -> [f64; 2],
+    [s_in, s_out]: [f64; 2],
+    step: f64,
+    half: f64,
+) -> Option<f64> {
     let dir = if s_out >= s_in { 1.0 } else { -1.0 };
     let count = ((s_out - s_in).abs() / step).floor() as usize;
     let run = (BELOW_RUN_PX / step).ceil().max(1.0) as usize;
@@ -146,7 +292,7 @@ pub fn end_along(
     let at = |k: usize| -> Option<f64> {
         let s = s_in + dir * step * k as f64;
         let (p0, p1) = (curve(s - dir * h), curve(s + dir * h));
-        ridge_peak(img, curve(s), normal(p0, p1)?)
+        ridge_peak_of(sample, curve(s), normal(p0, p1)?)
     };
     let profile: Vec<Option<f64>> = (0..=count).map(at).collect();
     if !profile
@@ -173,6 +319,59 @@ pub fn end_along(
     None
 }
 
+/// A blurred membrane along the ray from the origin in the unit direction
+/// `d`, peak 1 far from its start (pixels): the line integral of a Gaussian
+/// PSF of `sigma` over the ray — a Gaussian across it, times the fraction
+/// of the ray's length behind the point, ½ erfc(−t/(√2 σ)).
+fn ray(p: [f64; 2], d: [f64; 2], sigma: f64) -> f64 {
+    let t = p[0] * d[0] + p[1] * d[1];
+    let across = p[0] * d[1] - p[1] * d[0];
+    (-0.5 * (across / sigma).powi(2)).exp() * 0.5 * erfc(-t / (std::f64::consts::SQRT_2 * sigma))
+}
+
+/// Complementary error function (Abramowitz & Stegun 7.1.26, |error| < 1.5e-7).
+fn erfc(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.327_591_1 * z);
+    let poly = t
+        * (0.254_829_592
+            + t * (-0.284_496_736
+                + t * (1.421_413_741 + t * (-1.453_152_027 + t * 1.061_405_429))));
+    let e = poly * (-z * z).exp();
+    if x >= 0.0 {
+        e
+    } else {
+        2.0 - e
+    }
+}
+
+/// Where the half-level crossing falls beyond the meeting point, on the
+/// model of the meeting: in the frame of the path (along +x, the meeting
+/// point at the origin), the double membrane arrives along −x at the double
+/// level and a single membrane leaves along each of `leaving` (unit
+/// vectors) at the single level, all blurred by the measured σ. The model
+/// is measured exactly as the image is ([`crossing`]: same ridge window,
+/// same samples, same level), so the offset carries the measurement's own
+/// bias (0.8–1 σ for the angles of the tests below).
+pub fn crossing_offset(
+    levels: &RidgeLevels,
+    leaving: &[[f64; 2]],
+    reach: [f64; 2],
+    step: f64,
+) -> Option<f64> {
+    let sigma = levels.sigma_px;
+    if !(sigma > 0.0) {
+        return None;
+    }
+    let (d, s, b) = (levels.double, levels.single, levels.background);
+    let model = |p: [f64; 2]| -> Option<f64> {
+        let arriving = (d - b) * ray(p, [-1.0, 0.0], sigma);
+        let free: f64 = leaving.iter().map(|&v| ray(p, v, sigma)).sum();
+        Some(b + arriving + (s - b) * free)
+    };
+    crossing(&model, &|t| [t, 0.0], reach, step, levels.half())
+}
+
 /// The search for an end starts this far inside the interface (pixels):
 /// farther than a misplaced skeleton junction can be.
 const END_INNER_PX: f64 = 7.0;
@@ -185,9 +384,14 @@ const END_STEP_PX: f64 = 0.25;
 /// skeleton into the junction; 12 px is short enough for a parabola to
 /// follow a sigmoid's turn near its end.
 const END_CURVE_PX: [f64; 2] = [2.0, 12.0];
+/// A leaving membrane's direction is read this many blur σ from the
+/// crossing, within `LEAVING_PX` (pixels).
+const LEAVING_SIGMAS: f64 = 2.0;
+const LEAVING_PX: [f64; 2] = [2.0, 6.0];
 
-/// How far one end of an interface can reach: the place, along a parabola
-/// through the interface's last pixels, where its ridge has become single.
+/// The meeting point of one end of an interface with the two membranes
+/// leaving it: the half-level crossing along a parabola through the
+/// interface's last pixels, moved back by the model's [`crossing_offset`].
 /// A local curve, not the fitted sine: a simulated or real S shape is not a
 /// sine near its ends, and the sine's extrapolation there runs along the
 /// membrane that continues the interface.
@@ -198,13 +402,20 @@ pub struct EndBound {
     t_end: f64,
     /// +1 or −1: the direction of increasing abscissa that points outwards.
     out: f64,
-    /// Farthest reach beyond `t_end` along `out` (pixels of abscissa; < 0 inside).
+    /// The meeting point's abscissa beyond `t_end` along `out` (pixels; < 0 inside).
     s_max: f64,
 }
 
 impl EndBound {
-    /// The bound of the first end of `poly` (pixels, ordered from that end).
-    pub fn of(image: &Gray, poly: &[[f64; 2]], levels: &RidgeLevels) -> Option<EndBound> {
+    /// The meeting point at the first end of `poly` (pixels, ordered from
+    /// that end), where the membranes `leaving` (fitted near the junction)
+    /// leave; `None` unless two or more of them give a direction.
+    pub fn of(
+        image: &Gray,
+        poly: &[[f64; 2]],
+        levels: &RidgeLevels,
+        leaving: &[MembraneCurve],
+    ) -> Option<EndBound> {
         let end = *poly.first()?;
         let near: Vec<[f64; 2]> = poly[1..]
             .iter()
@@ -220,12 +431,26 @@ impl EndBound {
         let out = if t_end >= t_far { 1.0 } else { -1.0 };
         let inner = END_INNER_PX.min((t_end - t_far).abs());
         let path = |s: f64| curve.at(t_end + out * s);
-        let s_max = end_along(image, &path, -inner, END_REACH_PX, END_STEP_PX, levels)?;
+        let reach = [-inner, END_REACH_PX];
+        let s_half = end_along(image, &path, reach[0], reach[1], END_STEP_PX, levels)?;
+        // The directions as seen from the crossing, where the ridge splits.
+        let at = path(s_half);
+        let u = unit(sub(path(s_half + 0.5), path(s_half - 0.5)))?;
+        let r = (LEAVING_SIGMAS * levels.sigma_px).clamp(LEAVING_PX[0], LEAVING_PX[1]);
+        let local: Vec<[f64; 2]> = leaving
+            .iter()
+            .filter_map(|m| leaving_direction(m, at, r))
+            .map(|v| [v[0] * u[0] + v[1] * u[1], v[1] * u[0] - v[0] * u[1]])
+            .collect();
+        if local.len() < 2 {
+            return None;
+        }
+        let offset = crossing_offset(levels, &local, reach, END_STEP_PX)?;
         Some(EndBound {
             curve,
             t_end,
             out,
-            s_max,
+            s_max: s_half - offset,
         })
     }
 
@@ -238,6 +463,40 @@ impl EndBound {
     pub fn point(&self) -> [f64; 2] {
         self.curve.at(self.t_end + self.out * self.s_max)
     }
+}
+
+/// Unit direction from `from` (the crossing) to the point of the membrane
+/// `m` about `r` away, searched over its fitted span extended 3 px towards
+/// the node. Seen from the crossing, which lies beyond the meeting point,
+/// membranes look steeper than they leave, so the model's offset comes out
+/// short by about 0.2 σ on straight membranes (the tests below). Read from
+/// the meeting point itself (a fixed point), or with the fitted curves
+/// themselves in the model, the offset is right on straight blurred lines
+/// (±0.1 px) but overshoots by 0.5–1 px on the renderer's fixtures, whose
+/// rims curve within a pixel or two of the junction and whose branch fits
+/// there are pulled towards the bright interface by the sub-pixel centroid
+/// (sigmoids 9–13/16 instead of 15/16): the crossing's view is the
+/// measured compromise.
+fn leaving_direction(m: &MembraneCurve, from: [f64; 2], r: f64) -> Option<[f64; 2]> {
+    let [a, b] = m.span();
+    let a = a - 3.0 * (b - a).signum();
+    let q = (0..=40)
+        .map(|k| m.at(a + (b - a) * k as f64 / 40.0))
+        .min_by(|p, q| {
+            (dist(*p, from) - r)
+                .abs()
+                .total_cmp(&(dist(*q, from) - r).abs())
+        })?;
+    unit(sub(q, from))
+}
+
+fn sub(a: [f64; 2], b: [f64; 2]) -> [f64; 2] {
+    [a[0] - b[0], a[1] - b[1]]
+}
+
+fn unit(v: [f64; 2]) -> Option<[f64; 2]> {
+    let l = v[0].hypot(v[1]);
+    (l > 0.0).then(|| [v[0] / l, v[1] / l])
 }
 
 fn dist(p: [f64; 2], q: [f64; 2]) -> f64 {
@@ -298,6 +557,8 @@ mod tests {
         let levels = RidgeLevels {
             double: 210.0,
             single: 110.0,
+            background: 10.0,
+            sigma_px: 1.2,
         };
         let curve = |s: f64| [s, 20.0];
         let offsets: Vec<f64> = [30.0, 30.25, 30.5, 30.75]
@@ -322,8 +583,120 @@ mod tests {
         let levels = RidgeLevels {
             double: 210.0,
             single: 110.0,
+            background: 10.0,
+            sigma_px: 1.2,
         };
         let curve = |s: f64| [s, 20.0];
         assert!(end_along(&g, &curve, 36.0, 50.0, 0.25, &levels).is_none());
+    }
+
+    /// Membranes as line integrals of a Gaussian PSF (splats every 0.05 px,
+    /// the way a renderer draws them, independent of the closed form the
+    /// model uses): a double membrane along y = 30 from x = 0 to the meeting
+    /// point (x_m, 30), and single ones leaving it at the angles `leaving`
+    /// (degrees from +x). Background 10, single peak 100.
+    fn meeting_image(x_m: f64, sigma: f64, leaving: &[f64]) -> Gray {
+        let (w, h) = (70, 60);
+        let mut g = Gray::zeros(w, h);
+        let m = [x_m, 30.0];
+        let mut segs = vec![([0.0, 30.0], [-1.0, 0.0], x_m, 2.0)];
+        segs.extend(leaving.iter().map(|a| {
+            let a = a.to_radians();
+            (m, [a.cos(), a.sin()], 40.0, 1.0)
+        }));
+        let ds = 0.05;
+        let norm = ds / (2.0 * std::f64::consts::PI).sqrt() / sigma;
+        for y in 0..h {
+            for x in 0..w {
+                let p = [x as f64, y as f64];
+                let mut v = 0.0;
+                for &(_, d, len, amp) in &segs {
+                    // Every segment starts at the meeting point.
+                    for k in 0..(len / ds) as usize {
+                        let t = (k as f64 + 0.5) * ds;
+                        let q = [m[0] + t * d[0], m[1] + t * d[1]];
+                        let r2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                        v += amp * norm / sigma * (-0.5 * r2 / (sigma * sigma)).exp() * sigma;
+                    }
+                }
+                g.data[y * w + x] = (10.0 + 100.0 * v) as f32;
+            }
+        }
+        g
+    }
+
+    /// Points along a leaving membrane between `from` and `to` px from the meeting point.
+    fn along(x_m: f64, angle: f64, from: f64, to: f64) -> Vec<[f64; 2]> {
+        let a = angle.to_radians();
+        let n = ((to - from) / 0.5) as usize;
+        (0..=n)
+            .map(|k| from + 0.5 * k as f64)
+            .map(|r| [x_m + r * a.cos(), 30.0 + r * a.sin()])
+            .collect()
+    }
+
+    /// (meeting point found − true, crossing − true) along x, and the measured σ.
+    fn find_meeting(x_m: f64, sigma: f64, leaving: &[f64]) -> (f64, f64, f64) {
+        let g = meeting_image(x_m, sigma, leaving);
+        // The interface from its end inwards, on the pixel grid's columns.
+        let mut poly = vec![[x_m, 30.0]];
+        poly.extend((2..x_m.floor() as usize).rev().map(|x| [x as f64, 30.0]));
+        let outlines: Vec<Vec<[f64; 2]>> =
+            leaving.iter().map(|&a| along(x_m, a, 6.0, 22.0)).collect();
+        let refs: Vec<&[[f64; 2]]> = outlines.iter().map(|o| o.as_slice()).collect();
+        let levels = RidgeLevels::measure(&g, &poly, &refs, 10.0).unwrap();
+        // The membranes as the junction's branch fits see them (2–8 px out).
+        let lines: Vec<MembraneCurve> = leaving
+            .iter()
+            .map(|&a| MembraneCurve::fit(&along(x_m, a, 2.0, 8.0)).unwrap())
+            .collect();
+        let b = EndBound::of(&g, &poly, &levels, &lines).unwrap();
+        let half = end_along(&g, &|s| [s, 30.0], x_m - 7.0, x_m + 5.0, 0.25, &levels).unwrap();
+        assert!((b.point()[1] - 30.0).abs() < 0.05, "{:?}", b.point());
+        (b.point()[0] - x_m, half - x_m, levels.sigma_px)
+    }
+
+    #[test]
+    fn the_blur_is_read_off_the_free_membranes() {
+        for sigma in [1.0, 1.4, 1.8] {
+            let (_, _, s) = find_meeting(30.0, sigma, &[55.0, -55.0]);
+            assert!((s / sigma - 1.0).abs() < 0.1, "σ {sigma}: measured {s}");
+        }
+    }
+
+    #[test]
+    fn the_meeting_point_of_membranes_leaving_at_55_degrees_is_found_at_any_blur_and_shift() {
+        for sigma in [1.0, 1.4, 1.8] {
+            for x_m in [30.0, 30.25, 30.5, 30.75] {
+                let (found, crossing, _) = find_meeting(x_m, sigma, &[55.0, -55.0]);
+                // The crossing alone lies most of a σ beyond: the correction matters.
+                assert!(
+                    crossing > 0.6 * sigma,
+                    "σ {sigma} x {x_m}: crossing {crossing}"
+                );
+                // What is left is the directions' bias (see `leaving_direction`).
+                assert!(
+                    found > -0.1 && found < 0.25 * sigma,
+                    "σ {sigma} x {x_m}: {found} (crossing {crossing})"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn the_meeting_point_is_found_where_one_membrane_continues_the_interface() {
+        for sigma in [1.0, 1.4, 1.8] {
+            for leaving in [[0.0, 90.0], [15.0, -100.0]] {
+                let (found, crossing, _) = find_meeting(30.25, sigma, &leaving);
+                assert!(
+                    crossing > 0.6 * sigma,
+                    "σ {sigma} {leaving:?}: crossing {crossing}"
+                );
+                assert!(
+                    found > -0.1 && found < 0.25 * sigma,
+                    "σ {sigma} {leaving:?}: {found} (crossing {crossing})"
+                );
+            }
+        }
     }
 }

@@ -60,14 +60,13 @@ pub struct AnalyzeSettings {
     pub flat_sagitta_px: f64,
     /// Fit and classifier settings (`classify.flat_sagitta_um` is set per page).
     pub measure: MeasureSettings,
-    /// Bound each interface end by where its ridge falls from the double
-    /// membrane's level to a single one's ([`super::contact_end`]). Off by
-    /// default for now: it improves the renderer's fixtures (bulges 21/24
-    /// instead of 20/24) and the simulated dextran series (mean |amplitude
-    /// error| 18% instead of 23%), but with the dextran amplitudes closer to
-    /// the truth the 60 mg/ml group's lower bounds fall below the 30 mg/ml
-    /// group's median, which `tests/run_dextran.rs` asserts against.
-    #[serde(default)]
+    /// Bound each interface end by the meeting point of the interface's
+    /// two membranes, read off the image's ridge intensity and blur
+    /// ([`super::contact_end`]). On by default: without it, the slide of
+    /// the ends to the membranes leaving a junction overshoots the meeting
+    /// point by about a pixel, and by 1.5–2 px where one membrane continues
+    /// the interface (renderer fixtures: bulges 20/24 instead of 23/24).
+    #[serde(default = "default_true")]
     pub ridge_end_bound: bool,
 }
 
@@ -85,9 +84,13 @@ impl Default for AnalyzeSettings {
             border_margin_px: 2,
             flat_sagitta_px: 1.0,
             measure: MeasureSettings::default(),
-            ridge_end_bound: false,
+            ridge_end_bound: true,
         }
     }
+}
+
+fn default_true() -> bool {
+    true
 }
 
 /// One measured interface.
@@ -271,8 +274,9 @@ const END_SLIDE_PX: f64 = 3.0;
 /// interface point, so it extrapolates the last pixels into the junction,
 /// where the thinning is distorted, better than any local fit), and the fit
 /// is redone. With `bound_on` (the denoised page and its background level),
-/// no end goes beyond where the interface's ridge has become a single
-/// membrane's ([`EndBound`]): where one membrane continues the interface
+/// no end goes beyond the meeting point of the interface's two membranes
+/// ([`EndBound`]): points beyond it are dropped, and a slide that ends
+/// beyond it is clamped to it. Where one membrane continues the interface
 /// tangentially, nothing else stops the slide along it.
 fn measure_interface(
     f: &FoundInterface,
@@ -348,10 +352,21 @@ fn measure_interface(
                 .filter(|x| (x - x_s0).abs() <= reach * (1.0 + 1e-9))
                 .map(curve)
                 .filter(|p| within(p[0] - s0[0], p[1] - s0[1], reach))
-                .filter(|p| !bounds[k].is_some_and(|b| b.beyond(to_px(p))))
                 .map(|p| (p, lines_cost(to_px(&p), lines)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))
                 .map_or(points[end], |(p, _)| p);
+            // Clamped, not constrained: the slide's minimum, wherever it
+            // is, and the meeting point if that lies beyond it. A minimum
+            // searched only short of the meeting point lands, when the
+            // lines' cost is not unimodal (a membrane continuing the
+            // interface), a pixel or two inside it.
+            let best = match bounds[k] {
+                Some(b) if b.beyond(to_px(&best)) => {
+                    let q = b.point();
+                    [q[0] * pixel_um, q[1] * pixel_um]
+                }
+                _ => best,
+            };
             moved = moved.max((best[0] - points[end][0]).hypot(best[1] - points[end][1]));
             points[end] = best;
         }
@@ -397,8 +412,8 @@ fn end_bounds(
     let mut rev = f.polyline_px.clone();
     rev.reverse();
     [
-        EndBound::of(image, &f.polyline_px, &levels),
-        EndBound::of(image, &rev, &levels),
+        EndBound::of(image, &f.polyline_px, &levels, &f.end_lines_px[0]),
+        EndBound::of(image, &rev, &levels, &f.end_lines_px[1]),
     ]
 }
 

@@ -137,9 +137,18 @@ pub fn invert_amplitude(
         roots.push(last.0);
     }
     roots.dedup_by(|a, b| (*a - *b).abs() <= 2.0 * s.tol_uj_m2);
+    let Some(&first) = roots.first() else {
+        // Not flat, yet below every sample: the curve had already risen
+        // past it at the smallest sampled ε_ad, so ε_ad lies below that.
+        return Ok(Inversion {
+            kind: ResultKind::UpperBound,
+            eps_uj_m2: samples[0].0,
+            roots,
+        });
+    };
     Ok(Inversion {
         kind: ResultKind::Value,
-        eps_uj_m2: roots[0],
+        eps_uj_m2: first,
         roots,
     })
 }
