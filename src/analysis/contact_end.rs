@@ -171,6 +171,8 @@ impl RidgeLevels {
 const NORMAL_RADIUS_PX: f64 = 2.5;
 /// Half-length of the cross profile a membrane's width is read on (pixels).
 const PROFILE_PX: f64 = 4.0;
+/// Sampling step of that profile (pixels).
+const PROFILE_STEP_PX: f64 = 0.25;
 /// The profile's peak is searched this close to the outline point (pixels).
 const PEAK_SEARCH_PX: f64 = 1.5;
 /// Half width at half maximum of a unit Gaussian: √(2 ln 2).
@@ -187,9 +189,7 @@ fn membrane_sigmas(
     keep: &dyn Fn(&[f64; 2]) -> bool,
     background: f64,
 ) -> Vec<f64> {
-    const STEP: f64 = 0.25;
-    let half_n = (PROFILE_PX / STEP) as i32;
-    let peak_n = (PEAK_SEARCH_PX / STEP) as i32;
+    let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
     let mut out = Vec::new();
     for &p in outline.iter().filter(|p| keep(p)) {
         let near: Vec<[f64; 2]> = outline
@@ -201,37 +201,45 @@ fn membrane_sigmas(
             continue;
         };
         let at = |k: i32| {
-            let t = k as f64 * STEP;
+            let t = k as f64 * PROFILE_STEP_PX;
             bilinear(img, p[0] + t * n[0], p[1] + t * n[1])
         };
         let Some(prof) = (-half_n..=half_n).map(at).collect::<Option<Vec<f64>>>() else {
             continue;
         };
-        let c = half_n as usize;
-        let pk = (c - peak_n as usize..=c + peak_n as usize)
-            .max_by(|&i, &j| prof[i].total_cmp(&prof[j]))
-            .unwrap_or(c);
-        let half = 0.5 * (prof[pk] + background);
-        if prof[pk] <= background {
-            continue;
-        }
-        let side = |dir: isize| -> Option<f64> {
-            let mut i = pk as isize;
-            loop {
-                let j = i + dir;
-                let v = *prof.get(usize::try_from(j).ok()?)?;
-                if v < half {
-                    let f = (prof[i as usize] - half) / (prof[i as usize] - v);
-                    return Some((i as f64 + dir as f64 * f - pk as f64).abs() * STEP);
-                }
-                i = j;
-            }
-        };
-        if let (Some(l), Some(r)) = (side(-1), side(1)) {
-            out.push(0.5 * (l + r) / HWHM_PER_SIGMA);
+        if let Some(hw) = half_width(&prof, background) {
+            out.push(hw / HWHM_PER_SIGMA);
         }
     }
     out
+}
+
+/// Half width at half maximum above `background` of a profile sampled
+/// every `PROFILE_STEP_PX` and centred on its middle sample (pixels): the
+/// peak searched within `PEAK_SEARCH_PX` of the middle, each side's fall to
+/// the half level interpolated linearly. `None` unless both sides fall
+/// inside the profile.
+fn half_width(prof: &[f64], background: f64) -> Option<f64> {
+    let c = prof.len() / 2;
+    let peak_n = ((PEAK_SEARCH_PX / PROFILE_STEP_PX) as usize).min(c);
+    let pk = (c - peak_n..=c + peak_n).max_by(|&i, &j| prof[i].total_cmp(&prof[j]))?;
+    if prof[pk] <= background {
+        return None;
+    }
+    let half = 0.5 * (prof[pk] + background);
+    let side = |dir: isize| -> Option<f64> {
+        let mut i = pk as isize;
+        loop {
+            let j = i + dir;
+            let v = *prof.get(usize::try_from(j).ok()?)?;
+            if v < half {
+                let f = (prof[i as usize] - half) / (prof[i as usize] - v);
+                return Some((i as f64 + dir as f64 * f - pk as f64).abs() * PROFILE_STEP_PX);
+            }
+            i = j;
+        }
+    };
+    Some(0.5 * (side(-1)? + side(1)?))
 }
 
 /// Unit normal of the principal axis of `pts` (at least 3).

@@ -302,4 +302,13 @@ mod tests {
         }
         assert_eq!(many.eps_uj_m2, many.roots[0]);
     }
+
+    #[test]
+    fn an_amplitude_below_every_sample_is_an_upper_bound_at_the_first() {
+        // The curve is already above the (non-flat) measurement at its first ε.
+        let t = table(vec![(2.0, 0.5), (3.0, 0.8), (4.0, 1.0)]);
+        let r = invert_amplitude(&t, 0.3, false, &SolveSettings::default()).unwrap();
+        assert_eq!((r.kind, r.eps_uj_m2), (ResultKind::UpperBound, 2.0));
+        assert!(r.roots.is_empty());
+    }
 }
