@@ -137,9 +137,18 @@ pub fn invert_amplitude(
         roots.push(last.0);
     }
     roots.dedup_by(|a, b| (*a - *b).abs() <= 2.0 * s.tol_uj_m2);
+    let Some(&first) = roots.first() else {
+        // Not flat, yet below every sample: the curve had already risen
+        // past it at the smallest sampled ε_ad, so ε_ad lies below that.
+        return Ok(Inversion {
+            kind: ResultKind::UpperBound,
+            eps_uj_m2: samples[0].0,
+            roots,
+        });
+    };
     Ok(Inversion {
         kind: ResultKind::Value,
-        eps_uj_m2: roots[0],
+        eps_uj_m2: first,
         roots,
     })
 }
@@ -292,5 +301,14 @@ mod tests {
             assert!((r - e).abs() < 1e-6, "{:?}", many.roots);
         }
         assert_eq!(many.eps_uj_m2, many.roots[0]);
+    }
+
+    #[test]
+    fn an_amplitude_below_every_sample_is_an_upper_bound_at_the_first() {
+        // The curve is already above the (non-flat) measurement at its first ε.
+        let t = table(vec![(2.0, 0.5), (3.0, 0.8), (4.0, 1.0)]);
+        let r = invert_amplitude(&t, 0.3, false, &SolveSettings::default()).unwrap();
+        assert_eq!((r.kind, r.eps_uj_m2), (ResultKind::UpperBound, 2.0));
+        assert!(r.roots.is_empty());
     }
 }
