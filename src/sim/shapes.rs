@@ -55,18 +55,26 @@ fn finish(mut param: impl FnMut(f64) -> [f64; 2], r0: f64, n: usize) -> Curve {
     fine.scaled(s).equal_arclength(n)
 }
 
-/// Reduced area of the ellipse with semi-axes q and 1/q.
-fn ellipse_tau(q: f64) -> f64 {
+/// Samples of the ellipse perimeter quadrature: (sin t, cos t) at
+/// t = 2πj/m, computed once per [`ellipse`] call (the bisection evaluates
+/// τ(q) some 55 times on the same nodes).
+fn ellipse_nodes() -> Vec<(f64, f64)> {
     let m = 4096;
-    let per: f64 = (0..m)
-        .map(|j| {
-            let t = 2.0 * PI * j as f64 / m as f64;
-            (q * t.sin()).hypot(t.cos() / q)
-        })
+    (0..m)
+        .map(|j| (2.0 * PI * j as f64 / m as f64).sin_cos())
+        .collect()
+}
+
+/// Reduced area of the ellipse with semi-axes q and 1/q, on the nodes of
+/// [`ellipse_nodes`].
+fn ellipse_tau(q: f64, nodes: &[(f64, f64)]) -> f64 {
+    let per: f64 = nodes
+        .iter()
+        .map(|&(s, c)| (q * s).hypot(c / q))
         .sum::<f64>()
         * 2.0
         * PI
-        / m as f64;
+        / nodes.len() as f64;
     4.0 * PI * PI / (per * per)
 }
 
@@ -86,13 +94,18 @@ pub fn ellipse(tau: f64, r0: f64, n: usize) -> Result<Curve> {
         ));
     }
     // τ(q) decreases from 1 at q = 1; bisection on q.
+    let nodes = ellipse_nodes();
     let (mut lo, mut hi) = (1.0_f64, 2.0_f64);
-    while ellipse_tau(hi) > tau {
+    while ellipse_tau(hi, &nodes) > tau {
         hi *= 2.0;
     }
     for _ in 0..80 {
         let mid = 0.5 * (lo + hi);
-        if ellipse_tau(mid) > tau {
+        // The bracket is two adjacent floats: further halvings change nothing.
+        if mid == lo || mid == hi {
+            break;
+        }
+        if ellipse_tau(mid, &nodes) > tau {
             lo = mid;
         } else {
             hi = mid;

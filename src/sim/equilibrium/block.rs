@@ -22,7 +22,7 @@
 //! Tested against the dense algebra (same iterates to rounding) and the
 //! envelope factor against nalgebra's dense Cholesky.
 
-use super::dense::Householder;
+use super::dense::{dot, Householder};
 use super::sqp::{
     lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
 };
@@ -143,25 +143,6 @@ impl Envelope {
         }
         y
     }
-}
-
-/// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
-/// floating-point addition being ordered).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// One iteration's factorisations for a problem with a [`BlockStructure`].

@@ -57,32 +57,90 @@ impl Householder {
         }
     }
 
-    /// W ← Q^T W Q for symmetric W.
+    /// W ← Q^T W Q for symmetric W, by the compact WY form of the
+    /// reflectors, Q = H_1 ⋯ H_m = I − Y T Yᵀ (Y = [v_1 … v_m], T upper
+    /// triangular; Golub & Van Loan, "Matrix Computations", 4th ed.,
+    /// §5.1.7): with P = W Y, C = Tᵀ (Yᵀ P) T and G = P T − ½ Y C,
+    /// Qᵀ W Q = W − Y Gᵀ − G Yᵀ, a symmetric rank-2m update. Two passes
+    /// over W (P, then the update of its lower triangle, mirrored) instead
+    /// of four per reflector: the reflector-by-reflector form read and
+    /// wrote all of W 4m times and was a fifth of a doublet's run.
+    /// Tested against that form (`wy_rotation_matches_reflectors`).
     pub(super) fn rotate(&self, w: &mut DMatrix<f64>) {
-        let n = w.nrows();
-        for (v, &b) in self.vs.iter().zip(&self.betas) {
-            // rows: W ← W − b v (v^T W)
-            let vt_w = w.tr_mul(v); // n × 1 = W^T v
-            for j in 0..n {
-                let s = b * vt_w[j];
-                if s != 0.0 {
-                    for i in 0..n {
-                        w[(i, j)] -= s * v[i];
-                    }
-                }
+        let (n, m) = (w.nrows(), self.vs.len());
+        if m == 0 {
+            return;
+        }
+        let y = DMatrix::from_fn(n, m, |i, k| self.vs[k][i]);
+        let t = self.wy_factor();
+        // P = W Y, column by column of W (W symmetric: P[j, k] = W[:, j]·v_k).
+        let mut pm = DMatrix::zeros(n, m);
+        for j in 0..n {
+            let wj = &w.as_slice()[j * n..(j + 1) * n];
+            for k in 0..m {
+                pm[(j, k)] = dot(wj, &y.as_slice()[k * n..(k + 1) * n]);
             }
-            // columns: W ← W − b (W v) v^T
-            let wv = &*w * v;
-            for j in 0..n {
-                let s = b * v[j];
-                if s != 0.0 {
-                    for i in 0..n {
-                        w[(i, j)] -= s * wv[i];
-                    }
+        }
+        let c = t.transpose() * (y.transpose() * &pm) * &t;
+        let g = &pm * &t - &y * c * 0.5;
+        // Lower triangle of W − Y Gᵀ − G Yᵀ, column j: rows j.. less
+        // Σ_k (v_k G[j, k] + G[:, k] v_k[j]).
+        for j in 0..n {
+            let wj = &mut w.as_mut_slice()[j * n + j..(j + 1) * n];
+            for k in 0..m {
+                let (a, b) = (g[(j, k)], y[(j, k)]);
+                // Column-major: column k is [k n, (k + 1) n).
+                let (yk, gk) = (
+                    &y.as_slice()[k * n + j..(k + 1) * n],
+                    &g.as_slice()[k * n + j..(k + 1) * n],
+                );
+                for ((wi, yi), gi) in wj.iter_mut().zip(yk).zip(gk) {
+                    *wi -= yi * a + gi * b;
                 }
             }
         }
+        for j in 0..n {
+            for i in j + 1..n {
+                w[(j, i)] = w[(i, j)];
+            }
+        }
     }
+
+    /// The upper triangular T of Q = I − Y T Yᵀ: column k is
+    /// [−β_k T_{k−1} Y_{k−1}ᵀ v_k; β_k] (Q_k = Q_{k−1} H_k).
+    fn wy_factor(&self) -> DMatrix<f64> {
+        let m = self.vs.len();
+        let mut t = DMatrix::zeros(m, m);
+        for k in 0..m {
+            let b = self.betas[k];
+            let yv: Vec<f64> = (0..k).map(|i| self.vs[i].dot(&self.vs[k])).collect();
+            for i in 0..k {
+                let s: f64 = (i..k).map(|l| t[(i, l)] * yv[l]).sum();
+                t[(i, k)] = -b * s;
+            }
+            t[(k, k)] = b;
+        }
+        t
+    }
+}
+
+/// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
+/// floating-point addition being ordered).
+pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
+    let mut acc = [0.0; 4];
+    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
+    let tail: f64 = ca
+        .remainder()
+        .iter()
+        .zip(cb.remainder())
+        .map(|(x, y)| x * y)
+        .sum();
+    for (x, y) in ca.zip(cb) {
+        for k in 0..4 {
+            acc[k] += x[k] * y[k];
+        }
+    }
+    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// One iteration's factorisations for a dense problem.
@@ -192,5 +250,35 @@ impl Algebra for DenseAlgebra {
         let mut dc = DVector::zeros(self.gt.len());
         dc.rows_mut(0, py2.len()).copy_from(&py2);
         Some(dc)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The reflector-by-reflector rotation W ← H_k W H_k, k = 1..m (the
+    /// obviously correct form the WY rotation replaces).
+    fn rotate_by_reflectors(q: &Householder, w: &mut DMatrix<f64>) {
+        for (v, &b) in q.vs.iter().zip(&q.betas) {
+            let h = DMatrix::identity(v.len(), v.len()) - v * v.transpose() * b;
+            *w = &h * &*w * &h;
+        }
+    }
+
+    #[test]
+    fn wy_rotation_matches_reflectors() {
+        let (n, m) = (37, 6);
+        let jt = DMatrix::from_fn(n, m, |i, j| ((i * 13 + j * 7) % 17) as f64 * 0.1 - 0.7);
+        let a = DMatrix::from_fn(n, n, |i, j| ((i * 5 + j * 11) % 23) as f64 * 0.05 - 0.5);
+        let w0 = &a + a.transpose();
+        let q = Householder::new(jt);
+        let mut want = w0.clone();
+        rotate_by_reflectors(&q, &mut want);
+        let mut got = w0.clone();
+        q.rotate(&mut got);
+        let err = (&got - &want).amax();
+        assert!(err < 1e-12 * want.amax(), "max |Δ| {err:e}");
+        assert_eq!(got, got.transpose());
     }
 }
