@@ -116,11 +116,34 @@ impl SwitchedLj {
         (r, inv_r, f0, f1, f2)
     }
 
+    /// φ at r = √`r2` alone: the arithmetic of [`SwitchedLj::eval_r2`]'s
+    /// φ, with the square root only where the switch needs r.
+    #[inline]
+    pub fn energy_r2(&self, r2: f64) -> f64 {
+        if r2 >= self.r_cut * self.r_cut {
+            return 0.0;
+        }
+        let inv_r2 = 1.0 / r2;
+        let s2 = self.sigma * self.sigma * inv_r2;
+        let s6 = s2 * s2 * s2;
+        let p = 4.0 * self.epsilon * (s6 * s6 - s6);
+        if r2 <= self.r_switch * self.r_switch {
+            return p;
+        }
+        p * self.switch(r2.sqrt())
+    }
+
+    /// The switch S(r) = 1 − t³(10 − 15t + 6t²), t = (r − r_switch)/(r_cut − r_switch).
+    fn switch(&self, r: f64) -> f64 {
+        let t = (r - self.r_switch) / (self.r_cut - self.r_switch);
+        1.0 - t * t * t * (10.0 - 15.0 * t + 6.0 * t * t)
+    }
+
     /// The switch S(r) applied to (φ, φ', φ'') of the bare potential.
     fn switched(&self, r: f64, p: f64, p1: f64, p2: f64) -> (f64, f64, f64) {
         let w = self.r_cut - self.r_switch;
         let t = (r - self.r_switch) / w;
-        let s = 1.0 - t * t * t * (10.0 - 15.0 * t + 6.0 * t * t);
+        let s = self.switch(r);
         let s1 = -30.0 * t * t * (1.0 - t) * (1.0 - t) / w;
         let s2 = -60.0 * t * (1.0 - t) * (1.0 - 2.0 * t) / (w * w);
         (p * s, p1 * s + p * s1, p2 * s + 2.0 * p1 * s1 + p * s2)
@@ -192,6 +215,35 @@ impl LjAdhesion {
             .collect()
     }
 
+    /// Energy of pair (a, b), both upsampled: the loop of [`LjAdhesion::pair`]
+    /// without derivatives (the line search's evaluations), same pairs in
+    /// the same order.
+    fn pair_energy(&self, a: usize, b: usize, za: &[[f64; 2]], zb: &[[f64; 2]]) -> f64 {
+        let rc = self.lj.r_cut;
+        let rc2 = rc * rc;
+        let f = self.upsample;
+        let chunks_a = Chunks::new(za, rc);
+        let chunks_b = Chunks::new(zb, rc);
+        let w = self.sides[a] * self.sides[b] / (f * f) as f64;
+        let mut e = 0.0;
+        let mut near: Vec<usize> = Vec::new();
+        for (i, x) in za.iter().enumerate() {
+            if i % CHUNK == 0 {
+                chunks_b.near(&chunks_a.boxes[i / CHUNK], &mut near);
+            }
+            for run in chunks_b.runs_near(&near, x) {
+                for z in &zb[run] {
+                    let d = [x[0] - z[0], x[1] - z[1]];
+                    let r2 = d[0] * d[0] + d[1] * d[1];
+                    if r2 < rc2 {
+                        e += w * self.lj.energy_r2(r2);
+                    }
+                }
+            }
+        }
+        e
+    }
+
     /// Energy of pair (a, b), both upsampled; adds derivatives.
     #[allow(clippy::too_many_arguments)]
     fn pair(
@@ -232,56 +284,68 @@ impl LjAdhesion {
             Vec::new()
         };
         let mut row_list: Vec<usize> = Vec::new();
+        // The rows of a's vertices k = i/f (cur) and k + 1 (next), summed
+        // over the sub-points interpolating them before they go into the
+        // Hessian.
+        let mut cur = VertexRow::new(if want_h { nb } else { 0 });
+        let mut next = VertexRow::new(if want_h { nb } else { 0 });
         let mut near: Vec<usize> = Vec::new();
         for (i, x) in za.iter().enumerate() {
+            if let (true, Some(h)) = (i % f == 0 && i > 0, hess.as_deref_mut()) {
+                // Vertex i/f − 1 has all its sub-points.
+                cur.flush(h, offs[a] + 2 * (i / f - 1), offs[b]);
+                std::mem::swap(&mut cur, &mut next);
+            }
             if i % CHUNK == 0 {
                 chunks_b.near(&chunks_a.boxes[i / CHUNK], &mut near);
             }
             let mut touched = false;
-            for p in chunks_b.points_near(&near, x) {
-                let z = &zb[p];
-                let d = [x[0] - z[0], x[1] - z[1]];
-                let r2 = d[0] * d[0] + d[1] * d[1];
-                if r2 >= rc2 {
-                    continue;
-                }
-                let (_, inv_r, f0, f1, f2) = self.lj.eval_r2(r2);
-                e += w * f0;
-                if !want_d {
-                    continue;
-                }
-                let g = [w * f1 * d[0] * inv_r, w * f1 * d[1] * inv_r];
-                ga[i][0] += g[0];
-                ga[i][1] += g[1];
-                gb[p][0] -= g[0];
-                gb[p][1] -= g[1];
-                if !want_h {
-                    continue;
-                }
-                let (ux, uy) = (d[0] * inv_r, d[1] * inv_r);
-                let (a2, a1) = (w * f2, w * f1 * inv_r);
-                let mut blk = [
-                    a2 * ux * ux + a1 * (1.0 - ux * ux),
-                    (a2 - a1) * ux * uy,
-                    a2 * uy * uy + a1 * (1.0 - uy * uy),
-                ];
-                if self.psd_pairs {
-                    blk = psd_part(blk);
-                }
-                for q in 0..3 {
-                    da[i][q] += blk[q];
-                    db[p][q] += blk[q];
-                }
-                for &(kb, wb) in &weights_b[p] {
+            for run in chunks_b.runs_near(&near, x) {
+                for p in run {
+                    let z = &zb[p];
+                    let d = [x[0] - z[0], x[1] - z[1]];
+                    let r2 = d[0] * d[0] + d[1] * d[1];
+                    if r2 >= rc2 {
+                        continue;
+                    }
+                    let (_, inv_r, f0, f1, f2) = self.lj.eval_r2(r2);
+                    e += w * f0;
+                    if !want_d {
+                        continue;
+                    }
+                    let g = [w * f1 * d[0] * inv_r, w * f1 * d[1] * inv_r];
+                    ga[i][0] += g[0];
+                    ga[i][1] += g[1];
+                    gb[p][0] -= g[0];
+                    gb[p][1] -= g[1];
+                    if !want_h {
+                        continue;
+                    }
+                    let (ux, uy) = (d[0] * inv_r, d[1] * inv_r);
+                    let (a2, a1) = (w * f2, w * f1 * inv_r);
+                    let mut blk = [
+                        a2 * ux * ux + a1 * (1.0 - ux * ux),
+                        (a2 - a1) * ux * uy,
+                        a2 * uy * uy + a1 * (1.0 - uy * uy),
+                    ];
+                    if self.psd_pairs {
+                        blk = psd_part(blk);
+                    }
                     for q in 0..3 {
-                        row[kb][q] -= wb * blk[q];
+                        da[i][q] += blk[q];
+                        db[p][q] += blk[q];
                     }
-                    if !row_used[kb] {
-                        row_used[kb] = true;
-                        row_list.push(kb);
+                    for &(kb, wb) in &weights_b[p] {
+                        for q in 0..3 {
+                            row[kb][q] -= wb * blk[q];
+                        }
+                        if !row_used[kb] {
+                            row_used[kb] = true;
+                            row_list.push(kb);
+                        }
                     }
+                    touched = true;
                 }
-                touched = true;
             }
             if let (true, Some(h)) = (touched, hess.as_deref_mut()) {
                 // Only the partner vertices this sub-point reached: the row
@@ -290,8 +354,17 @@ impl LjAdhesion {
                     if wa == 0.0 {
                         continue;
                     }
-                    for &kb in &row_list {
-                        add_block(h, offs[a] + 2 * ka, offs[b] + 2 * kb, &row[kb], wa, true);
+                    if ka == i / f {
+                        cur.add(&row, &row_list, wa);
+                    } else if ka > 0 {
+                        next.add(&row, &row_list, wa);
+                    } else {
+                        // The last side's pull on vertex 0, whose row was
+                        // flushed at the start: written directly, in the
+                        // same order as the per-sub-point writes it replaces.
+                        for &kb in &row_list {
+                            add_block(h, offs[a], offs[b] + 2 * kb, &row[kb], wa, true);
+                        }
                     }
                 }
                 for &kb in &row_list {
@@ -300,6 +373,9 @@ impl LjAdhesion {
                 }
                 row_list.clear();
             }
+        }
+        if let Some(h) = hess.as_deref_mut() {
+            cur.flush(h, offs[a] + 2 * (na - 1), offs[b]);
         }
         if let Some(g) = grad.as_deref_mut() {
             pull_gradient(&ga, f, &mut g[a]);
@@ -366,19 +442,66 @@ impl Chunks {
         }));
     }
 
-    /// Indices of the points of chunks `near` whose boxes reach `x`, in order.
-    fn points_near<'a>(
+    /// The index runs of the chunks `near` whose boxes reach `x`, in order
+    /// (two plain nested loops over these are cheaper than one flattened
+    /// iterator over their points).
+    fn runs_near<'a>(
         &'a self,
         near: &'a [usize],
         x: &'a [f64; 2],
-    ) -> impl Iterator<Item = usize> + 'a {
+    ) -> impl Iterator<Item = std::ops::Range<usize>> + 'a {
         let rc = self.r_cut;
         near.iter()
             .filter(move |&&k| {
                 let q = &self.boxes[k];
                 !(x[0] < q[0] - rc || x[0] > q[1] + rc || x[1] < q[2] - rc || x[1] > q[3] + rc)
             })
-            .flat_map(move |&k| k * CHUNK..((k + 1) * CHUNK).min(self.len))
+            .map(move |&k| k * CHUNK..((k + 1) * CHUNK).min(self.len))
+    }
+}
+
+/// One vertex's cross block row against the partner's vertices, summed
+/// over its sub-points (at most 2f − 1 of them) and written into the
+/// Hessian once: a scattered, mirrored write per entry and vertex instead
+/// of per sub-point. Starting from zero, the sums are the ones the
+/// per-sub-point writes formed in the Hessian itself, in the same order.
+struct VertexRow {
+    acc: Vec<[f64; 3]>,
+    used: Vec<bool>,
+    list: Vec<usize>,
+}
+
+impl VertexRow {
+    fn new(nb: usize) -> Self {
+        VertexRow {
+            acc: vec![[0.0; 3]; nb],
+            used: vec![false; nb],
+            list: Vec::new(),
+        }
+    }
+
+    /// acc[kb] += w·row[kb] for the partner vertices `list`.
+    fn add(&mut self, row: &[[f64; 3]], list: &[usize], w: f64) {
+        for &kb in list {
+            let (a, r) = (&mut self.acc[kb], &row[kb]);
+            for q in 0..3 {
+                a[q] += w * r[q];
+            }
+            if !self.used[kb] {
+                self.used[kb] = true;
+                self.list.push(kb);
+            }
+        }
+    }
+
+    /// h[r.., c + 2kb..] += acc[kb] (and mirrored); then empty.
+    fn flush(&mut self, h: &mut DMatrix<f64>, r: usize, c: usize) {
+        for &kb in &self.list {
+            add_block(h, r, c + 2 * kb, &self.acc[kb], 1.0, true);
+            self.acc[kb] = [0.0; 3];
+            self.used[kb] = false;
+        }
+        self.list.clear();
     }
 }
 
@@ -490,7 +613,11 @@ impl PositionTerm for LjAdhesion {
         for &(a, b) in &pairs {
             let za = ups[a].as_deref().unwrap_or_default();
             let zb = ups[b].as_deref().unwrap_or_default();
-            e += self.pair(a, b, pos, za, zb, &offs, &mut grad, &mut hess);
+            e += if grad.is_none() && hess.is_none() {
+                self.pair_energy(a, b, za, zb)
+            } else {
+                self.pair(a, b, pos, za, zb, &offs, &mut grad, &mut hess)
+            };
         }
         e
     }

@@ -186,3 +186,44 @@ fn eval_r2_matches_eval() {
         );
     }
 }
+
+/// The energy-only form (no root inside the switch start) is the plain φ.
+#[test]
+fn energy_r2_matches_eval() {
+    let lj = SwitchedLj::new(&params(3.0), &AdhesionQuadrature::default(), 1e-6, 4e-13);
+    for k in 0..400 {
+        let r = lj.sigma * (0.8 + 5.5 * k as f64 / 400.0);
+        let (g0, _, _) = lj.eval(r);
+        let f0 = lj.energy_r2(r * r);
+        assert!(
+            (f0 - g0).abs() <= 1e-13 * g0.abs().max(1e-300),
+            "r {r}: {f0} vs {g0}"
+        );
+    }
+    assert_eq!(lj.energy_r2(lj.r_cut * lj.r_cut * 1.01), 0.0);
+}
+
+/// The energy-only pair loop visits the derivative loop's pairs in its
+/// order: the same energy.
+#[test]
+fn energy_only_evaluation_matches_the_derivative_one() {
+    let lj = SwitchedLj {
+        epsilon: 3.0,
+        sigma: 0.46,
+        r_switch: 2.3,
+        r_cut: 2.76,
+    };
+    let pos = vec![
+        ellipse_pts(3.0, 1.2, 0.0, 0.0, 64, 0.0),
+        ellipse_pts(2.8, 1.1, 0.3, 2.9, 48, 0.2),
+        ellipse_pts(3.0, 1.2, 0.5, 5.6, 64, 0.1),
+    ];
+    let term = LjAdhesion::new(lj, 4, &[0.3, 0.35, 0.3]);
+    let mut g: Vec<Vec<[f64; 2]>> = pos.iter().map(|p| vec![[0.0; 2]; p.len()]).collect();
+    let np = 2 * (64 + 48 + 64);
+    let mut h = DMatrix::zeros(np, np);
+    let e_d = term.evaluate(&pos, Some(&mut g), Some(&mut h));
+    let e = term.evaluate(&pos, None, None);
+    assert!(e < 0.0);
+    assert!((e - e_d).abs() <= 1e-14 * e.abs(), "{e} vs {e_d}");
+}

@@ -81,8 +81,14 @@ impl Householder {
                 pm[(j, k)] = dot(wj, &y.as_slice()[k * n..(k + 1) * n]);
             }
         }
-        let c = t.transpose() * (y.transpose() * &pm) * &t;
-        let g = &pm * &t - &y * c * 0.5;
+        let ytp = DMatrix::from_fn(m, m, |k, l| {
+            dot(
+                &y.as_slice()[k * n..(k + 1) * n],
+                &pm.as_slice()[l * n..(l + 1) * n],
+            )
+        });
+        let c = plain_mul(&plain_mul(&t.transpose(), &ytp), &t);
+        let g = plain_mul(&pm, &t) - plain_mul(&y, &c) * 0.5;
         // Lower triangle of W − Y Gᵀ − G Yᵀ, column j: rows j.. less
         // Σ_k (v_k G[j, k] + G[:, k] v_k[j]).
         for j in 0..n {
@@ -122,6 +128,15 @@ impl Householder {
         }
         t
     }
+}
+
+/// a·b by the plain triple loop, for the thin products of the WY rotation:
+/// nalgebra hands products of matrices larger than 5×5 to matrixmultiply,
+/// whose kernels are chosen at run time by CPU feature (FMA or not), so its
+/// rounding would depend on the machine.
+fn plain_mul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
+    let (n, k, m) = (a.nrows(), a.ncols(), b.ncols());
+    DMatrix::from_fn(n, m, |i, j| (0..k).map(|l| a[(i, l)] * b[(l, j)]).sum())
 }
 
 /// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
