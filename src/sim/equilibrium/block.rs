@@ -18,11 +18,12 @@
 //!    the fill inside each row's profile: a block-banded K costs
 //!    O(n b²) instead of O(n³) (b the block size).
 //!
-//! Written by hand: nalgebra has no profile or block-banded Cholesky.
-//! Tested against the dense algebra (same iterates to rounding) and the
-//! envelope factor against nalgebra's dense Cholesky.
+//! Written by hand: nalgebra has no profile or block-banded Cholesky (the
+//! envelope factor is [`super::envelope`]). Tested against the dense
+//! algebra (same iterates to rounding).
 
-use super::dense::{dot, Householder};
+use super::dense::Householder;
+use super::envelope::Envelope;
 use super::sqp::{
     lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
 };
@@ -52,96 +53,6 @@ impl BlockStructure {
     /// No blocks.
     pub fn is_empty(&self) -> bool {
         self.vars.is_empty()
-    }
-}
-
-/// Cholesky factor L of a symmetric matrix with a profile: row i is stored
-/// from its first nonzero column `first[i]` to the diagonal (fill stays
-/// inside the profile).
-pub(super) struct Envelope {
-    first: Vec<usize>,
-    start: Vec<usize>,
-    data: Vec<f64>,
-}
-
-impl Envelope {
-    /// First nonzero column of each row's lower triangle (the diagonal at least).
-    pub(super) fn profile(h: &DMatrix<f64>) -> Vec<usize> {
-        let n = h.nrows();
-        let mut first: Vec<usize> = (0..n).collect();
-        // Column-major: scan each column j below the diagonal once.
-        for j in 0..n {
-            let col = h.column(j);
-            for i in j + 1..n {
-                if col[i] != 0.0 && first[i] > j {
-                    first[i] = j;
-                }
-            }
-        }
-        first
-    }
-
-    /// Factor h + μI with the profile `first`; `None` when not positive definite.
-    pub(super) fn factor(h: &DMatrix<f64>, mu: f64, first: &[usize]) -> Option<Self> {
-        let n = h.nrows();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut len = 0;
-        for (i, &f) in first.iter().enumerate() {
-            start.push(len);
-            len += i + 1 - f;
-        }
-        start.push(len);
-        let mut data = vec![0.0; len];
-        for i in 0..n {
-            let fi = first[i];
-            for j in fi..=i {
-                let f = fi.max(first[j]);
-                let (ri, rj) = (start[i] + f - fi, start[j] + f - first[j]);
-                let k = j - f;
-                let dot = dot(&data[ri..ri + k], &data[rj..rj + k]);
-                if j < i {
-                    let ljj = data[start[j + 1] - 1];
-                    // h is symmetric: read its column i (contiguous).
-                    data[start[i] + j - fi] = (h[(j, i)] - dot) / ljj;
-                } else {
-                    let s = h[(i, i)] + mu - dot;
-                    if !(s > 0.0 && s.is_finite()) {
-                        return None;
-                    }
-                    data[start[i] + i - fi] = s.sqrt();
-                }
-            }
-        }
-        Some(Envelope {
-            first: first.to_vec(),
-            start,
-            data,
-        })
-    }
-
-    /// Solve L Lᵀ x = b.
-    pub(super) fn solve(&self, b: &DVector<f64>) -> DVector<f64> {
-        let n = b.len();
-        let mut y = b.clone();
-        for i in 0..n {
-            let (fi, si) = (self.first[i], self.start[i]);
-            let row = &self.data[si..si + i - fi];
-            let s: f64 = row
-                .iter()
-                .zip(y.rows(fi, i - fi).iter())
-                .map(|(a, b)| a * b)
-                .sum();
-            y[i] = (y[i] - s) / self.data[si + i - fi];
-        }
-        for i in (0..n).rev() {
-            let (fi, si) = (self.first[i], self.start[i]);
-            y[i] /= self.data[si + i - fi];
-            let xi = y[i];
-            for (k, l) in self.data[si..si + i - fi].iter().enumerate() {
-                y[fi + k] -= l * xi;
-            }
-        }
-        y
     }
 }
 
@@ -452,34 +363,6 @@ impl Algebra for BlockAlgebra {
 mod tests {
     use super::*;
 
-    /// A symmetric positive-definite block-tridiagonal matrix (blocks of 5).
-    fn banded(nb: usize) -> DMatrix<f64> {
-        let n = 5 * nb;
-        let mut h = DMatrix::zeros(n, n);
-        for i in 0..n {
-            for j in 0..n {
-                if i / 5 == j / 5 || (i / 5).abs_diff(j / 5) == 1 {
-                    h[(i, j)] = ((i * 7 + j * 7 + i * j) % 11) as f64 * 0.01;
-                }
-            }
-        }
-        let hs = (&h + h.transpose()) * 0.5;
-        hs + DMatrix::identity(n, n) * 3.0
-    }
-
-    #[test]
-    fn envelope_cholesky_matches_dense() {
-        let h = banded(6);
-        let first = Envelope::profile(&h);
-        assert_eq!(first[12], 5, "row 12 (block 2) starts at block 1");
-        let b = DVector::from_fn(h.nrows(), |i, _| (i as f64 * 0.37).sin());
-        let mu = 0.25;
-        let x = Envelope::factor(&h, mu, &first).unwrap().solve(&b);
-        let shifted = &h + DMatrix::identity(h.nrows(), h.nrows()) * mu;
-        let want = shifted.cholesky().unwrap().solve(&b);
-        assert!((x - want).amax() < 1e-12);
-    }
-
     /// The same problem without its block structure (dense algebra).
     struct DenseOnly<'a>(&'a dyn ConstrainedProblem);
 
@@ -580,13 +463,5 @@ mod tests {
         assert!(dx < 1e-8, "max |Δx| {dx:e}");
         // The cells did adhere (the test exercises the coupling).
         assert!(dense.value < a.value(&x0) - 1.0);
-    }
-
-    #[test]
-    fn envelope_cholesky_refuses_an_indefinite_matrix() {
-        let mut h = banded(3);
-        h[(7, 7)] = -5.0;
-        assert!(Envelope::factor(&h, 0.0, &Envelope::profile(&h)).is_none());
-        assert!(Envelope::factor(&h, 20.0, &Envelope::profile(&h)).is_some());
     }
 }

@@ -1,8 +1,11 @@
 //! The null-space linear algebra of one SQP iteration for a dense problem
 //! (Nocedal & Wright §18.1, §16.2): J^T = Q [R; 0] by Householder
 //! reflectors, the Lagrangian Hessian rotated into that basis in O(m n²),
-//! the reduced system (Z^T W Z + μ I) p_z = −r solved by Cholesky.
+//! the reduced system (Z^T W Z + μ I) p_z = −r solved by Cholesky
+//! (nalgebra's: the tiled envelope factor of [`super::envelope`] with a
+//! full profile was no faster at a doublet's sizes, 120–250).
 
+use super::envelope::dot;
 use super::sqp::{
     lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
 };
@@ -137,25 +140,6 @@ impl Householder {
 fn plain_mul(a: &DMatrix<f64>, b: &DMatrix<f64>) -> DMatrix<f64> {
     let (n, k, m) = (a.nrows(), a.ncols(), b.ncols());
     DMatrix::from_fn(n, m, |i, j| (0..k).map(|l| a[(i, l)] * b[(l, j)]).sum())
-}
-
-/// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
-/// floating-point addition being ordered).
-pub(super) fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// One iteration's factorisations for a dense problem.

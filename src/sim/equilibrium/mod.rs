@@ -15,6 +15,7 @@
 
 mod block;
 mod dense;
+mod envelope;
 pub mod polygon;
 pub mod sqp;
 
