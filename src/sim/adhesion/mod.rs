@@ -621,6 +621,12 @@ impl PositionTerm for LjAdhesion {
         }
         e
     }
+
+    /// The cell pairs whose bounding boxes come within the cut-off: the
+    /// only cross blocks [`LjAdhesion::evaluate`] writes.
+    fn coupled_pairs(&self, pos: &[Vec<[f64; 2]>]) -> Option<Vec<(usize, usize)>> {
+        Some(self.near_pairs(pos))
+    }
 }
 
 /// Adhesion energy (J/m) of curves (m) with vertices equispaced in arclength.

@@ -512,6 +512,10 @@ impl PositionTerm for SharedTerm {
     ) -> f64 {
         self.0.evaluate(pos, grad, hess)
     }
+
+    fn coupled_pairs(&self, pos: &[Vec<[f64; 2]>]) -> Option<Vec<(usize, usize)>> {
+        self.0.coupled_pairs(pos)
+    }
 }
 
 type Relaxed = (Vec<Curve>, Vec<f64>, f64, usize, bool, String);

@@ -17,6 +17,7 @@ mod block;
 mod dense;
 mod envelope;
 pub mod polygon;
+mod pullback;
 pub mod sqp;
 
 use super::geometry::Curve;

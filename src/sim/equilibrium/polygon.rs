@@ -64,6 +64,13 @@ pub trait PositionTerm: Send + Sync {
         grad: Option<&mut [Vec<[f64; 2]>]>,
         hess: Option<&mut DMatrix<f64>>,
     ) -> f64;
+
+    /// The pairs of cells (i, j) whose Hessian blocks this term may write
+    /// at `pos`, besides the diagonal blocks; `None`: any. The pull-back
+    /// reads and clears only those blocks, so a term must not write others.
+    fn coupled_pairs(&self, _pos: &[Vec<[f64; 2]>]) -> Option<Vec<(usize, usize)>> {
+        None
+    }
 }
 
 /// Several polygon cells, their constraints and interaction terms.
@@ -78,8 +85,10 @@ pub struct Assembly {
     pub terms: Vec<Box<dyn PositionTerm>>,
     /// Per cell: the unit ray direction u of the slide constraint.
     pub rays: Vec<[f64; 2]>,
-    var_offset: Vec<usize>,
-    pos_offset: Vec<usize>,
+    pub(super) var_offset: Vec<usize>,
+    pub(super) pos_offset: Vec<usize>,
+    /// The position-space Hessian's buffers, kept zero between evaluations.
+    pub(super) scratch: std::sync::Mutex<super::pullback::PullScratch>,
 }
 
 impl Assembly {
@@ -108,6 +117,7 @@ impl Assembly {
             rays: vec![[1.0, 0.0]; ncells],
             var_offset,
             pos_offset,
+            scratch: Default::default(),
         }
     }
 
@@ -160,7 +170,7 @@ impl Assembly {
         self.cells.iter().map(|c| 2 * c.n).sum()
     }
 
-    fn angles<'a>(&self, x: &'a [f64], i: usize) -> &'a [f64] {
+    pub(super) fn angles<'a>(&self, x: &'a [f64], i: usize) -> &'a [f64] {
         &x[self.var_offset[i]..self.var_offset[i] + self.cells[i].n]
     }
 
@@ -234,204 +244,6 @@ impl Assembly {
                 0
             }
     }
-
-    /// Pull back position-space gradient and Hessian to the variables:
-    /// g_θ = Jᵀ g_X and W += Jᵀ H_X J + Σ g_X·∂²X/∂θ², with J applied by
-    /// suffix sums ([`Assembly::apply_jt`]) to the columns of H_X (symmetric,
-    /// so its columns are its rows) and then to the columns of H_X J.
-    fn pull_back(
-        &self,
-        x: &[f64],
-        gpos: &[Vec<[f64; 2]>],
-        hpos: &DMatrix<f64>,
-        grad: &mut DVector<f64>,
-        hess: &mut DMatrix<f64>,
-    ) {
-        let np = self.n_positions();
-        let nv = self.dim();
-        let edges: Vec<Vec<[f64; 2]>> = (0..self.cells.len())
-            .map(|i| {
-                let h = self.cells[i].side;
-                self.angles(x, i)
-                    .iter()
-                    .map(|t| {
-                        let (s, c) = t.sin_cos();
-                        [h * c, h * s]
-                    })
-                    .collect()
-            })
-            .collect();
-        // M = H_X J as its transpose (nv × np): column r is Jᵀ H_X[:, r].
-        // J is block diagonal (a cell's vertices depend on its own
-        // variables only), so only the cells a column reaches are pulled back.
-        // `coupled[j·nc + k]`: some position of cell j couples to cell k.
-        let nc = self.cells.len();
-        let mut mt = DMatrix::zeros(nv, np);
-        let mut col = vec![0.0; nv];
-        let mut reached = vec![false; nc];
-        let mut coupled = vec![false; nc * nc];
-        for j in 0..nc {
-            let po = self.pos_offset[j];
-            for r in po..po + 2 * self.cells[j].n {
-                let h_r = hpos.column(r);
-                if !self.cells_reached(h_r.as_slice(), &mut reached) {
-                    continue;
-                }
-                self.apply_jt_cells(&edges, h_r.as_slice(), &mut col, &reached);
-                let mut m_r = mt.column_mut(r);
-                for k in (0..nc).filter(|&k| reached[k]) {
-                    coupled[j * nc + k] = true;
-                    for v in self.var_range(k) {
-                        m_r[v] = col[v];
-                    }
-                }
-            }
-        }
-        self.add_jt_columns(&edges, &mt, &coupled, hess);
-        let flat: Vec<f64> = gpos.iter().flatten().flat_map(|g| [g[0], g[1]]).collect();
-        self.apply_jt(&edges, &flat, &mut col);
-        for (g, v) in grad.iter_mut().zip(&col) {
-            *g += v;
-        }
-        // ∂²X_k/∂θ_j² = −e_j for k > j: −e_j · Σ_{k>j} g_k on the diagonal.
-        for (i, c) in self.cells.iter().enumerate() {
-            let vo = self.var_offset[i];
-            let (mut gx, mut gy) = (0.0, 0.0);
-            for j in (0..c.n).rev() {
-                if j + 1 < c.n {
-                    gx += gpos[i][j + 1][0];
-                    gy += gpos[i][j + 1][1];
-                }
-                let e = edges[i][j];
-                hess[(vo + j, vo + j)] -= e[0] * gx + e[1] * gy;
-            }
-        }
-    }
-
-    /// Variable indices of cell `i`.
-    fn var_range(&self, i: usize) -> std::ops::Range<usize> {
-        self.var_offset[i]..self.var_offset[i] + self.cells[i].n + 2
-    }
-
-    /// hess += Jᵀ M for M given as its transpose `mt` (nv × np): the suffix
-    /// sums of [`Assembly::apply_jt`] taken over whole columns of `mt`
-    /// (contiguous) into t = (Jᵀ M)ᵀ, then added transposed in tiles; only
-    /// the rows of cells `coupled` to the column's cell are nonzero, and
-    /// only those are touched. Entry by entry the same sums in the same
-    /// order as applying Jᵀ to each column of M, so the result does not
-    /// depend on this layout.
-    fn add_jt_columns(
-        &self,
-        edges: &[Vec<[f64; 2]>],
-        mt: &DMatrix<f64>,
-        coupled: &[bool],
-        hess: &mut DMatrix<f64>,
-    ) {
-        let (nv, nc) = (mt.nrows(), self.cells.len());
-        let mut t = DMatrix::zeros(nv, nv);
-        let (mut sx, mut sy) = (vec![0.0; nv], vec![0.0; nv]);
-        for (i, c) in self.cells.iter().enumerate() {
-            let rows: Vec<std::ops::Range<usize>> = (0..nc)
-                .filter(|&k| coupled[i * nc + k])
-                .map(|k| self.var_range(k))
-                .collect();
-            let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
-            let accumulate = |s: &mut [f64], m: usize| {
-                let m_col = mt.column(m);
-                for r in &rows {
-                    for v in r.clone() {
-                        s[v] += m_col[v];
-                    }
-                }
-            };
-            sx.fill(0.0);
-            sy.fill(0.0);
-            for j in (0..c.n).rev() {
-                if j + 1 < c.n {
-                    accumulate(&mut sx, po + 2 * (j + 1));
-                    accumulate(&mut sy, po + 2 * (j + 1) + 1);
-                }
-                let e = edges[i][j];
-                let mut t_j = t.column_mut(vo + j);
-                for r in &rows {
-                    for v in r.clone() {
-                        t_j[v] = -e[1] * sx[v] + e[0] * sy[v];
-                    }
-                }
-            }
-            sx.fill(0.0);
-            sy.fill(0.0);
-            for k in 0..c.n {
-                accumulate(&mut sx, po + 2 * k);
-                accumulate(&mut sy, po + 2 * k + 1);
-            }
-            for r in &rows {
-                for v in r.clone() {
-                    t[(v, vo + c.n)] = sx[v];
-                    t[(v, vo + c.n + 1)] = sy[v];
-                }
-            }
-            // hess[k, v] += t[v, k] for k in cell i, v in the coupled cells.
-            const TILE: usize = 32;
-            let own = self.var_range(i);
-            for r in &rows {
-                for v0 in r.clone().step_by(TILE) {
-                    for k0 in own.clone().step_by(TILE) {
-                        for v in v0..(v0 + TILE).min(r.end) {
-                            for k in k0..(k0 + TILE).min(own.end) {
-                                hess[(k, v)] += t[(v, k)];
-                            }
-                        }
-                    }
-                }
-            }
-        }
-    }
-
-    /// Marks in `reached` the cells whose segment of the position vector `v`
-    /// is nonzero; false when none is.
-    fn cells_reached(&self, v: &[f64], reached: &mut [bool]) -> bool {
-        let mut any = false;
-        for (i, c) in self.cells.iter().enumerate() {
-            let po = self.pos_offset[i];
-            reached[i] = v[po..po + 2 * c.n].iter().any(|x| *x != 0.0);
-            any |= reached[i];
-        }
-        any
-    }
-
-    /// out = Jᵀ v for a position-space vector v (length [`Assembly::n_positions`]):
-    /// ∂/∂θ_j = e_j^⊥ · Σ_{k>j} v_k, ∂/∂T = Σ_k v_k.
-    fn apply_jt(&self, edges: &[Vec<[f64; 2]>], v: &[f64], out: &mut [f64]) {
-        self.apply_jt_cells(edges, v, out, &vec![true; self.cells.len()]);
-    }
-
-    /// [`Assembly::apply_jt`] for the cells marked in `cells` only (the
-    /// others' entries of `out` are set to zero: their segments of v are).
-    fn apply_jt_cells(&self, edges: &[Vec<[f64; 2]>], v: &[f64], out: &mut [f64], cells: &[bool]) {
-        for (i, c) in self.cells.iter().enumerate() {
-            if !cells[i] {
-                let vo = self.var_offset[i];
-                out[vo..vo + c.n + 2].fill(0.0);
-                continue;
-            }
-            let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
-            let (mut sx, mut sy) = (0.0, 0.0);
-            for j in (0..c.n).rev() {
-                if j + 1 < c.n {
-                    sx += v[po + 2 * (j + 1)];
-                    sy += v[po + 2 * (j + 1) + 1];
-                }
-                let e = edges[i][j];
-                out[vo + j] = -e[1] * sx + e[0] * sy;
-            }
-            let (tx, ty) = (0..c.n).fold((0.0, 0.0), |a, k| {
-                (a.0 + v[po + 2 * k], a.1 + v[po + 2 * k + 1])
-            });
-            out[vo + c.n] = tx;
-            out[vo + c.n + 1] = ty;
-        }
-    }
 }
 
 /// Turning angle at vertex k (between sides k−1 and k).
@@ -492,12 +304,7 @@ impl ConstrainedProblem for Assembly {
             let pos = self.positions(x);
             let mut gpos: Vec<Vec<[f64; 2]>> =
                 pos.iter().map(|p| vec![[0.0; 2]; p.len()]).collect();
-            let np = self.n_positions();
-            let mut hpos = DMatrix::zeros(np, np);
-            for t in &self.terms {
-                e += t.evaluate(&pos, Some(&mut gpos), Some(&mut hpos));
-            }
-            self.pull_back(x, &gpos, &hpos, grad, hess);
+            e += self.position_terms(x, &pos, &mut gpos, grad, hess);
         }
         e
     }
