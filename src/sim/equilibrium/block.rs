@@ -144,8 +144,13 @@ impl BlockAlgebra {
         let rg = max_abs(&lz);
         let (yt, y_g) = range_step(&qrs, b, &a_t, anorm, c);
         let mut wt = hess.clone();
-        for (q, r) in qrs.iter().zip(&b.vars) {
-            rotate_block(&mut wt, q, r.start);
+        let nonzero = nonzero_blocks(&wt, &b.vars);
+        for (i, (q, r)) in qrs.iter().zip(&b.vars).enumerate() {
+            let touching: Vec<Range<usize>> = (0..b.len())
+                .filter(|&j| nonzero[i * b.len() + j])
+                .map(|j| b.vars[j].clone())
+                .collect();
+            rotate_block(&mut wt, q, r.start, &touching);
         }
         let h = DMatrix::from_fn(null_idx.len(), null_idx.len(), |i, j| {
             wt[(null_idx[i], null_idx[j])]
@@ -255,14 +260,32 @@ fn range_step(
     (yt, y_g)
 }
 
+/// `nz[i·nb + j]`: block (i, j) of the symmetric `w` has a nonzero entry
+/// (cells i and j touch). Column-major: block (i, j) is read down columns of j.
+fn nonzero_blocks(w: &DMatrix<f64>, vars: &[Range<usize>]) -> Vec<bool> {
+    let nb = vars.len();
+    let mut nz = vec![false; nb * nb];
+    for (j, cj) in vars.iter().enumerate() {
+        for (i, ri) in vars.iter().enumerate() {
+            nz[i * nb + j] = cj
+                .clone()
+                .any(|c| w.column(c).rows_range(ri.clone()).iter().any(|v| *v != 0.0));
+        }
+    }
+    nz
+}
+
 /// W ← Q_iᵀ W Q_i for the reflectors of the block starting at `o`: rows and
-/// columns of that block only, so the other blocks' pattern is kept.
-fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize) {
-    let n = w.nrows();
+/// columns of that block only, so the other blocks' pattern is kept, and
+/// of those only the parts in the blocks `touching` it (the others are
+/// zero and stay zero: a rouleau's cell touches its two neighbours, so
+/// this is 3 blocks of 7 at most). Restricted, every entry gets the same
+/// sums as over whole rows and columns.
+fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize, touching: &[Range<usize>]) {
     for (v, &beta) in q.vs.iter().zip(&q.betas) {
         let len = v.len();
         // Rows: W[o.., j] −= β v (vᵀ W[o.., j]).
-        for j in 0..n {
+        for j in touching.iter().flat_map(|r| r.clone()) {
             let mut col = w.column_mut(j);
             let mut seg = col.rows_mut(o, len);
             let d = v.dot(&seg);
@@ -270,11 +293,15 @@ fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize) {
                 seg.axpy(-beta * d, v, 1.0);
             }
         }
-        // Columns: W[:, o..] −= β (W[:, o..] v) vᵀ.
-        let wv = w.columns(o, len) * v;
-        for (k, &vk) in v.iter().enumerate() {
-            if vk != 0.0 {
-                w.column_mut(o + k).axpy(-beta * vk, &wv, 1.0);
+        // Columns: W[:, o..] −= β (W[:, o..] v) vᵀ, row block by row block.
+        for r in touching {
+            let wv = w.view((r.start, o), (r.len(), len)) * v;
+            for (k, &vk) in v.iter().enumerate() {
+                if vk != 0.0 {
+                    w.column_mut(o + k)
+                        .rows_mut(r.start, r.len())
+                        .axpy(-beta * vk, &wv, 1.0);
+                }
             }
         }
     }

@@ -260,7 +260,7 @@ impl Assembly {
     fn cells_reached(&self, v: &[f64], allowed: &[bool], reached: &mut [bool]) -> bool {
         let mut any = false;
         for i in 0..self.cells.len() {
-            reached[i] = allowed[i] && v[self.pos_range(i)].iter().any(|x| *x != 0.0);
+            reached[i] = allowed[i] && any_nonzero(&v[self.pos_range(i)]);
             any |= reached[i];
         }
         any
@@ -301,6 +301,42 @@ impl Assembly {
             });
             out[vo + c.n] = tx;
             out[vo + c.n + 1] = ty;
+        }
+    }
+}
+
+/// Some entry of `v` is nonzero (NaN counts, as with `!= 0.0`): sixteen at
+/// a time without a branch inside, so the comparisons are vectorised — an
+/// element-by-element `any` over the mostly zero columns of a rouleau's H_X
+/// was a third of the pull-back.
+fn any_nonzero(v: &[f64]) -> bool {
+    let mut chunks = v.chunks_exact(16);
+    for c in &mut chunks {
+        if c.iter().fold(false, |a, x| a | (*x != 0.0)) {
+            return true;
+        }
+    }
+    chunks.remainder().iter().any(|x| *x != 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::any_nonzero;
+
+    #[test]
+    fn any_nonzero_is_any() {
+        for n in [0, 1, 15, 16, 17, 40] {
+            let mut v = vec![0.0; n];
+            assert!(!any_nonzero(&v));
+            for k in 0..n {
+                v[k] = if k % 2 == 0 { -1e-300 } else { f64::NAN };
+                assert!(any_nonzero(&v), "n {n} k {k}");
+                v[k] = 0.0;
+            }
+            if n > 0 {
+                v[n - 1] = -0.0;
+                assert!(!any_nonzero(&v));
+            }
         }
     }
 }
