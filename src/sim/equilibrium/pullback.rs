@@ -136,7 +136,8 @@ impl Assembly {
                     for v in self.var_range(k) {
                         m_r[v] = col[v];
                     }
-                    h_r.rows_range_mut(self.pos_range(k)).fill(0.0);
+                    // On the slice: a memset (the view's fill is element-wise).
+                    h_r.as_mut_slice()[self.pos_range(k)].fill(0.0);
                 }
             }
         }
@@ -146,7 +147,7 @@ impl Assembly {
             for r in self.pos_range(j) {
                 let mut m_r = mt.column_mut(r);
                 for k in (0..nc).filter(|&k| coupled[j * nc + k]) {
-                    m_r.rows_range_mut(self.var_range(k)).fill(0.0);
+                    m_r.as_mut_slice()[self.var_range(k)].fill(0.0);
                 }
             }
         }
