@@ -202,11 +202,13 @@ impl Assembly {
                 .map(|k| self.var_range(k))
                 .collect();
             let (vo, po) = (self.var_offset[i], self.pos_offset[i]);
+            // On slices (column-major: column m is [m nv, (m + 1) nv)), so
+            // the loops vectorise without bounds checks.
             let accumulate = |s: &mut [f64], m: usize| {
-                let m_col = mt.column(m);
+                let m_col = &mt.as_slice()[m * nv..(m + 1) * nv];
                 for r in &rows {
-                    for v in r.clone() {
-                        s[v] += m_col[v];
+                    for (sv, mv) in s[r.clone()].iter_mut().zip(&m_col[r.clone()]) {
+                        *sv += mv;
                     }
                 }
             };
@@ -218,10 +220,14 @@ impl Assembly {
                     accumulate(&mut sy, po + 2 * (j + 1) + 1);
                 }
                 let e = edges[i][j];
-                let mut t_j = t.column_mut(j);
+                let t_j = &mut t.as_mut_slice()[j * nv..(j + 1) * nv];
                 for r in &rows {
-                    for v in r.clone() {
-                        t_j[v] = -e[1] * sx[v] + e[0] * sy[v];
+                    for ((tv, x), y) in t_j[r.clone()]
+                        .iter_mut()
+                        .zip(&sx[r.clone()])
+                        .zip(&sy[r.clone()])
+                    {
+                        *tv = -e[1] * x + e[0] * y;
                     }
                 }
             }
