@@ -18,11 +18,12 @@
 //!    the fill inside each row's profile: a block-banded K costs
 //!    O(n b²) instead of O(n³) (b the block size).
 //!
-//! Written by hand: nalgebra has no profile or block-banded Cholesky.
-//! Tested against the dense algebra (same iterates to rounding) and the
-//! envelope factor against nalgebra's dense Cholesky.
+//! Written by hand: nalgebra has no profile or block-banded Cholesky (the
+//! envelope factor is [`super::envelope`]). Tested against the dense
+//! algebra (same iterates to rounding).
 
 use super::dense::Householder;
+use super::envelope::Envelope;
 use super::sqp::{
     lowest_eigenvector, max_abs, max_abs_diagonal, Algebra, ConstrainedProblem, Iterate, Setup,
 };
@@ -53,115 +54,6 @@ impl BlockStructure {
     pub fn is_empty(&self) -> bool {
         self.vars.is_empty()
     }
-}
-
-/// Cholesky factor L of a symmetric matrix with a profile: row i is stored
-/// from its first nonzero column `first[i]` to the diagonal (fill stays
-/// inside the profile).
-pub(super) struct Envelope {
-    first: Vec<usize>,
-    start: Vec<usize>,
-    data: Vec<f64>,
-}
-
-impl Envelope {
-    /// First nonzero column of each row's lower triangle (the diagonal at least).
-    pub(super) fn profile(h: &DMatrix<f64>) -> Vec<usize> {
-        let n = h.nrows();
-        let mut first: Vec<usize> = (0..n).collect();
-        // Column-major: scan each column j below the diagonal once.
-        for j in 0..n {
-            let col = h.column(j);
-            for i in j + 1..n {
-                if col[i] != 0.0 && first[i] > j {
-                    first[i] = j;
-                }
-            }
-        }
-        first
-    }
-
-    /// Factor h + μI with the profile `first`; `None` when not positive definite.
-    pub(super) fn factor(h: &DMatrix<f64>, mu: f64, first: &[usize]) -> Option<Self> {
-        let n = h.nrows();
-        let mut start = Vec::with_capacity(n + 1);
-        let mut len = 0;
-        for (i, &f) in first.iter().enumerate() {
-            start.push(len);
-            len += i + 1 - f;
-        }
-        start.push(len);
-        let mut data = vec![0.0; len];
-        for i in 0..n {
-            let fi = first[i];
-            for j in fi..=i {
-                let f = fi.max(first[j]);
-                let (ri, rj) = (start[i] + f - fi, start[j] + f - first[j]);
-                let k = j - f;
-                let dot = dot(&data[ri..ri + k], &data[rj..rj + k]);
-                if j < i {
-                    let ljj = data[start[j + 1] - 1];
-                    // h is symmetric: read its column i (contiguous).
-                    data[start[i] + j - fi] = (h[(j, i)] - dot) / ljj;
-                } else {
-                    let s = h[(i, i)] + mu - dot;
-                    if !(s > 0.0 && s.is_finite()) {
-                        return None;
-                    }
-                    data[start[i] + i - fi] = s.sqrt();
-                }
-            }
-        }
-        Some(Envelope {
-            first: first.to_vec(),
-            start,
-            data,
-        })
-    }
-
-    /// Solve L Lᵀ x = b.
-    pub(super) fn solve(&self, b: &DVector<f64>) -> DVector<f64> {
-        let n = b.len();
-        let mut y = b.clone();
-        for i in 0..n {
-            let (fi, si) = (self.first[i], self.start[i]);
-            let row = &self.data[si..si + i - fi];
-            let s: f64 = row
-                .iter()
-                .zip(y.rows(fi, i - fi).iter())
-                .map(|(a, b)| a * b)
-                .sum();
-            y[i] = (y[i] - s) / self.data[si + i - fi];
-        }
-        for i in (0..n).rev() {
-            let (fi, si) = (self.first[i], self.start[i]);
-            y[i] /= self.data[si + i - fi];
-            let xi = y[i];
-            for (k, l) in self.data[si..si + i - fi].iter().enumerate() {
-                y[fi + k] -= l * xi;
-            }
-        }
-        y
-    }
-}
-
-/// Σ a_k b_k with four partial sums (vectorisable; a plain fold is not,
-/// floating-point addition being ordered).
-fn dot(a: &[f64], b: &[f64]) -> f64 {
-    let mut acc = [0.0; 4];
-    let (ca, cb) = (a.chunks_exact(4), b.chunks_exact(4));
-    let tail: f64 = ca
-        .remainder()
-        .iter()
-        .zip(cb.remainder())
-        .map(|(x, y)| x * y)
-        .sum();
-    for (x, y) in ca.zip(cb) {
-        for k in 0..4 {
-            acc[k] += x[k] * y[k];
-        }
-    }
-    (acc[0] + acc[1]) + (acc[2] + acc[3]) + tail
 }
 
 /// One iteration's factorisations for a problem with a [`BlockStructure`].
@@ -252,8 +144,13 @@ impl BlockAlgebra {
         let rg = max_abs(&lz);
         let (yt, y_g) = range_step(&qrs, b, &a_t, anorm, c);
         let mut wt = hess.clone();
-        for (q, r) in qrs.iter().zip(&b.vars) {
-            rotate_block(&mut wt, q, r.start);
+        let nonzero = nonzero_blocks(&wt, &b.vars);
+        for (i, (q, r)) in qrs.iter().zip(&b.vars).enumerate() {
+            let touching: Vec<Range<usize>> = (0..b.len())
+                .filter(|&j| nonzero[i * b.len() + j])
+                .map(|j| b.vars[j].clone())
+                .collect();
+            rotate_block(&mut wt, q, r.start, &touching);
         }
         let h = DMatrix::from_fn(null_idx.len(), null_idx.len(), |i, j| {
             wt[(null_idx[i], null_idx[j])]
@@ -363,14 +260,32 @@ fn range_step(
     (yt, y_g)
 }
 
+/// `nz[i·nb + j]`: block (i, j) of the symmetric `w` has a nonzero entry
+/// (cells i and j touch). Column-major: block (i, j) is read down columns of j.
+fn nonzero_blocks(w: &DMatrix<f64>, vars: &[Range<usize>]) -> Vec<bool> {
+    let nb = vars.len();
+    let mut nz = vec![false; nb * nb];
+    for (j, cj) in vars.iter().enumerate() {
+        for (i, ri) in vars.iter().enumerate() {
+            nz[i * nb + j] = cj
+                .clone()
+                .any(|c| w.column(c).rows_range(ri.clone()).iter().any(|v| *v != 0.0));
+        }
+    }
+    nz
+}
+
 /// W ← Q_iᵀ W Q_i for the reflectors of the block starting at `o`: rows and
-/// columns of that block only, so the other blocks' pattern is kept.
-fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize) {
-    let n = w.nrows();
+/// columns of that block only, so the other blocks' pattern is kept, and
+/// of those only the parts in the blocks `touching` it (the others are
+/// zero and stay zero: a rouleau's cell touches its two neighbours, so
+/// this is 3 blocks of 7 at most). Restricted, every entry gets the same
+/// sums as over whole rows and columns.
+fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize, touching: &[Range<usize>]) {
     for (v, &beta) in q.vs.iter().zip(&q.betas) {
         let len = v.len();
         // Rows: W[o.., j] −= β v (vᵀ W[o.., j]).
-        for j in 0..n {
+        for j in touching.iter().flat_map(|r| r.clone()) {
             let mut col = w.column_mut(j);
             let mut seg = col.rows_mut(o, len);
             let d = v.dot(&seg);
@@ -378,11 +293,15 @@ fn rotate_block(w: &mut DMatrix<f64>, q: &Householder, o: usize) {
                 seg.axpy(-beta * d, v, 1.0);
             }
         }
-        // Columns: W[:, o..] −= β (W[:, o..] v) vᵀ.
-        let wv = w.columns(o, len) * v;
-        for (k, &vk) in v.iter().enumerate() {
-            if vk != 0.0 {
-                w.column_mut(o + k).axpy(-beta * vk, &wv, 1.0);
+        // Columns: W[:, o..] −= β (W[:, o..] v) vᵀ, row block by row block.
+        for r in touching {
+            let wv = w.view((r.start, o), (r.len(), len)) * v;
+            for (k, &vk) in v.iter().enumerate() {
+                if vk != 0.0 {
+                    w.column_mut(o + k)
+                        .rows_mut(r.start, r.len())
+                        .axpy(-beta * vk, &wv, 1.0);
+                }
             }
         }
     }
@@ -470,34 +389,6 @@ impl Algebra for BlockAlgebra {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// A symmetric positive-definite block-tridiagonal matrix (blocks of 5).
-    fn banded(nb: usize) -> DMatrix<f64> {
-        let n = 5 * nb;
-        let mut h = DMatrix::zeros(n, n);
-        for i in 0..n {
-            for j in 0..n {
-                if i / 5 == j / 5 || (i / 5).abs_diff(j / 5) == 1 {
-                    h[(i, j)] = ((i * 7 + j * 7 + i * j) % 11) as f64 * 0.01;
-                }
-            }
-        }
-        let hs = (&h + h.transpose()) * 0.5;
-        hs + DMatrix::identity(n, n) * 3.0
-    }
-
-    #[test]
-    fn envelope_cholesky_matches_dense() {
-        let h = banded(6);
-        let first = Envelope::profile(&h);
-        assert_eq!(first[12], 5, "row 12 (block 2) starts at block 1");
-        let b = DVector::from_fn(h.nrows(), |i, _| (i as f64 * 0.37).sin());
-        let mu = 0.25;
-        let x = Envelope::factor(&h, mu, &first).unwrap().solve(&b);
-        let shifted = &h + DMatrix::identity(h.nrows(), h.nrows()) * mu;
-        let want = shifted.cholesky().unwrap().solve(&b);
-        assert!((x - want).amax() < 1e-12);
-    }
 
     /// The same problem without its block structure (dense algebra).
     struct DenseOnly<'a>(&'a dyn ConstrainedProblem);
@@ -599,13 +490,5 @@ mod tests {
         assert!(dx < 1e-8, "max |Δx| {dx:e}");
         // The cells did adhere (the test exercises the coupling).
         assert!(dense.value < a.value(&x0) - 1.0);
-    }
-
-    #[test]
-    fn envelope_cholesky_refuses_an_indefinite_matrix() {
-        let mut h = banded(3);
-        h[(7, 7)] = -5.0;
-        assert!(Envelope::factor(&h, 0.0, &Envelope::profile(&h)).is_none());
-        assert!(Envelope::factor(&h, 20.0, &Envelope::profile(&h)).is_some());
     }
 }
