@@ -133,7 +133,7 @@ impl RidgeLevels {
                 )
             })
             .collect();
-        let free = |p: &[f64; 2]| !interface.iter().any(|q| dist(*p, *q) <= FREE_CLEARANCE_PX);
+        let free = |p: &[f64; 2]| !interface.iter().any(|q| within(*p, *q, FREE_CLEARANCE_PX));
         // Outline pixels are unordered: the larger of the ridge peaks along
         // the two axes (a cross through the pixel) needs no normal.
         let mut single: Vec<f64> = outlines
@@ -195,7 +195,7 @@ fn membrane_sigmas(
         let near: Vec<[f64; 2]> = outline
             .iter()
             .copied()
-            .filter(|q| dist(p, *q) <= NORMAL_RADIUS_PX)
+            .filter(|q| within(p, *q, NORMAL_RADIUS_PX))
             .collect();
         let Some(n) = principal_normal(&near) else {
             continue;
@@ -509,6 +509,15 @@ fn unit(v: [f64; 2]) -> Option<[f64; 2]> {
 
 fn dist(p: [f64; 2], q: [f64; 2]) -> f64 {
     (p[0] - q[0]).hypot(p[1] - q[1])
+}
+
+/// `dist(p, q) <= r` without the root, for the all-pairs scans over
+/// outline pixels (which made these scans the costliest part of the end
+/// bound). Equal to it wherever d² and r² are exact, as they are for the
+/// pixel-centre coordinates these scans see.
+fn within(p: [f64; 2], q: [f64; 2], r: f64) -> bool {
+    let (dx, dy) = (p[0] - q[0], p[1] - q[1]);
+    dx.abs() <= r && dy.abs() <= r && dx * dx + dy * dy <= r * r
 }
 
 /// Unit normal of the segment `a → b`.
