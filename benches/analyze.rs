@@ -4,7 +4,8 @@
 //! noisy 16-bit field barely compresses, 470 of 664 kB, and `weezl` spends
 //! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
-//! Last measured (idle machine): 10.0 ms LZW, 4.9 ms uncompressed, the
+//! Last measured (idle machine, session 5, meeting-point ends on): 12.0 ms
+//! LZW, 6.2 ms uncompressed, the batch 0.60 s. Before them: 10.0 ms LZW, 4.9 ms uncompressed, the
 //! 100-image batch 0.50 s on 2 cores (before the `analyze-speed` pass,
 //! machine shared: 10.9 and 6.6 ms). Stage minima on this page after it (ms): decode 0.2, plane
 //! fit + blur 0.70, stretch percentiles 0.33, stretch map 0.36, histogram
