@@ -105,3 +105,41 @@ fn two_level_start_reaches_the_direct_equilibrium() {
     assert!((a2 - a1).abs() < 0.02 * a1, "amplitude {a2} vs {a1}");
     assert_eq!(two.interfaces[0].shape, direct.interfaces[0].shape);
 }
+
+/// The buckled doublet (τ 0.65/0.65, 3 µJ/m²) at N = 128 and N = 256: the
+/// issue's bounds (energy 0.5%, amplitude 2%; measured 0.02% and 0.2%),
+/// the same class; and the N = 128 result bit-identical on 1 and 2 threads.
+#[test]
+fn buckled_doublet_is_converged_in_n_and_independent_of_threads() {
+    let model = RbcModel::default();
+    let at = |n: usize| {
+        relax_aggregate(
+            &model,
+            &AggregateParams {
+                n,
+                ..params(&[0.65], 3.0)
+            },
+        )
+        .unwrap()
+    };
+    let (a, b) = (at(128), at(256));
+    assert!(a.converged && b.converged);
+    let (ia, ib) = (&a.interfaces[0], &b.interfaces[0]);
+    assert_eq!(ia.shape, "sigmoid");
+    assert_eq!(ia.shape, ib.shape);
+    let de = (a.energy_j_m - b.energy_j_m).abs() / b.energy_j_m.abs();
+    assert!(de < 5e-3, "E {} vs {}", a.energy_j_m, b.energy_j_m);
+    let da = (ia.amplitude_um - ib.amplitude_um).abs() / ib.amplitude_um;
+    assert!(da < 0.02, "A {} vs {}", ia.amplitude_um, ib.amplitude_um);
+    let on = |threads: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| at(128))
+    };
+    let (one, two) = (on(1), on(2));
+    assert_eq!(one.energy_j_m.to_bits(), two.energy_j_m.to_bits());
+    assert_eq!(one.curves, two.curves);
+    assert_eq!(one.energy_j_m.to_bits(), a.energy_j_m.to_bits());
+}
