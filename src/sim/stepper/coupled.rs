@@ -86,11 +86,17 @@ pub fn coupled_step(
         None => s.own_solve(&s.rhs(&zero_velocities(curves)))?,
     };
     let sizes: Vec<usize> = b.iter().map(|v| v.len()).collect();
+    // GMRES takes a plain operator: a failed solve inside it poisons the
+    // iterate with NaN, and its error is kept to be returned as it was.
+    let failure: std::cell::RefCell<Option<Error>> = std::cell::RefCell::new(None);
     let apply = |v: &DVector<f64>| {
         let z = split(v, &sizes);
         match s.response(&z) {
             Ok(lz) => v - join(&lz),
-            Err(_) => DVector::from_element(v.len(), f64::NAN),
+            Err(e) => {
+                failure.borrow_mut().get_or_insert(e);
+                DVector::from_element(v.len(), f64::NAN)
+            }
         }
     };
     let r = gmres(
@@ -100,6 +106,9 @@ pub fn coupled_step(
         COUPLING_TOL,
         MAX_COUPLING_ITERATIONS,
     );
+    if let Some(e) = failure.into_inner() {
+        return Err(e);
+    }
     if r.x.iter().any(|v| !v.is_finite()) {
         return Err(Error::Simulation {
             step,
