@@ -127,7 +127,7 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
     // the model's τ would ask the first step to change every cell's shape.
     let tau = match (&start_contours, args.tau.is_empty()) {
         (_, false) => args.tau.clone(),
-        (Some(cs), true) => contour_taus(cs, args.n)?,
+        (Some(cs), true) => contour_taus(cs),
         (None, true) => vec![model.cell.tau],
     };
     let params = AggregateParams {
@@ -287,17 +287,10 @@ fn not_converged(reason: &str) -> String {
 
 /// Each contour's reduced area 4πS/L² as the polygon it is (shoelace area,
 /// chord lengths): what the fast path, itself a polygon model, conserves.
-fn contour_taus(contours: &[CellContour], n: usize) -> anyhow::Result<Vec<f64>> {
-    contours
-        .iter()
-        .enumerate()
-        .map(|(i, c)| {
-            // Validates the contour as a start would (points, size).
-            rouleau::sim::shapes::from_contour(c, n, false)
-                .with_context(|| format!("contour of cell {i}"))?;
-            Ok(c.reduced_area())
-        })
-        .collect()
+/// (`read_contours` has already refused outlines of fewer than 3 points or
+/// no area.)
+fn contour_taus(contours: &[CellContour]) -> Vec<f64> {
+    contours.iter().map(CellContour::reduced_area).collect()
 }
 
 fn stokes_options(args: &SimulateArgs) -> anyhow::Result<StokesOptions> {

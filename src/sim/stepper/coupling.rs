@@ -115,7 +115,10 @@ impl ImplicitCoupling {
     /// Add the implicit part −K (X^{n+1} − X^n) to the solves' forces.
     pub(super) fn add_force_change(&self, out: &mut [StepOutcome], curves: &[Curve]) {
         let d = self.gather(|c, r| coordinate(&out[c].curve, r) - coordinate(&curves[c], r));
-        let mut forces: Vec<ForceDensity> = out.iter().map(|o| o.force.clone()).collect();
+        let mut forces: Vec<ForceDensity> = out
+            .iter_mut()
+            .map(|o| std::mem::take(&mut o.force))
+            .collect();
         self.subtract_k_times(&mut forces, d);
         for (o, f) in out.iter_mut().zip(forces) {
             o.force = f;
