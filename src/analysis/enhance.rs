@@ -17,6 +17,7 @@
 //!   the 16-bit Otsu.
 
 use super::raster::Gray;
+use super::threshold::Histogram16;
 
 /// Subtract the least-squares plane a + b·x + c·y fitted to the background.
 pub fn subtract_background_plane(img: &mut Gray) {
@@ -43,31 +44,69 @@ const PLANE_STRIDE: usize = 4;
 
 /// Plane through the (subsampled) pixels, or (with `below`) through those at
 /// or below that plane. Branch-free weights: the below/above test is a coin
-/// toss on noisy background and would defeat branch prediction.
+/// toss on noisy background and would defeat branch prediction. Each row's
+/// sums are serial chains of dependent additions, so four rows are summed
+/// side by side (four independent chains per sum), each in its own x order,
+/// and added to the normal equations in row order: the sums of
+/// [`fit_plane_reference`], bit for bit.
 fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
-    let mut m = nalgebra::Matrix3::<f64>::zeros();
-    let mut r = nalgebra::Vector3::<f64>::zeros();
+    const LANES: usize = 2;
+    let mut eq = NormalEquations::default();
+    let rows: Vec<usize> = (0..img.height).step_by(PLANE_STRIDE).collect();
+    let mut blocks = rows.chunks_exact(LANES);
+    for block in blocks.by_ref() {
+        let ys: [usize; LANES] = std::array::from_fn(|l| block[l]);
+        for (y, sums) in ys.iter().zip(row_sums::<LANES>(img, ys, below)) {
+            eq.add_row(*y as f64, sums);
+        }
+    }
+    for &y in blocks.remainder() {
+        eq.add_row(y as f64, row_sums::<1>(img, [y], below)[0]);
+    }
+    eq.solve()
+}
+
+/// The weighted sums n, Σx, Σx², Σv, Σxv of each row in `ys` over every
+/// `PLANE_STRIDE`th pixel (weights: finite, and at or below the plane `below`).
+#[inline]
+fn row_sums<const L: usize>(img: &Gray, ys: [usize; L], below: Option<[f64; 3]>) -> [[f64; 5]; L] {
+    let w = img.width;
+    let rows: [&[f32]; L] = std::array::from_fn(|l| &img.data[ys[l] * w..(ys[l] + 1) * w]);
     let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
-    for y in (0..img.height).step_by(PLANE_STRIDE) {
-        let row = &img.data[y * img.width..(y + 1) * img.width];
-        let yf = y as f64;
-        let (mut n, mut sx, mut sxx, mut sv, mut sxv) = (0.0, 0.0, 0.0, 0.0, 0.0);
-        for x in (0..img.width).step_by(PLANE_STRIDE) {
-            let v = row[x] as f64;
-            let xf = x as f64;
+    let yf: [f64; L] = std::array::from_fn(|l| ys[l] as f64);
+    let mut s = [[0.0f64; 5]; L];
+    for x in (0..w).step_by(PLANE_STRIDE) {
+        let xf = x as f64;
+        for l in 0..L {
+            let v = rows[l][x] as f64;
             let limit = if below.is_some() {
-                a + b * xf + c * yf
+                a + b * xf + c * yf[l]
             } else {
                 f64::INFINITY
             };
-            let w = ((v <= limit) & v.is_finite()) as u8 as f64;
+            let wt = ((v <= limit) & v.is_finite()) as u8 as f64;
             let v = if v.is_finite() { v } else { 0.0 };
-            n += w;
-            sx += w * xf;
-            sxx += w * xf * xf;
-            sv += w * v;
-            sxv += w * xf * v;
+            s[l][0] += wt;
+            s[l][1] += wt * xf;
+            s[l][2] += wt * xf * xf;
+            s[l][3] += wt * v;
+            s[l][4] += wt * xf * v;
         }
+    }
+    s
+}
+
+/// The normal equations of the plane a + b·x + c·y, summed row by row.
+#[derive(Default)]
+struct NormalEquations {
+    m: nalgebra::Matrix3<f64>,
+    r: nalgebra::Vector3<f64>,
+}
+
+impl NormalEquations {
+    /// Add one row's sums n, Σx, Σx², Σv, Σxv (row `yf`).
+    fn add_row(&mut self, yf: f64, [n, sx, sxx, sv, sxv]: [f64; 5]) {
+        let (m, r) = (&mut self.m, &mut self.r);
         m[(0, 0)] += n;
         m[(0, 1)] += sx;
         m[(0, 2)] += n * yf;
@@ -78,11 +117,16 @@ fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
         r[1] += sxv;
         r[2] += sv * yf;
     }
-    m[(1, 0)] = m[(0, 1)];
-    m[(2, 0)] = m[(0, 2)];
-    m[(2, 1)] = m[(1, 2)];
-    let s = m.lu().solve(&r)?;
-    s.iter().all(|v| v.is_finite()).then(|| [s[0], s[1], s[2]])
+
+    /// The least-squares plane [a, b, c], if the equations are regular.
+    fn solve(mut self) -> Option<[f64; 3]> {
+        let m = &mut self.m;
+        m[(1, 0)] = m[(0, 1)];
+        m[(2, 0)] = m[(0, 2)];
+        m[(2, 1)] = m[(1, 2)];
+        let s = m.lu().solve(&self.r)?;
+        s.iter().all(|v| v.is_finite()).then(|| [s[0], s[1], s[2]])
+    }
 }
 
 /// [`subtract_background_plane`] then [`gaussian_blur`] of `page`, without
@@ -321,6 +365,70 @@ impl Stretch {
         })
     }
 
+    /// [`Stretch::apply`] to every value of `data`, counted into `hist`
+    /// as it goes: a block is mapped, then counted while it is still in
+    /// the L1 cache, so the stretched page is not read back a second time.
+    pub fn apply_counting(&self, data: &[f32], hist: &mut Histogram16) -> Vec<u16> {
+        const BLOCK: usize = 2048;
+        let mut out = vec![0u16; data.len()];
+        for (o, d) in out.chunks_mut(BLOCK).zip(data.chunks(BLOCK)) {
+            self.apply_slice(d, o);
+            hist.add(o);
+        }
+        out
+    }
+
+    /// [`Stretch::apply`] of `src` into `out` (the shorter length). On
+    /// x86-64, eight values at a time in SSE2: the compiler keeps the
+    /// clamp and the float-to-u16 conversion scalar (≈1 ns a pixel).
+    pub fn apply_slice(&self, src: &[f32], out: &mut [u16]) {
+        #[cfg(target_arch = "x86_64")]
+        {
+            let mut s = src.chunks_exact(8);
+            let mut o = out.chunks_exact_mut(8);
+            for (s8, o8) in (&mut s).zip(&mut o) {
+                self.apply8(s8.try_into().unwrap(), o8.try_into().unwrap());
+            }
+            for (&v, o) in s.remainder().iter().zip(o.into_remainder()) {
+                *o = self.apply(v);
+            }
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        for (&v, o) in src.iter().zip(out) {
+            *o = self.apply(v);
+        }
+    }
+
+    /// [`Stretch::apply`] of eight values, the same IEEE operations:
+    /// `maxps` returns its second operand for a NaN (0, as the clamp's
+    /// NaN does after the cast), non-finite inputs are masked to 0,
+    /// truncation is the cast's, and the u16 packing goes through a signed
+    /// pack of the values less 32768 (SSE2 has no unsigned 32→16 pack).
+    #[cfg(target_arch = "x86_64")]
+    #[inline]
+    fn apply8(&self, v: &[f32; 8], out: &mut [u16; 8]) {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline, so every intrinsic
+        // here is available; the loads read the eight values of `v` and the
+        // store writes the eight of `out`, all unaligned.
+        unsafe {
+            let (lo, k) = (_mm_set1_ps(self.lo), _mm_set1_ps(self.k));
+            let (zero, top) = (_mm_setzero_ps(), _mm_set1_ps(65535.0));
+            let abs = _mm_castsi128_ps(_mm_set1_epi32(0x7fff_ffff));
+            let inf = _mm_set1_ps(f32::INFINITY);
+            let four = |x: __m128| {
+                let t = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(x, lo), k), zero), top);
+                let finite = _mm_cmplt_ps(_mm_and_ps(x, abs), inf);
+                let i = _mm_cvttps_epi32(_mm_and_ps(t, finite));
+                _mm_sub_epi32(i, _mm_set1_epi32(32768))
+            };
+            let a = four(_mm_loadu_ps(v.as_ptr()));
+            let b = four(_mm_loadu_ps(v.as_ptr().add(4)));
+            let packed = _mm_xor_si128(_mm_packs_epi32(a, b), _mm_set1_epi16(i16::MIN));
+            _mm_storeu_si128(out.as_mut_ptr().cast::<__m128i>(), packed);
+        }
+    }
+
     /// The stretched value of `v` (non-finite values map to 0).
     #[inline]
     pub fn apply(&self, v: f32) -> u16 {
@@ -392,10 +500,11 @@ fn subsample_histogram<'a, const BINS: usize>(
     for row in rows {
         let mut blocks = row.chunks_exact(8);
         for q in blocks.by_ref() {
-            a[bin(q[0])] += 1;
-            b[bin(q[2])] += 1;
-            c[bin(q[4])] += 1;
-            d[bin(q[6])] += 1;
+            let [i0, i1, i2, i3] = even_bins::<BINS>(q.try_into().unwrap(), min, scale);
+            a[i0] += 1;
+            b[i1] += 1;
+            c[i2] += 1;
+            d[i3] += 1;
         }
         for &v in blocks.remainder().iter().step_by(2) {
             a[bin(v)] += 1;
@@ -406,11 +515,99 @@ fn subsample_histogram<'a, const BINS: usize>(
         .collect()
 }
 
+/// The bins of values 0, 2, 4 and 6 of `q` in [`subsample_histogram`]:
+/// `min(trunc((v − min)·scale), BINS − 1)`, `BINS` for a non-finite v. On
+/// x86-64 in SSE2, the four at once (the scalar float-to-usize casts
+/// saturate, six instructions each); the cap is taken on the float before
+/// the truncation, which is the same for the non-negative values of finite v.
+#[inline]
+fn even_bins<const BINS: usize>(q: &[f32; 8], min: f32, scale: f32) -> [usize; 4] {
+    #[cfg(target_arch = "x86_64")]
+    {
+        use std::arch::x86_64::*;
+        // SAFETY: SSE2 is part of the x86-64 baseline; the loads read the
+        // eight values of `q`, the store writes the four of `out`.
+        unsafe {
+            let x0 = _mm_loadu_ps(q.as_ptr());
+            let x1 = _mm_loadu_ps(q.as_ptr().add(4));
+            let ev = _mm_shuffle_ps::<0b10_00_10_00>(x0, x1);
+            let t = _mm_mul_ps(_mm_sub_ps(ev, _mm_set1_ps(min)), _mm_set1_ps(scale));
+            let t = _mm_min_ps(t, _mm_set1_ps((BINS - 1) as f32));
+            let abs = _mm_and_ps(ev, _mm_castsi128_ps(_mm_set1_epi32(0x7fff_ffff)));
+            let finite = _mm_castps_si128(_mm_cmplt_ps(abs, _mm_set1_ps(f32::INFINITY)));
+            let i = _mm_cvttps_epi32(t);
+            let i = _mm_or_si128(
+                _mm_and_si128(finite, i),
+                _mm_andnot_si128(finite, _mm_set1_epi32(BINS as i32)),
+            );
+            let mut out = [0i32; 4];
+            _mm_storeu_si128(out.as_mut_ptr().cast::<__m128i>(), i);
+            out.map(|v| v as usize)
+        }
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let bin = |v: f32| {
+            let i = (((v - min) * scale) as usize).min(BINS - 1);
+            if v.is_finite() {
+                i
+            } else {
+                BINS
+            }
+        };
+        [bin(q[0]), bin(q[2]), bin(q[4]), bin(q[6])]
+    }
+}
+
 /// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
 /// percentile to 65535 (clamped). Returns `None` for a constant image.
 pub fn stretch_to_u16(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Vec<u16>> {
     let s = Stretch::of(img, lo_pct, hi_pct)?;
     Some(img.data.iter().map(|&v| s.apply(v)).collect())
+}
+
+#[cfg(test)]
+/// [`fit_plane`] one row at a time, one pixel at a time (the reference it
+/// is tested against).
+fn fit_plane_reference(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
+    let mut m = nalgebra::Matrix3::<f64>::zeros();
+    let mut r = nalgebra::Vector3::<f64>::zeros();
+    let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
+    for y in (0..img.height).step_by(PLANE_STRIDE) {
+        let row = &img.data[y * img.width..(y + 1) * img.width];
+        let yf = y as f64;
+        let (mut n, mut sx, mut sxx, mut sv, mut sxv) = (0.0, 0.0, 0.0, 0.0, 0.0);
+        for x in (0..img.width).step_by(PLANE_STRIDE) {
+            let v = row[x] as f64;
+            let xf = x as f64;
+            let limit = if below.is_some() {
+                a + b * xf + c * yf
+            } else {
+                f64::INFINITY
+            };
+            let w = ((v <= limit) & v.is_finite()) as u8 as f64;
+            let v = if v.is_finite() { v } else { 0.0 };
+            n += w;
+            sx += w * xf;
+            sxx += w * xf * xf;
+            sv += w * v;
+            sxv += w * xf * v;
+        }
+        m[(0, 0)] += n;
+        m[(0, 1)] += sx;
+        m[(0, 2)] += n * yf;
+        m[(1, 1)] += sxx;
+        m[(1, 2)] += sx * yf;
+        m[(2, 2)] += n * yf * yf;
+        r[0] += sv;
+        r[1] += sxv;
+        r[2] += sv * yf;
+    }
+    m[(1, 0)] = m[(0, 1)];
+    m[(2, 0)] = m[(0, 2)];
+    m[(2, 1)] = m[(1, 2)];
+    let s = m.lu().solve(&r)?;
+    s.iter().all(|v| v.is_finite()).then(|| [s[0], s[1], s[2]])
 }
 
 #[cfg(test)]
@@ -427,6 +624,78 @@ mod tests {
         }
         subtract_background_plane(&mut g);
         assert!(g.data.iter().all(|v| v.abs() < 1e-2), "{:?}", g.range());
+    }
+
+    #[test]
+    fn block_stretch_equals_the_one_value_map() {
+        let st = Stretch {
+            lo: -37.25,
+            k: 91.5,
+        };
+        let mut v = vec![
+            f32::NAN,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            -0.0,
+            0.0,
+            f32::MIN_POSITIVE / 4.0,
+            f32::MAX,
+            f32::MIN,
+            -37.25,
+            -37.25 + 65535.0 / 91.5,
+            -37.25 + 65534.999 / 91.5,
+            -37.25 + 32768.0 / 91.5,
+            -37.25 + 32767.9 / 91.5,
+        ];
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        for _ in 0..10_000 {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            v.push(-200.0 + 1200.0 * (state >> 40) as f32 / (1u64 << 24) as f32);
+        }
+        for len in [v.len(), 7, 8, 9, 1, 0] {
+            let mut out = vec![7u16; len];
+            st.apply_slice(&v[..len], &mut out);
+            let want: Vec<u16> = v[..len].iter().map(|&x| st.apply(x)).collect();
+            assert_eq!(out, want, "{len}");
+        }
+        let mut h = Histogram16::new();
+        let out = st.apply_counting(&v, &mut h);
+        assert_eq!(h.counts(), super::super::threshold::histogram_u16(&out));
+    }
+
+    #[test]
+    fn plane_fit_equals_the_row_by_row_reference_bit_for_bit() {
+        // Heights leaving 0–3 rows after the 4-row blocks, hash noise, a
+        // tilt, bright lines and a few non-finite pixels.
+        for (w, h) in [(37, 23), (50, 61), (9, 5), (64, 64), (31, 45), (3, 2)] {
+            let mut g = Gray::zeros(w, h);
+            for (i, v) in g.data.iter_mut().enumerate() {
+                let (x, y) = ((i % w) as f32, (i / w) as f32);
+                let noise = ((i as u64 * 2_654_435_761) % 1000) as f32 / 37.0;
+                let line = if ((x + 0.4 * y) as usize).is_multiple_of(11) {
+                    90.0
+                } else {
+                    0.0
+                };
+                *v = 150.0 + 0.9 * x - 1.7 * y + line + noise;
+            }
+            g.data[w * (h / 2)] = f32::NAN;
+            g.data[w * h - 1] = f32::INFINITY;
+            let first = fit_plane(&g, None);
+            assert_eq!(first, fit_plane_reference(&g, None), "{w}x{h}");
+            // 3x2 holds one subsampled pixel: no plane, for both.
+            let Some(first) = first else {
+                assert_eq!((w, h), (3, 2));
+                continue;
+            };
+            assert_eq!(
+                fit_plane(&g, Some(first)),
+                fit_plane_reference(&g, Some(first)),
+                "{w}x{h} below"
+            );
+        }
     }
 
     #[test]
@@ -528,6 +797,7 @@ mod tests {
                     match state >> 61 {
                         0 => f32::NAN,
                         1 => f32::INFINITY,
+                        2 => f32::NEG_INFINITY,
                         _ => ((state >> 40) % 1000) as f32 / 3.0,
                     }
                 })
@@ -542,6 +812,15 @@ mod tests {
             for &v in rows().flat_map(|r| r.iter().step_by(2)) {
                 if v.is_finite() {
                     reference[((v - min) * scale) as usize] += 1;
+                }
+            }
+            assert_eq!(subsample_histogram::<64>(rows(), min, scale), reference);
+            // A scale past the range: the top values are capped at the last bin.
+            let scale = 90.0 / (max - min);
+            let mut reference = vec![0usize; 64];
+            for &v in rows().flat_map(|r| r.iter().step_by(2)) {
+                if v.is_finite() {
+                    reference[(((v - min) * scale) as usize).min(63)] += 1;
                 }
             }
             assert_eq!(subsample_histogram::<64>(rows(), min, scale), reference);

@@ -30,7 +30,7 @@ use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
-use super::threshold::{histogram_u16, level_and_background, Threshold};
+use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
 
@@ -161,9 +161,9 @@ pub fn analyze_page(
     let img = plane_free_blur(page, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
     let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
-    // The map alone vectorises; the histogram is a second pass.
-    let stretched: Vec<u16> = img.data.iter().map(|&v| stretch.apply(v)).collect();
-    let hist = histogram_u16(&stretched);
+    let mut counts = Histogram16::new();
+    let stretched = stretch.apply_counting(&img.data, &mut counts);
+    let hist = counts.counts();
     let (level, background) =
         level_and_background(settings.threshold, &hist, settings.noise_floor_sigmas)
             .ok_or(PageError::Blank)?;

@@ -33,18 +33,79 @@ pub enum Threshold {
 /// cache footprint for the scattered increments). Slices longer than
 /// `u32::MAX` are counted in chunks.
 pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
-    let mut h = vec![0u64; 65536];
-    let mut t = vec![0u32; 65536];
-    for chunk in values.chunks(u32::MAX as usize) {
-        for &v in chunk {
-            t[v as usize] += 1;
+    let mut h = Histogram16::new();
+    h.add(values);
+    h.counts()
+}
+
+/// A 65536-bin histogram filled piece by piece, so a page can be counted
+/// row by row while each row is still in the L1 cache (see [`histogram_u16`]
+/// for why u32).
+#[derive(Debug, Clone)]
+pub struct Histogram16 {
+    wide: Vec<u64>,
+    /// A fixed-size table: a u16 index needs no bounds check.
+    narrow: Box<[u32; 65536]>,
+    /// Values added to `narrow` since it was last folded into `wide`.
+    pending: u64,
+    /// Most values `narrow` may hold before a fold (u32::MAX; small in tests).
+    limit: u64,
+}
+
+impl Default for Histogram16 {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl Histogram16 {
+    /// An empty histogram.
+    pub fn new() -> Self {
+        Histogram16 {
+            wide: Vec::new(),
+            narrow: vec![0u32; 65536]
+                .into_boxed_slice()
+                .try_into()
+                .expect("65536 bins"),
+            pending: 0,
+            limit: u32::MAX as u64,
         }
-        for (hv, tv) in h.iter_mut().zip(t.iter_mut()) {
+    }
+
+    /// Count `values`.
+    pub fn add(&mut self, values: &[u16]) {
+        for chunk in values.chunks(self.limit as usize) {
+            if self.pending + chunk.len() as u64 > self.limit {
+                self.fold();
+            }
+            let narrow = &mut *self.narrow;
+            for &v in chunk {
+                narrow[v as usize] += 1;
+            }
+            self.pending += chunk.len() as u64;
+        }
+    }
+
+    /// Move the u32 counts into the u64 ones.
+    fn fold(&mut self) {
+        if self.wide.is_empty() {
+            self.wide = vec![0u64; 65536];
+        }
+        for (hv, tv) in self.wide.iter_mut().zip(self.narrow.iter_mut()) {
             *hv += *tv as u64;
             *tv = 0;
         }
+        self.pending = 0;
     }
-    h
+
+    /// The counts, bin by bin.
+    pub fn counts(mut self) -> Vec<u64> {
+        if self.wide.is_empty() {
+            return self.narrow.iter().map(|&c| c as u64).collect();
+        }
+        self.fold();
+        self.wide
+    }
 }
 
 /// Otsu's level: pixels `> level` are foreground. `None` when the histogram
@@ -250,6 +311,26 @@ pub fn level_and_background(method: Threshold, hist: &[u64], k: f64) -> Option<(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn histogram_by_pieces_equals_the_plain_count() {
+        let values: Vec<u16> = (0..5000u64)
+            .map(|i| ((i * 2_654_435_761) % 70_001).min(65_535) as u16)
+            .collect();
+        let mut plain = vec![0u64; 65536];
+        for &v in &values {
+            plain[v as usize] += 1;
+        }
+        assert_eq!(histogram_u16(&values), plain);
+        // Pieces of uneven size, with the u32 table folded every 7 values.
+        let mut h = Histogram16::new();
+        h.limit = 7;
+        for piece in values.chunks(13) {
+            h.add(piece);
+        }
+        assert!(!h.wide.is_empty());
+        assert_eq!(h.counts(), plain);
+    }
 
     #[test]
     fn otsu_splits_two_clusters_between_them() {
