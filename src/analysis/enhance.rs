@@ -49,6 +49,7 @@ const PLANE_STRIDE: usize = 4;
 /// side by side (four independent chains per sum), each in its own x order,
 /// and added to the normal equations in row order: the sums of
 /// [`fit_plane_reference`], bit for bit.
+#[inline(always)]
 fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
     const LANES: usize = 2;
     let mut eq = NormalEquations::default();
@@ -68,7 +69,7 @@ fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
 
 /// The weighted sums n, Σx, Σx², Σv, Σxv of each row in `ys` over every
 /// `PLANE_STRIDE`th pixel (weights: finite, and at or below the plane `below`).
-#[inline]
+#[inline(always)]
 fn row_sums<const L: usize>(img: &Gray, ys: [usize; L], below: Option<[f64; 3]>) -> [[f64; 5]; L] {
     let w = img.width;
     let rows: [&[f32]; L] = std::array::from_fn(|l| &img.data[ys[l] * w..(ys[l] + 1) * w]);
@@ -132,7 +133,29 @@ impl NormalEquations {
 /// [`subtract_background_plane`] then [`gaussian_blur`] of `page`, without
 /// copying the page first: the plane is subtracted as the horizontal pass
 /// reads each row. The same numbers as the two calls on a copy.
+///
+/// Where the CPU has AVX2 the same code is compiled for it (twice the
+/// lanes of SSE2 in the taps and the plane subtraction); Rust never fuses
+/// a multiply and an add on its own, so the bits are the same either way.
 pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        return unsafe { plane_free_blur_avx2(page, sigma_px) };
+    }
+    plane_free_blur_any(page, sigma_px)
+}
+
+/// [`plane_free_blur_any`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn plane_free_blur_avx2(page: &Gray, sigma_px: f64) -> Gray {
+    plane_free_blur_any(page, sigma_px)
+}
+
+/// [`plane_free_blur`] for whatever the build targets.
+#[inline(always)]
+fn plane_free_blur_any(page: &Gray, sigma_px: f64) -> Gray {
     let plane = if page.width < 2 || page.height < 2 {
         None
     } else {
@@ -202,6 +225,7 @@ fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
 /// vertical one into a ring of 2r + 1 rows, so the intermediate image never
 /// leaves the L1 cache: the same sums in the same order as a full
 /// horizontal pass followed by a full vertical one ([`two_pass_blur`]).
+#[inline(always)]
 fn separable_blur(
     w: usize,
     h: usize,
@@ -235,6 +259,7 @@ fn separable_blur(
 
 /// Horizontal pass of one row: `padded` holds the row at `r..r + w`; its
 /// margins are filled by clamping here.
+#[inline(always)]
 fn horizontal_row(padded: &mut [f32], kernel: &[f32], out: &mut [f32]) {
     let r = (kernel.len() - 1) / 2;
     let w = out.len();
@@ -252,6 +277,7 @@ fn horizontal_row(padded: &mut [f32], kernel: &[f32], out: &mut [f32]) {
 /// every tap is summed in one pass over x (the partial sums stay in
 /// registers); longer kernels add one tap per pass. The same operations in
 /// the same order either way, so the same bits.
+#[inline(always)]
 fn symmetric_taps(out: &mut [f32], kernel: &[f32], centre: &[f32], pairs: &[[&[f32]; 2]]) {
     match pairs.len() {
         1 => taps_fixed::<1>(out, kernel, centre, pairs),
@@ -272,6 +298,7 @@ fn symmetric_taps(out: &mut [f32], kernel: &[f32], centre: &[f32], pairs: &[[&[f
 }
 
 /// [`symmetric_taps`] for a kernel radius `R` known at compile time.
+#[inline(always)]
 fn taps_fixed<const R: usize>(
     out: &mut [f32],
     kernel: &[f32],
