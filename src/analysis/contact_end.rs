@@ -56,7 +56,6 @@
 
 use super::aggregate::MembraneCurve;
 use super::raster::Gray;
-use super::subpixel::bilinear;
 
 /// Half-width of the across-curve window searched for the ridge peak (pixels).
 pub const ACROSS_PX: f64 = 2.0;
@@ -71,21 +70,48 @@ const BELOW_RUN_PX: f64 = 0.75;
 /// faint to tell one membrane from two).
 const MIN_CONTRAST: f64 = 0.15;
 
+mod free_membranes;
+#[cfg(test)]
+mod reference;
+mod sampling;
+
+pub use free_membranes::FreeMembranes;
+
 /// Intensity at a sub-pixel position (pixels); `None` outside the image.
 type Sampler<'a> = &'a dyn Fn([f64; 2]) -> Option<f64>;
+/// The ridge peak at a point across a unit normal ([`ridge_peak`] or [`ridge_peak_of`]).
+type Peak<'a> = &'a dyn Fn([f64; 2], [f64; 2]) -> Option<f64>;
+
+/// Samples across the curve in a ridge peak's window.
+const ACROSS_STEPS: usize = 17;
+
+/// The `k`-th of the `ACROSS_STEPS` sample points on `p ± ACROSS_PX·n`.
+fn across(p: [f64; 2], n: [f64; 2], k: usize) -> [f64; 2] {
+    let t = -ACROSS_PX + 2.0 * ACROSS_PX * k as f64 / (ACROSS_STEPS - 1) as f64;
+    [p[0] + t * n[0], p[1] + t * n[1]]
+}
 
 /// Largest bilinear sample of `img` on the segment `p ± ACROSS_PX·n` (pixels).
 pub fn ridge_peak(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
-    ridge_peak_of(&|q| bilinear(img, q[0], q[1]), p, n)
+    let mut best: Option<f64> = None;
+    sampling::along(
+        img,
+        ACROSS_STEPS,
+        |k| across(p, n, k),
+        |_, v| {
+            if let Some(v) = v {
+                best = Some(best.map_or(v, |b: f64| b.max(v)));
+            }
+        },
+    );
+    best
 }
 
-/// [`ridge_peak`] of any intensity (the image, or the model of a meeting).
+/// [`ridge_peak`] of any intensity (the model of a meeting).
 fn ridge_peak_of(sample: Sampler, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
-    const STEPS: usize = 17;
     let mut best: Option<f64> = None;
-    for k in 0..STEPS {
-        let t = -ACROSS_PX + 2.0 * ACROSS_PX * k as f64 / (STEPS - 1) as f64;
-        if let Some(v) = sample([p[0] + t * n[0], p[1] + t * n[1]]) {
+    for k in 0..ACROSS_STEPS {
+        if let Some(v) = sample(across(p, n, k)) {
             best = Some(best.map_or(v, |b: f64| b.max(v)));
         }
     }
@@ -116,49 +142,8 @@ impl RidgeLevels {
         outlines: &[&[[f64; 2]]],
         background: f64,
     ) -> Option<RidgeLevels> {
-        let n = interface.len();
-        if n < 5 {
-            return None;
-        }
-        let (a, b) = (interface[0], interface[n - 1]);
-        let far_from_ends =
-            |p: &[f64; 2]| dist(*p, a) > END_MARGIN_PX && dist(*p, b) > END_MARGIN_PX;
-        let mut double: Vec<f64> = (1..n - 1)
-            .filter(|&i| far_from_ends(&interface[i]))
-            .filter_map(|i| {
-                ridge_peak(
-                    img,
-                    interface[i],
-                    normal(interface[i - 1], interface[i + 1])?,
-                )
-            })
-            .collect();
-        let free = |p: &[f64; 2]| !interface.iter().any(|q| within(*p, *q, FREE_CLEARANCE_PX));
-        // Outline pixels are unordered: the larger of the ridge peaks along
-        // the two axes (a cross through the pixel) needs no normal.
-        let mut single: Vec<f64> = outlines
-            .iter()
-            .flat_map(|o| o.iter())
-            .filter(|p| free(p))
-            .filter_map(|&p| {
-                let h = ridge_peak(img, p, [1.0, 0.0])?;
-                let v = ridge_peak(img, p, [0.0, 1.0])?;
-                Some(h.max(v))
-            })
-            .collect();
-        let mut sigmas: Vec<f64> = outlines
-            .iter()
-            .flat_map(|o| membrane_sigmas(img, o, &free, background))
-            .collect();
-        let double = median(&mut double)?;
-        let single = median(&mut single)?;
-        let sigma_px = median(&mut sigmas)?;
-        (double - single > MIN_CONTRAST * (single - background).max(0.0)).then_some(RidgeLevels {
-            double,
-            single,
-            background,
-            sigma_px,
-        })
+        let cells: Vec<usize> = (0..outlines.len()).collect();
+        FreeMembranes::new(img, outlines.iter().copied(), background).levels(interface, &cells)
     }
 
     /// The level whose crossing marks the end of the contact.
@@ -177,42 +162,6 @@ const PROFILE_STEP_PX: f64 = 0.25;
 const PEAK_SEARCH_PX: f64 = 1.5;
 /// Half width at half maximum of a unit Gaussian: √(2 ln 2).
 const HWHM_PER_SIGMA: f64 = 1.177_410_022_515_474_7;
-
-/// The blur σ read at each kept point of a cell outline (pixels): the half
-/// width at half maximum (above `background`) of the cross profile along
-/// the outline's local normal, divided by √(2 ln 2). Half maximum, not the
-/// profile's moments: the halves stay within about 1.2 σ of the ridge, clear
-/// of the cell's other membranes and of the tails' noise.
-fn membrane_sigmas(
-    img: &Gray,
-    outline: &[[f64; 2]],
-    keep: &dyn Fn(&[f64; 2]) -> bool,
-    background: f64,
-) -> Vec<f64> {
-    let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
-    let mut out = Vec::new();
-    for &p in outline.iter().filter(|p| keep(p)) {
-        let near: Vec<[f64; 2]> = outline
-            .iter()
-            .copied()
-            .filter(|q| within(p, *q, NORMAL_RADIUS_PX))
-            .collect();
-        let Some(n) = principal_normal(&near) else {
-            continue;
-        };
-        let at = |k: i32| {
-            let t = k as f64 * PROFILE_STEP_PX;
-            bilinear(img, p[0] + t * n[0], p[1] + t * n[1])
-        };
-        let Some(prof) = (-half_n..=half_n).map(at).collect::<Option<Vec<f64>>>() else {
-            continue;
-        };
-        if let Some(hw) = half_width(&prof, background) {
-            out.push(hw / HWHM_PER_SIGMA);
-        }
-    }
-    out
-}
 
 /// Half width at half maximum above `background` of a profile sampled
 /// every `PROFILE_STEP_PX` and centred on its middle sample (pixels): the
@@ -277,7 +226,7 @@ pub fn end_along(
     levels: &RidgeLevels,
 ) -> Option<f64> {
     crossing(
-        &|q| bilinear(img, q[0], q[1]),
+        &|p, n| ridge_peak(img, p, n),
         curve,
         [s_in, s_out],
         step,
@@ -285,9 +234,11 @@ pub fn end_along(
     )
 }
 
-/// [`end_along`] on any intensity, for the level `half`.
+/// [`end_along`] on any ridge peak, for the level `half`. The profile is
+/// sampled as the scan reaches it: nothing beyond the first run below the
+/// level is read.
 fn crossing(
-    sample: Sampler,
+    peak: Peak,
     curve: &dyn Fn(f64) -> [f64; 2],
     [s_in, s_out]: [f64; 2],
     step: f64,
@@ -300,22 +251,18 @@ fn crossing(
     let at = |k: usize| -> Option<f64> {
         let s = s_in + dir * step * k as f64;
         let (p0, p1) = (curve(s - dir * h), curve(s + dir * h));
-        ridge_peak_of(sample, curve(s), normal(p0, p1)?)
+        peak(curve(s), normal(p0, p1)?)
     };
-    let profile: Vec<Option<f64>> = (0..=count).map(at).collect();
-    if !profile
-        .first()
-        .copied()
-        .flatten()
-        .is_some_and(|v| v >= half)
-    {
+    let mut profile: Vec<Option<Option<f64>>> = vec![None; count + 1];
+    let mut value = |k: usize| *profile[k].get_or_insert_with(|| at(k));
+    if !value(0).is_some_and(|v| v >= half) {
         return None;
     }
     // run ≥ 1, so k + run ≤ len keeps the window inside the profile.
-    for k in 1..=profile.len().saturating_sub(run) {
-        let stays_below = (k..k + run).all(|j| profile[j].is_some_and(|v| v < half));
+    for k in 1..=(count + 1).saturating_sub(run) {
+        let stays_below = (k..k + run).all(|j| value(j).is_some_and(|v| v < half));
         if stays_below {
-            let (v0, v1) = (profile[k - 1]?, profile[k]?);
+            let (v0, v1) = (value(k - 1)?, value(k)?);
             let f = if v0 > v1 {
                 (v0 - half) / (v0 - v1)
             } else {
@@ -377,7 +324,13 @@ pub fn crossing_offset(
         let free: f64 = leaving.iter().map(|&v| ray(p, v, sigma)).sum();
         Some(b + arriving + (s - b) * free)
     };
-    crossing(&model, &|t| [t, 0.0], reach, step, levels.half())
+    crossing(
+        &|p, n| ridge_peak_of(&model, p, n),
+        &|t| [t, 0.0],
+        reach,
+        step,
+        levels.half(),
+    )
 }
 
 /// The search for an end starts this far inside the interface (pixels):

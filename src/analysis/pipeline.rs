@@ -19,7 +19,7 @@
 
 use super::aggregate::{find_aggregates, lines_cost, Cell, FoundInterface, Line};
 use super::components::components_8;
-use super::contact_end::{EndBound, RidgeLevels};
+use super::contact_end::{EndBound, FreeMembranes};
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
@@ -210,7 +210,13 @@ pub fn analyze_page(
         .map(|agg| {
             let mut interfaces = Vec::new();
             let mut unmeasured = 0;
+            // One per aggregate: its inner cells serve two interfaces.
+            let free = bound.map(|(image, background)| {
+                let outlines = agg.cells.iter().map(|c| c.outline.as_slice());
+                (image, FreeMembranes::new(image, outlines, background))
+            });
             for f in &agg.interfaces {
+                let bound = free.as_ref().map(|(image, free)| (*image, free));
                 match measure_interface(f, &agg.cells, bound, pixel_um, &measure) {
                     Some((zone, frame, polyline_px)) => interfaces.push(InterfaceResult {
                         index: interfaces.len(),
@@ -273,7 +279,7 @@ const END_SLIDE_PX: f64 = 3.0;
 /// to the other membranes leaving that junction (the sine uses every
 /// interface point, so it extrapolates the last pixels into the junction,
 /// where the thinning is distorted, better than any local fit), and the fit
-/// is redone. With `bound_on` (the denoised page and its background level),
+/// is redone. With `bound_on` (the denoised page and its cells' free membranes),
 /// no end goes beyond the meeting point of the interface's two membranes
 /// ([`EndBound`]): points beyond it are dropped, and a slide that ends
 /// beyond it is clamped to it. Where one membrane continues the interface
@@ -281,7 +287,7 @@ const END_SLIDE_PX: f64 = 3.0;
 fn measure_interface(
     f: &FoundInterface,
     cells: &[Cell],
-    bound_on: Option<(&Gray, f64)>,
+    bound_on: Option<(&Gray, &FreeMembranes)>,
     pixel_um: f64,
     settings: &MeasureSettings,
 ) -> Option<(ContactZone, Frame, Vec<[f64; 2]>)> {
@@ -297,7 +303,7 @@ fn measure_interface(
     let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
     let bounds = match bound_on {
-        Some((image, background)) => end_bounds(image, f, pair, background),
+        Some((image, free)) => end_bounds(image, f, free),
         None => [None, None],
     };
     clip_to_bounds(&mut points, &bounds, pixel_um);
@@ -395,18 +401,8 @@ fn within(dx: f64, dy: f64, reach: f64) -> bool {
 
 /// The bounds of the interface's two ends ([`EndBound`]), when the image
 /// tells the interface's double membrane from the free ones.
-fn end_bounds(
-    image: &Gray,
-    f: &FoundInterface,
-    pair: [&Cell; 2],
-    background: f64,
-) -> [Option<EndBound>; 2] {
-    let Some(levels) = RidgeLevels::measure(
-        image,
-        &f.polyline_px,
-        &[&pair[0].outline, &pair[1].outline],
-        background,
-    ) else {
+fn end_bounds(image: &Gray, f: &FoundInterface, free: &FreeMembranes) -> [Option<EndBound>; 2] {
+    let Some(levels) = free.levels(&f.polyline_px, &f.cells) else {
         return [None, None];
     };
     let mut rev = f.polyline_px.clone();
