@@ -163,32 +163,43 @@ const PEAK_SEARCH_PX: f64 = 1.5;
 /// Half width at half maximum of a unit Gaussian: √(2 ln 2).
 const HWHM_PER_SIGMA: f64 = 1.177_410_022_515_474_7;
 
-/// Half width at half maximum above `background` of a profile sampled
-/// every `PROFILE_STEP_PX` and centred on its middle sample (pixels): the
-/// peak searched within `PEAK_SEARCH_PX` of the middle, each side's fall to
-/// the half level interpolated linearly. `None` unless both sides fall
-/// inside the profile.
-fn half_width(prof: &[f64], background: f64) -> Option<f64> {
-    let c = prof.len() / 2;
+/// Half width at half maximum above `background` of a profile of `len`
+/// samples taken every `PROFILE_STEP_PX` and centred on its middle sample
+/// (pixels), `value(i)` the i-th sample: the peak searched within
+/// `PEAK_SEARCH_PX` of the middle, each side's fall to the half level
+/// interpolated linearly. `None` unless both sides fall inside the profile.
+/// Only the samples the search reaches are asked for.
+fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) -> Option<f64> {
+    let c = len / 2;
     let peak_n = ((PEAK_SEARCH_PX / PROFILE_STEP_PX) as usize).min(c);
-    let pk = (c - peak_n..=c + peak_n).max_by(|&i, &j| prof[i].total_cmp(&prof[j]))?;
-    if prof[pk] <= background {
+    // The last of equal maxima, as `Iterator::max_by` picks.
+    let mut peak: Option<(usize, f64)> = None;
+    for i in c - peak_n..=c + peak_n {
+        let v = value(i);
+        if peak.is_none_or(|(_, b)| v.total_cmp(&b).is_ge()) {
+            peak = Some((i, v));
+        }
+    }
+    let (pk, v_pk) = peak?;
+    if v_pk <= background {
         return None;
     }
-    let half = 0.5 * (prof[pk] + background);
-    let side = |dir: isize| -> Option<f64> {
-        let mut i = pk as isize;
+    let half = 0.5 * (v_pk + background);
+    let mut side = |dir: isize| -> Option<f64> {
+        let (mut i, mut v_i) = (pk as isize, v_pk);
         loop {
             let j = i + dir;
-            let v = *prof.get(usize::try_from(j).ok()?)?;
+            let j_index = usize::try_from(j).ok().filter(|&j| j < len)?;
+            let v = value(j_index);
             if v < half {
-                let f = (prof[i as usize] - half) / (prof[i as usize] - v);
+                let f = (v_i - half) / (v_i - v);
                 return Some((i as f64 + dir as f64 * f - pk as f64).abs() * PROFILE_STEP_PX);
             }
-            i = j;
+            (i, v_i) = (j, v);
         }
     };
-    Some(0.5 * (side(-1)? + side(1)?))
+    let left = side(-1)?;
+    Some(0.5 * (left + side(1)?))
 }
 
 /// Unit normal of the principal axis of `pts` (at least 3).

@@ -143,8 +143,13 @@ impl SineFitter {
             .unwrap_or(0);
         let a = grid[best.saturating_sub(1)];
         let b = grid[(best + 1).min(grid.len() - 1)];
-        let refined = self.refine(a, b).filter(|l| self.solve(*l).1 <= ssr[best]);
-        self.fit_fixed(refined.unwrap_or(grid[best]))
+        // The accepted refinement's solve is the fit's (no second solve).
+        let (l, (coef, res)) = self
+            .refine(a, b)
+            .map(|l| (l, self.solve(l)))
+            .filter(|(_, s)| s.1 <= ssr[best])
+            .unwrap_or_else(|| (grid[best], self.solve(grid[best])));
+        self.to_fit(l, coef, res)
     }
 
     /// Smallest and largest amplitude of the fixed-λ fits over λ ∈ [lo, hi]
@@ -179,7 +184,18 @@ impl SineFitter {
         let k = 2.0 * PI * self.scale / wavelength;
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
-        let basis: Vec<(f64, f64)> = self.u.iter().map(|&u| (k * u).sin_cos()).collect();
+        // On the stack for the usual interface lengths.
+        let mut stack = [(0.0f64, 0.0f64); 128];
+        let mut heap = Vec::new();
+        let basis: &mut [(f64, f64)] = if self.u.len() <= stack.len() {
+            &mut stack[..self.u.len()]
+        } else {
+            heap.resize(self.u.len(), (0.0, 0.0));
+            &mut heap
+        };
+        for (b, &u) in basis.iter_mut().zip(&self.u) {
+            *b = (k * u).sin_cos();
+        }
         for (&(s, c), &y) in basis.iter().zip(&self.y) {
             let phi = [s, c, 1.0];
             for i in 0..3 {

@@ -122,32 +122,49 @@ impl<'a> FreeMembranes<'a> {
     /// half maximum of the cross profile along the outline's local normal,
     /// over √(2 ln 2) (see [`half_width`]).
     fn membrane_sigma(&self, o: &Outline, p: [f64; 2]) -> Option<f64> {
-        let near: Vec<[f64; 2]> = if o.by_rows {
+        let candidates = if o.by_rows {
             rows_window(o.pts, p[1], NORMAL_RADIUS_PX)
         } else {
             o.pts
+        };
+        // Distinct pixels within 2.5 px are at most 21: no allocation then.
+        let mut buf = [[0.0f64; 2]; 32];
+        let mut heap = Vec::new();
+        let mut len = 0;
+        for q in candidates
+            .iter()
+            .filter(|q| within(p, **q, NORMAL_RADIUS_PX))
+        {
+            if len < buf.len() {
+                buf[len] = *q;
+            } else {
+                if heap.is_empty() {
+                    heap.extend_from_slice(&buf);
+                }
+                heap.push(*q);
+            }
+            len += 1;
         }
-        .iter()
-        .copied()
-        .filter(|q| within(p, *q, NORMAL_RADIUS_PX))
-        .collect();
-        let n = principal_normal(&near)?;
+        let near = if heap.is_empty() {
+            &buf[..len]
+        } else {
+            &heap[..]
+        };
+        let n = principal_normal(near)?;
         let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
         let count = (2 * half_n + 1) as usize;
         let at = |k: usize| {
             let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
             [p[0] + t * n[0], p[1] + t * n[1]]
         };
-        let mut prof = [0.0f64; 64];
-        let mut all = true;
-        super::sampling::along(self.img, count, at, |k, v| match v {
-            Some(v) => prof[k] = v,
-            None => all = false,
-        });
-        if !all {
+        // A profile leaving the image is not read; inside, the samples
+        // are taken as the half width's search reaches them.
+        if !(inside(self.img, at(0)) && inside(self.img, at(count - 1))) {
             return None;
         }
-        Some(half_width(&prof[..count], self.background)? / HWHM_PER_SIGMA)
+        let mut prof = [None; 64];
+        let value = |k: usize| *prof[k].get_or_insert_with(|| bilinear_inside(self.img, at(k)));
+        Some(half_width(count, value, self.background)? / HWHM_PER_SIGMA)
     }
 }
 

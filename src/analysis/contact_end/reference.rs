@@ -82,11 +82,39 @@ fn membrane_sigmas_slow(
         let Some(prof) = (-half_n..=half_n).map(at).collect::<Option<Vec<f64>>>() else {
             continue;
         };
-        if let Some(hw) = half_width(&prof, background) {
+        if let Some(hw) = half_width_slow(&prof, background) {
             out.push(hw / HWHM_PER_SIGMA);
         }
     }
     out
+}
+
+/// Half width at half maximum above `background` of a profile sampled
+/// every `PROFILE_STEP_PX` and centred on its middle sample (pixels): the
+/// peak searched within `PEAK_SEARCH_PX` of the middle, each side's fall to
+/// the half level interpolated linearly. `None` unless both sides fall
+/// inside the profile.
+fn half_width_slow(prof: &[f64], background: f64) -> Option<f64> {
+    let c = prof.len() / 2;
+    let peak_n = ((PEAK_SEARCH_PX / PROFILE_STEP_PX) as usize).min(c);
+    let pk = (c - peak_n..=c + peak_n).max_by(|&i, &j| prof[i].total_cmp(&prof[j]))?;
+    if prof[pk] <= background {
+        return None;
+    }
+    let half = 0.5 * (prof[pk] + background);
+    let side = |dir: isize| -> Option<f64> {
+        let mut i = pk as isize;
+        loop {
+            let j = i + dir;
+            let v = *prof.get(usize::try_from(j).ok()?)?;
+            if v < half {
+                let f = (prof[i as usize] - half) / (prof[i as usize] - v);
+                return Some((i as f64 + dir as f64 * f - pk as f64).abs() * PROFILE_STEP_PX);
+            }
+            i = j;
+        }
+    };
+    Some(0.5 * (side(-1)? + side(1)?))
 }
 
 fn crossing_slow(

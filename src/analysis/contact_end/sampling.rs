@@ -16,9 +16,11 @@ pub(super) fn inside(img: &Gray, q: [f64; 2]) -> bool {
 /// [`bilinear`] at a point where [`inside`] holds: the same expression, so the same bits.
 pub(super) fn bilinear_inside(img: &Gray, q: [f64; 2]) -> f64 {
     let (x, y) = (q[0], q[1]);
-    let (x0, y0) = (x as usize, y as usize);
+    // Through i32: cheaper casts both ways, the same integers.
+    let (xi, yi) = (x as i32, y as i32);
+    let (x0, y0) = (xi as usize, yi as usize);
     let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
-    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let (fx, fy) = (x - xi as f64, y - yi as f64);
     let w = img.width;
     let v = |x: usize, y: usize| img.data[y * w + x] as f64;
     v(x0, y0) * (1.0 - fx) * (1.0 - fy)
