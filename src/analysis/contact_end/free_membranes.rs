@@ -173,20 +173,23 @@ impl<'a> FreeMembranes<'a> {
 /// axes' samples include every pixel within ±2 of it, and each sample
 /// between two of them is a convex combination of the two (exact products
 /// of an f32 with quarters, one rounding of their sum), which cannot exceed
-/// the larger: the peak is the largest of the pixels in the image.
+/// the larger: the peak is the largest of the pixels in the image. (A
+/// sample at a pixel is the pixel plus zero products, which can only turn a
+/// −0 into +0: the same number.)
 fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
     if p[0].fract() != 0.0 || p[1].fract() != 0.0 || !inside(img, p) {
         let h = ridge_peak(img, p, [1.0, 0.0])?;
         let v = ridge_peak(img, p, [0.0, 1.0])?;
         return Some(h.max(v));
     }
+    let (x, y) = (p[0] as usize, p[1] as usize);
+    let (w, h) = (img.width, img.height);
     let mut best = f64::NEG_INFINITY;
-    for t in [-2.0, -1.0, 0.0, 1.0, 2.0] {
-        for q in [[p[0] + t, p[1]], [p[0], p[1] + t]] {
-            if inside(img, q) {
-                best = best.max(bilinear_inside(img, q));
-            }
-        }
+    for i in x.saturating_sub(2)..=(x + 2).min(w - 1) {
+        best = best.max(img.data[y * w + i] as f64);
+    }
+    for j in y.saturating_sub(2)..=(y + 2).min(h - 1) {
+        best = best.max(img.data[j * w + x] as f64);
     }
     Some(best)
 }
