@@ -179,11 +179,12 @@ fn far_side_deflection(cell: &[[f64; 2]], interface: &[[f64; 2]], band: (f64, f6
     let mean_y = cell.iter().map(|p| p[1]).sum::<f64>() / cell.len().max(1) as f64;
     let side = if mean_y >= 0.0 { 1.0 } else { -1.0 };
     let height = cell.iter().map(|p| side * p[1]).fold(0.0, f64::max);
+    let increasing = x_never_decreases(interface);
     let mut far: Vec<[f64; 2]> = cell
         .iter()
         .copied()
         .filter(|p| p[0] >= band.0 && p[0] <= band.1)
-        .filter(|p| side * (p[1] - interface_y(interface, p[0])) > 0.5 * height)
+        .filter(|p| side * (p[1] - interface_y_fast(interface, increasing, p[0])) > 0.5 * height)
         .collect();
     if far.len() < 12 {
         return None;
@@ -204,6 +205,36 @@ fn far_side_deflection(cell: &[[f64; 2]], interface: &[[f64; 2]], band: (f64, f6
     let centre = mean_of(x0 + 0.4 * span, x0 + 0.6 * span)?;
     let t = (centre[0] - left[0]) / (right[0] - left[0]);
     Some(centre[1] - (left[1] + t * (right[1] - left[1])))
+}
+
+fn x_never_decreases(pts: &[[f64; 2]]) -> bool {
+    pts.windows(2).all(|w| w[0][0] <= w[1][0])
+}
+
+/// [`interface_y`], by binary search where the interface's x never
+/// decreases (the usual case in the chord frame): the segments before the
+/// first point at or beyond `x` all end short of it, so the first segment
+/// holding `x`, if any, is found from there; otherwise the scan.
+/// `increasing`: [`x_never_decreases`] of the interface.
+fn interface_y_fast(interface: &[[f64; 2]], increasing: bool, x: f64) -> f64 {
+    if !increasing {
+        return interface_y(interface, x);
+    }
+    let n = interface.len();
+    let mut i = interface
+        .get(1..)
+        .map_or(0, |rest| rest.partition_point(|p| p[0] < x));
+    while i + 1 < n {
+        let (lo, hi) = (interface[i], interface[i + 1]);
+        if lo[0] > x {
+            break;
+        }
+        if hi[0] > lo[0] {
+            return lo[1] + (hi[1] - lo[1]) * (x - lo[0]) / (hi[0] - lo[0]);
+        }
+        i += 1;
+    }
+    interface_y(interface, x)
 }
 
 /// Linear interpolation of the interface's y at abscissa x (clamped).
@@ -303,5 +334,43 @@ mod tests {
             serde_json::to_string(&ShapeClass::MaleFemale).unwrap(),
             "\"male-female\""
         );
+    }
+    #[test]
+    fn the_interface_height_by_search_equals_the_scan() {
+        let mut state = 0x853c_49e6_748f_ea9bu64;
+        let mut next = move || {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for case in 0..2000 {
+            let n = 2 + (next() * 40.0) as usize;
+            let mut x = next() - 0.5;
+            let interface: Vec<[f64; 2]> = (0..n)
+                .map(|_| {
+                    // Steps forward, repeated x, and now and then a step back.
+                    x += match (next() * 10.0) as usize {
+                        0 => 0.0,
+                        1 if case % 3 == 0 => -0.3,
+                        _ => 0.1 + 0.5 * next(),
+                    };
+                    [x, next() - 0.5]
+                })
+                .collect();
+            let span = interface[n - 1][0] - interface[0][0];
+            for k in 0..20 {
+                let q = if k < 3 {
+                    interface[(next() * n as f64) as usize][0]
+                } else {
+                    interface[0][0] - 1.0 + (span + 2.0) * next()
+                };
+                assert_eq!(
+                    interface_y_fast(&interface, x_never_decreases(&interface), q).to_bits(),
+                    interface_y(&interface, q).to_bits(),
+                    "{interface:?} {q}"
+                );
+            }
+        }
     }
 }
