@@ -1,40 +1,124 @@
 //! Connected components on pixel lists, and the complement of one component
 //! labelled inside its own bounding box — the cell interiors ("faces") of a
-//! skeleton and the holes of a mask. Everything works on the foreground pixel
-//! lists and small local boxes, never on whole-image passes.
+//! skeleton and the holes of a mask.
+//!
+//! Method: both are run-based two-pass labellings. Each row is cut into
+//! runs (foreground runs for the components, free runs for the complement);
+//! a run is joined, by union–find, to the runs of the row above that touch
+//! it (diagonals included for 8-connectivity, overlap only for 4); a last
+//! pass over the runs, in raster order, numbers the sets by their first
+//! pixel, which is the order a flood fill from each unvisited pixel in
+//! raster order gives. No whole-image table is allocated.
 
-use super::raster::{Mask, NEIGHBOURS_8};
+use super::raster::Mask;
 
-/// 8-connected components of the foreground of `mask`, each a list of linear
-/// indices in discovery order; components come in raster order of their first pixel.
+/// 8-connected components of the foreground of `mask`, each a list of
+/// linear indices in raster order; components come in raster order of their
+/// first pixel.
+///
+/// Run-based: each row's foreground runs are joined (union–find) to the runs
+/// of the row above that touch them, diagonals included, so only two rows of
+/// runs and one parent per run are held, never a whole-image table.
 pub fn components_8(mask: &Mask) -> Vec<Vec<usize>> {
-    let (w, h) = (mask.width as i64, mask.height as i64);
-    let mut seen = vec![false; mask.data.len()];
-    let mut out = Vec::new();
-    let mut stack = Vec::new();
-    for start in mask.foreground() {
-        if seen[start] {
-            continue;
-        }
-        seen[start] = true;
-        stack.push(start);
-        let mut comp = Vec::new();
-        while let Some(i) = stack.pop() {
-            comp.push(i);
-            let (x, y) = ((i % mask.width) as i64, (i / mask.width) as i64);
-            for (dx, dy) in NEIGHBOURS_8 {
-                let (nx, ny) = (x + dx, y + dy);
-                if nx >= 0 && ny >= 0 && nx < w && ny < h {
-                    let j = (ny * w + nx) as usize;
-                    if mask.data[j] != 0 && !seen[j] {
-                        seen[j] = true;
-                        stack.push(j);
-                    }
-                }
+    let w = mask.width;
+    // Runs as (row start index + x0, row start index + x1), x1 exclusive.
+    let mut runs: Vec<(usize, usize)> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    let mut above = 0..0;
+    for y in 0..mask.height {
+        let row = &mask.data[y * w..(y + 1) * w];
+        let first = runs.len();
+        push_runs(row, y * w, &mut runs);
+        let mut k = above.start;
+        for r in first..runs.len() {
+            parent.push(r as u32);
+            // A run above, shifted down a row by `w`, touches [a, b) when it
+            // overlaps [a − 1, b + 1); one that ends short of it cannot touch
+            // later runs either.
+            let (a, b) = runs[r];
+            while k < above.end && runs[k].1 + w < a {
+                k += 1;
+            }
+            let mut j = k;
+            while j < above.end && runs[j].0 + w <= b {
+                union(&mut parent, j, r);
+                j += 1;
             }
         }
-        comp.sort_unstable();
-        out.push(comp);
+        above = first..runs.len();
+    }
+    collect_components(&runs, &mut parent)
+}
+
+/// Foreground runs of one row, appended as linear index ranges (`base` = the row's first index).
+fn push_runs(row: &[u8], base: usize, runs: &mut Vec<(usize, usize)>) {
+    let n = row.len();
+    let mut x = 0;
+    while x < n {
+        // Masks are mostly background: skip eight zero bytes at a time.
+        if x + 8 <= n && u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([1; 8])) == 0 {
+            x += 8;
+            continue;
+        }
+        if row[x] == 0 {
+            x += 1;
+            continue;
+        }
+        let a = x;
+        while x < n && row[x] != 0 {
+            x += 1;
+        }
+        runs.push((base + a, base + x));
+    }
+}
+
+const UNSET: u32 = u32::MAX;
+
+/// Runs of non-wall pixels of one row of a local box, as index ranges.
+fn push_free_runs(row: &[u32], base: usize, runs: &mut Vec<(usize, usize)>) {
+    let n = row.len();
+    let mut x = 0;
+    while x < n {
+        if row[x] == WALL {
+            x += 1;
+            continue;
+        }
+        let a = x;
+        while x < n && row[x] != WALL {
+            x += 1;
+        }
+        runs.push((base + a, base + x));
+    }
+}
+
+fn find(parent: &mut [u32], mut i: usize) -> usize {
+    while parent[i] as usize != i {
+        let up = parent[parent[i] as usize];
+        parent[i] = up;
+        i = up as usize;
+    }
+    i
+}
+
+/// Join the sets of runs `a` and `b`, the earlier run's root the root.
+fn union(parent: &mut [u32], a: usize, b: usize) {
+    let (ra, rb) = (find(parent, a), find(parent, b));
+    let (lo, hi) = (ra.min(rb), ra.max(rb));
+    parent[hi] = lo as u32;
+}
+
+/// Pixel lists per set of runs: the runs are in raster order, so components
+/// are numbered by their first run and each list comes out sorted.
+fn collect_components(runs: &[(usize, usize)], parent: &mut [u32]) -> Vec<Vec<usize>> {
+    let mut comp_of_root = vec![UNSET; runs.len()];
+    let mut out: Vec<Vec<usize>> = Vec::new();
+    for (r, &(a, b)) in runs.iter().enumerate() {
+        let root = find(parent, r);
+        if comp_of_root[root] == UNSET {
+            comp_of_root[root] = out.len() as u32;
+            out.push(Vec::new());
+        }
+        out[comp_of_root[root] as usize].extend(a..b);
     }
     out
 }
@@ -71,7 +155,160 @@ impl LocalComplement {
         let (x0, x1) = (xs.clone().min().unwrap_or(0) - 1, xs.max().unwrap_or(0) + 1);
         let (y0, y1) = (ys.clone().min().unwrap_or(0) - 1, ys.max().unwrap_or(0) + 1);
         let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
-        const UNSET: u32 = u32::MAX;
+        let mut labels = vec![UNSET; w * h];
+        for &i in walls {
+            let (x, y) = ((i % width) as i64 - x0, (i / width) as i64 - y0);
+            labels[y as usize * w + x as usize] = WALL;
+        }
+        // Runs of free pixels, each row's joined (union–find) to the runs
+        // above that overlap it: the 4-connected regions without a flood.
+        let mut runs: Vec<(usize, usize)> = Vec::new();
+        let mut parent: Vec<u32> = Vec::new();
+        let mut above = 0..0;
+        for y in 0..h {
+            let first = runs.len();
+            push_free_runs(&labels[y * w..(y + 1) * w], y * w, &mut runs);
+            let mut k = above.start;
+            for r in first..runs.len() {
+                parent.push(r as u32);
+                let (a, b) = runs[r];
+                while k < above.end && runs[k].1 + w <= a {
+                    k += 1;
+                }
+                let mut j = k;
+                while j < above.end && runs[j].0 + w < b {
+                    union(&mut parent, j, r);
+                    j += 1;
+                }
+            }
+            above = first..runs.len();
+        }
+        // The box's edge is free and connected, so the outside is the set
+        // of the first run (the corner); the enclosed regions are numbered
+        // by their first pixel, as a flood from each unlabelled pixel in
+        // raster order would number them.
+        let mut areas = vec![walls.len(), 0];
+        let mut label_of_root = vec![UNSET; runs.len()];
+        for (r, &(a, b)) in runs.iter().enumerate() {
+            let root = find(&mut parent, r);
+            if label_of_root[root] == UNSET {
+                label_of_root[root] = if root == 0 {
+                    OUTSIDE
+                } else {
+                    areas.push(0);
+                    areas.len() as u32 - 1
+                };
+            }
+            let label = label_of_root[root];
+            areas[label as usize] += b - a;
+            labels[a..b].fill(label);
+        }
+        LocalComplement {
+            x0,
+            y0,
+            w,
+            h,
+            labels,
+            areas,
+        }
+    }
+
+    /// Label at image coordinates (x, y); [`OUTSIDE`] beyond the box.
+    pub fn label_at(&self, x: i64, y: i64) -> u32 {
+        let (lx, ly) = (x - self.x0, y - self.y0);
+        if lx < 0 || ly < 0 || lx >= self.w as i64 || ly >= self.h as i64 {
+            OUTSIDE
+        } else {
+            self.labels[ly as usize * self.w + lx as usize]
+        }
+    }
+
+    /// Number of labels (walls, outside and enclosed regions).
+    pub fn n_labels(&self) -> usize {
+        self.areas.len()
+    }
+
+    /// Image coordinates of every pixel with label `label`.
+    pub fn pixels_of(&self, label: u32) -> impl Iterator<Item = (i64, i64)> + '_ {
+        self.labels
+            .iter()
+            .enumerate()
+            .filter(move |(_, &l)| l == label)
+            .map(|(i, _)| ((i % self.w) as i64 + self.x0, (i / self.w) as i64 + self.y0))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::analysis::raster::NEIGHBOURS_8;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// The original depth-first labelling over a whole-image `seen` table.
+    fn components_8_reference(mask: &Mask) -> Vec<Vec<usize>> {
+        let (w, h) = (mask.width as i64, mask.height as i64);
+        let mut seen = vec![false; mask.data.len()];
+        let mut out = Vec::new();
+        let mut stack = Vec::new();
+        for start in mask.foreground() {
+            if seen[start] {
+                continue;
+            }
+            seen[start] = true;
+            stack.push(start);
+            let mut comp = Vec::new();
+            while let Some(i) = stack.pop() {
+                comp.push(i);
+                let (x, y) = ((i % mask.width) as i64, (i / mask.width) as i64);
+                for (dx, dy) in NEIGHBOURS_8 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx >= 0 && ny >= 0 && nx < w && ny < h {
+                        let j = (ny * w + nx) as usize;
+                        if mask.data[j] != 0 && !seen[j] {
+                            seen[j] = true;
+                            stack.push(j);
+                        }
+                    }
+                }
+            }
+            comp.sort_unstable();
+            out.push(comp);
+        }
+        out
+    }
+
+    #[test]
+    fn components_8_equal_the_reference_on_random_masks() {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut total = 0;
+        for _ in 0..400 {
+            let (w, h) = (rng.random_range(1..50), rng.random_range(1..50));
+            let p: f64 = rng.random_range(0.05..0.7);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                // Any non-zero byte is foreground.
+                *v = if rng.random_bool(p) {
+                    rng.random_range(1..=255)
+                } else {
+                    0
+                };
+            }
+            let comps = components_8(&m);
+            assert_eq!(comps, components_8_reference(&m));
+            total += comps.len();
+        }
+        assert!(total > 5_000, "{total}");
+    }
+
+    /// The original flood-fill labelling: outside from every edge pixel,
+    /// then a flood from each unlabelled pixel in raster order.
+    fn local_complement_reference(walls: &[usize], width: usize) -> LocalComplement {
+        let xs = walls.iter().map(|&i| (i % width) as i64);
+        let ys = walls.iter().map(|&i| (i / width) as i64);
+        let (x0, x1) = (xs.clone().min().unwrap_or(0) - 1, xs.max().unwrap_or(0) + 1);
+        let (y0, y1) = (ys.clone().min().unwrap_or(0) - 1, ys.max().unwrap_or(0) + 1);
+        let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
         let mut labels = vec![UNSET; w * h];
         for &i in walls {
             let (x, y) = ((i % width) as i64 - x0, (i / width) as i64 - y0);
@@ -79,7 +316,6 @@ impl LocalComplement {
         }
         let mut areas = vec![walls.len(), 0];
         let mut stack = Vec::new();
-        // Outside first (flood from every edge pixel), then enclosed regions in raster order.
         let edge = (0..w)
             .flat_map(|x| [x, (h - 1) * w + x])
             .chain((0..h).flat_map(|y| [y * w, y * w + w - 1]));
@@ -132,34 +368,37 @@ impl LocalComplement {
         }
     }
 
-    /// Label at image coordinates (x, y); [`OUTSIDE`] beyond the box.
-    pub fn label_at(&self, x: i64, y: i64) -> u32 {
-        let (lx, ly) = (x - self.x0, y - self.y0);
-        if lx < 0 || ly < 0 || lx >= self.w as i64 || ly >= self.h as i64 {
-            OUTSIDE
-        } else {
-            self.labels[ly as usize * self.w + lx as usize]
+    #[test]
+    fn local_complement_equals_the_reference_on_random_walls() {
+        let mut rng = ChaCha8Rng::seed_from_u64(22);
+        let mut enclosed = 0;
+        for _ in 0..400 {
+            let (w, h) = (rng.random_range(1..40), rng.random_range(1..40));
+            let p: f64 = rng.random_range(0.1..0.8);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                *v = rng.random_bool(p) as u8;
+            }
+            // Whole components (as the pipeline passes them), and a raw pixel set.
+            let mut sets = components_8(&m);
+            sets.push(m.foreground());
+            for walls in sets {
+                let (a, b) = (
+                    LocalComplement::new(&walls, w),
+                    local_complement_reference(&walls, w),
+                );
+                assert_eq!(
+                    (a.x0, a.y0, a.w, a.h, &a.labels, &a.areas),
+                    (b.x0, b.y0, b.w, b.h, &b.labels, &b.areas)
+                );
+                enclosed += a.n_labels() - 2;
+            }
         }
+        assert!(enclosed > 2_000, "{enclosed}");
+        let a = LocalComplement::new(&[], 5);
+        let b = local_complement_reference(&[], 5);
+        assert_eq!((a.labels, a.areas), (b.labels, b.areas));
     }
-
-    /// Number of labels (walls, outside and enclosed regions).
-    pub fn n_labels(&self) -> usize {
-        self.areas.len()
-    }
-
-    /// Image coordinates of every pixel with label `label`.
-    pub fn pixels_of(&self, label: u32) -> impl Iterator<Item = (i64, i64)> + '_ {
-        self.labels
-            .iter()
-            .enumerate()
-            .filter(move |(_, &l)| l == label)
-            .map(|(i, _)| ((i % self.w) as i64 + self.x0, (i / self.w) as i64 + self.y0))
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
 
     #[test]
     fn two_boxes_sharing_a_wall_give_two_enclosed_regions() {
