@@ -183,10 +183,13 @@ fn describe_cells(
     width: usize,
 ) -> Vec<Cell> {
     let mut sums = vec![(0.0f64, 0.0f64); n_cells];
-    for (i, &l) in lc.labels.iter().enumerate() {
-        if let Some(c) = cell_of_label[l as usize] {
-            sums[c].0 += ((i % lc.w) as i64 + lc.x0) as f64;
-            sums[c].1 += ((i / lc.w) as i64 + lc.y0) as f64;
+    for (ly, row) in lc.labels.chunks_exact(lc.w).enumerate() {
+        let y = (ly as i64 + lc.y0) as f64;
+        for (lx, &l) in row.iter().enumerate() {
+            if let Some(c) = cell_of_label[l as usize] {
+                sums[c].0 += (lx as i64 + lc.x0) as f64;
+                sums[c].1 += y;
+            }
         }
     }
     // A wall pixel is on a cell's outline when it touches the cell, diagonals
@@ -388,9 +391,11 @@ pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option
         curve.t_node - MAX_JUNCTION_SHIFT_PX,
         curve.t_node + MAX_JUNCTION_SHIFT_PX,
     );
-    let x = (0..=400)
+    // Each candidate's cost once (min_by keeps the first minimum either way).
+    let (x, _) = (0..=400)
         .map(|k| curve.at(t_lo + (t_hi - t_lo) * k as f64 / 400.0))
-        .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))?;
+        .map(|x| (x, cost(x)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
     ((x[0] - c[0]).hypot(x[1] - c[1]) < MAX_JUNCTION_SHIFT_PX).then_some(x)
 }
 

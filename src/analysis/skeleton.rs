@@ -15,7 +15,8 @@
 //! the installed scikit-image on the committed masks in `fixtures/skeleton/`.
 //!
 //! Speed: only the current foreground pixels are visited (a shrinking list),
-//! never whole-image passes.
+//! never whole-image passes, and the thinning works in the output mask
+//! (no padded copy).
 
 use super::raster::Mask;
 
@@ -32,7 +33,8 @@ pub const LUT: [u8; 256] = [
     2, 3, 0, 1, 0, 0, 0, 1, 0, 0, 0, 0, 0, 0, 0, 0, 3, 3, 0, 1, 0, 0, 0, 0, 2, 2, 0, 0, 2, 0, 0, 0,
 ];
 
-/// Neighbourhood index of the pixel at padded linear index `i` (row stride `s`).
+/// Neighbourhood index of the pixel at linear index `i`, not on the image's
+/// edge (row stride `s`).
 #[inline]
 fn neighbourhood(buf: &[u8], i: usize, s: usize) -> usize {
     buf[i - s - 1] as usize
@@ -45,43 +47,71 @@ fn neighbourhood(buf: &[u8], i: usize, s: usize) -> usize {
         + 128 * buf[i - 1] as usize
 }
 
+/// Neighbourhood index of any pixel, outside the image counting as background.
+fn edge_neighbourhood(m: &Mask, i: usize) -> usize {
+    let (x, y) = ((i % m.width) as i64, (i / m.width) as i64);
+    [
+        (-1, -1),
+        (0, -1),
+        (1, -1),
+        (1, 0),
+        (1, 1),
+        (0, 1),
+        (-1, 1),
+        (-1, 0),
+    ]
+    .iter()
+    .enumerate()
+    .filter(|(_, &(dx, dy))| m.get(x + dx, y + dy))
+    .map(|(k, _)| 1 << k)
+    .sum()
+}
+
+/// Whether table value `v` deletes a pixel in pass `pass`.
+fn deletes(v: u8, pass: u8) -> bool {
+    v == 3 || (v == 1 && pass == 0) || (v == 2 && pass == 1)
+}
+
 /// The skeleton of `mask` (same size), as scikit-image's `skeletonize` gives it.
+/// The thinning runs in the output mask itself: pixels off the image's edge
+/// read their neighbours directly, the few on it through bounds checks.
 pub fn skeletonize(mask: &Mask) -> Mask {
     let (w, h) = (mask.width, mask.height);
-    let s = w + 2;
-    let mut buf = vec![0u8; s * (h + 2)];
-    let mut alive: Vec<usize> = mask.foreground();
-    for i in alive.iter_mut() {
-        *i = (*i / w + 1) * s + *i % w + 1;
-        buf[*i] = 1;
+    let mut out = Mask::new(w, h);
+    let alive = mask.foreground();
+    for &i in &alive {
+        out.data[i] = 1;
     }
+    let on_edge = |i: usize| i % w == 0 || i % w == w - 1 || i < w || i + w >= w * h;
+    let (mut edge, mut inner): (Vec<usize>, Vec<usize>) =
+        alive.into_iter().partition(|&i| on_edge(i));
     let mut doomed: Vec<usize> = Vec::new();
     loop {
         let mut removed = false;
         for pass in 0..2u8 {
             doomed.clear();
-            for &i in &alive {
-                let v = LUT[neighbourhood(&buf, i, s)];
-                if v == 3 || (v == 1 && pass == 0) || (v == 2 && pass == 1) {
+            for &i in &inner {
+                if deletes(LUT[neighbourhood(&out.data, i, w)], pass) {
+                    doomed.push(i);
+                }
+            }
+            for &i in &edge {
+                if deletes(LUT[edge_neighbourhood(&out, i)], pass) {
                     doomed.push(i);
                 }
             }
             if !doomed.is_empty() {
                 removed = true;
                 for &i in &doomed {
-                    buf[i] = 0;
+                    out.data[i] = 0;
                 }
-                alive.retain(|&i| buf[i] != 0);
+                inner.retain(|&i| out.data[i] != 0);
+                edge.retain(|&i| out.data[i] != 0);
             }
         }
         if !removed {
             break;
         }
-    }
-    let mut out = Mask::new(w, h);
-    for &i in &alive {
-        let (y, x) = (i / s - 1, i % s - 1);
-        out.data[y * w + x] = 1;
     }
     out
 }

@@ -46,43 +46,34 @@ const NONE: u32 = u32::MAX;
 impl SkeletonGraph {
     /// Build the graph of a one-pixel-wide skeleton.
     pub fn build(skel: &Mask) -> Self {
-        let (w, h) = (skel.width as i64, skel.height as i64);
         let width = skel.width;
-        let neighbours = |i: usize| {
-            let (x, y) = ((i % width) as i64, (i / width) as i64);
-            NEIGHBOURS_8.iter().filter_map(move |&(dx, dy)| {
-                let (nx, ny) = (x + dx, y + dy);
-                (nx >= 0 && ny >= 0 && nx < w && ny < h).then(|| (ny * w + nx) as usize)
-            })
-        };
-        let pixels = skel.foreground();
-        let mut degree = vec![0u8; skel.data.len()];
-        for &i in &pixels {
-            degree[i] = neighbours(i).filter(|&j| skel.data[j] != 0).count() as u8;
-        }
-        let mut node_of = vec![NONE; skel.data.len()];
+        let px = SkeletonPixels::of(skel);
+        let n_px = px.list.len();
+        let degree: Vec<u8> = (0..n_px).map(|k| px.neighbours(k).count() as u8).collect();
+        let mut node_of = vec![NONE; n_px];
         let mut nodes: Vec<Node> = Vec::new();
-        for &i in &pixels {
-            if degree[i] == 2 || node_of[i] != NONE {
+        for k in 0..n_px {
+            if degree[k] == 2 || node_of[k] != NONE {
                 continue;
             }
             let id = nodes.len() as u32;
-            let mut members = vec![i];
-            node_of[i] = id;
-            if degree[i] >= 3 {
-                let mut k = 0;
-                while k < members.len() {
-                    let p = members[k];
-                    for j in neighbours(p) {
-                        if skel.data[j] != 0 && degree[j] >= 3 && node_of[j] == NONE {
+            let mut members = vec![k];
+            node_of[k] = id;
+            if degree[k] >= 3 {
+                let mut m = 0;
+                while m < members.len() {
+                    for j in px.neighbours(members[m]) {
+                        if degree[j] >= 3 && node_of[j] == NONE {
                             node_of[j] = id;
                             members.push(j);
                         }
                     }
-                    k += 1;
+                    m += 1;
                 }
             }
+            // Positions sort as the pixels do.
             members.sort_unstable();
+            let members: Vec<usize> = members.iter().map(|&k| px.list[k]).collect();
             nodes.push(Node {
                 centre: centre_of(&members, width),
                 pixels: members,
@@ -93,19 +84,15 @@ impl SkeletonGraph {
             nodes,
             branches: Vec::new(),
         };
-        let mut visited = vec![false; skel.data.len()];
-        let on = |j: usize| skel.data[j] != 0;
+        let mut visited = vec![false; n_px];
         for n in 0..g.nodes.len() {
-            for p in g.nodes[n].pixels.clone() {
-                for q in neighbours(p) {
-                    if !on(q) {
-                        continue;
-                    }
+            for i in 0..g.nodes[n].pixels.len() {
+                let p = px.position(g.nodes[n].pixels[i]);
+                for q in px.neighbours(p) {
                     let m = node_of[q];
                     if m == NONE {
                         if !visited[q] {
-                            let b = trace(n, q, &mut visited, &node_of, &neighbours, &on);
-                            g.branches.push(b);
+                            g.branches.push(trace(n, q, &mut visited, &node_of, &px));
                         }
                     } else if m as usize > n
                         && (degree[p] <= 1 || degree[q] <= 1)
@@ -120,37 +107,32 @@ impl SkeletonGraph {
             }
         }
         // Closed curves without nodes: anchor each at its first pixel.
-        for &i in &pixels {
-            if degree[i] != 2 || visited[i] || node_of[i] != NONE {
+        for k in 0..n_px {
+            if degree[k] != 2 || visited[k] || node_of[k] != NONE {
                 continue;
             }
             let id = g.nodes.len();
-            node_of[i] = id as u32;
-            visited[i] = true;
+            node_of[k] = id as u32;
+            visited[k] = true;
             g.nodes.push(Node {
-                pixels: vec![i],
-                centre: centre_of(&[i], width),
+                pixels: vec![px.list[k]],
+                centre: centre_of(&[px.list[k]], width),
             });
-            if let Some(q) = neighbours(i).find(|&q| on(q) && !visited[q]) {
-                let b = trace(id, q, &mut visited, &node_of, &neighbours, &on);
-                g.branches.push(b);
+            if let Some(q) = px.neighbours(k).find(|&q| !visited[q]) {
+                g.branches.push(trace(id, q, &mut visited, &node_of, &px));
             }
         }
-        // Tiny self-loops are artefacts of thick junction clusters (they enclose nothing).
-        let tiny: Vec<bool> = g
-            .branches
-            .iter()
-            .map(|b| {
-                b.ends[0] == b.ends[1] && b.pixels.len() <= 3 && g.nodes[b.ends[0]].pixels.len() > 1
-            })
-            .collect();
-        let mut k = 0;
-        g.branches.retain(|_| {
-            k += 1;
-            !tiny[k - 1]
-        });
+        g.drop_tiny_loops();
         g.dissolve_degree_two();
         g
+    }
+
+    /// Tiny self-loops are artefacts of thick junction clusters (they enclose nothing).
+    fn drop_tiny_loops(&mut self) {
+        let nodes = &self.nodes;
+        self.branches.retain(|b| {
+            !(b.ends[0] == b.ends[1] && b.pixels.len() <= 3 && nodes[b.ends[0]].pixels.len() > 1)
+        });
     }
 
     /// Number of branch ends at each node (a loop counts twice).
@@ -261,27 +243,66 @@ impl SkeletonGraph {
     }
 }
 
-/// Follow branch pixels from `start` (a neighbour of node `from`) to the next node.
-fn trace<I: Iterator<Item = usize>>(
+/// The skeleton's pixels in raster order, addressed by position in that
+/// list: the per-pixel state of [`SkeletonGraph::build`] is then held in
+/// vectors of the skeleton's size (a few thousand), not of the image's.
+struct SkeletonPixels<'a> {
+    skel: &'a Mask,
+    list: Vec<usize>,
+}
+
+impl<'a> SkeletonPixels<'a> {
+    fn of(skel: &'a Mask) -> Self {
+        SkeletonPixels {
+            skel,
+            list: skel.foreground(),
+        }
+    }
+
+    /// Position of skeleton pixel `i` (linear index).
+    fn position(&self, i: usize) -> usize {
+        self.list.binary_search(&i).unwrap_or(usize::MAX)
+    }
+
+    /// Positions of the skeleton 8-neighbours of the pixel at position `k`,
+    /// in [`NEIGHBOURS_8`] order.
+    fn neighbours(&self, k: usize) -> impl Iterator<Item = usize> + '_ {
+        let (w, h) = (self.skel.width as i64, self.skel.height as i64);
+        let i = self.list[k];
+        let (x, y) = ((i % self.skel.width) as i64, (i / self.skel.width) as i64);
+        NEIGHBOURS_8.iter().filter_map(move |&(dx, dy)| {
+            let (nx, ny) = (x + dx, y + dy);
+            let j = (ny * w + nx) as usize;
+            (nx >= 0 && ny >= 0 && nx < w && ny < h && self.skel.data[j] != 0)
+                .then(|| self.position(j))
+        })
+    }
+}
+
+/// Follow branch pixels from position `start` (a neighbour of node `from`) to the next node.
+fn trace(
     from: usize,
     start: usize,
     visited: &mut [bool],
     node_of: &[u32],
-    neighbours: &impl Fn(usize) -> I,
-    on: &impl Fn(usize) -> bool,
+    px: &SkeletonPixels,
 ) -> Branch {
-    let mut path = vec![start];
+    let mut path = vec![px.list[start]];
     visited[start] = true;
     let mut cur = start;
     loop {
-        if let Some(next) = neighbours(cur).find(|&q| on(q) && node_of[q] == NONE && !visited[q]) {
+        if let Some(next) = px
+            .neighbours(cur)
+            .find(|&q| node_of[q] == NONE && !visited[q])
+        {
             visited[next] = true;
-            path.push(next);
+            path.push(px.list[next]);
             cur = next;
             continue;
         }
-        let mut ends = neighbours(cur)
-            .filter(|&q| on(q) && node_of[q] != NONE)
+        let mut ends = px
+            .neighbours(cur)
+            .filter(|&q| node_of[q] != NONE)
             .map(|q| node_of[q] as usize);
         let first = ends.next();
         let other = std::iter::once(first)
@@ -329,6 +350,176 @@ fn centre_of(pixels: &[usize], width: usize) -> [f64; 2] {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The original build, over whole-image tables.
+    fn build_reference(skel: &Mask) -> SkeletonGraph {
+        let (w, h) = (skel.width as i64, skel.height as i64);
+        let width = skel.width;
+        let neighbours = |i: usize| {
+            let (x, y) = ((i % width) as i64, (i / width) as i64);
+            NEIGHBOURS_8.iter().filter_map(move |&(dx, dy)| {
+                let (nx, ny) = (x + dx, y + dy);
+                (nx >= 0 && ny >= 0 && nx < w && ny < h).then(|| (ny * w + nx) as usize)
+            })
+        };
+        let pixels = skel.foreground();
+        let mut degree = vec![0u8; skel.data.len()];
+        for &i in &pixels {
+            degree[i] = neighbours(i).filter(|&j| skel.data[j] != 0).count() as u8;
+        }
+        let mut node_of = vec![NONE; skel.data.len()];
+        let mut nodes: Vec<Node> = Vec::new();
+        for &i in &pixels {
+            if degree[i] == 2 || node_of[i] != NONE {
+                continue;
+            }
+            let id = nodes.len() as u32;
+            let mut members = vec![i];
+            node_of[i] = id;
+            if degree[i] >= 3 {
+                let mut k = 0;
+                while k < members.len() {
+                    let p = members[k];
+                    for j in neighbours(p) {
+                        if skel.data[j] != 0 && degree[j] >= 3 && node_of[j] == NONE {
+                            node_of[j] = id;
+                            members.push(j);
+                        }
+                    }
+                    k += 1;
+                }
+            }
+            members.sort_unstable();
+            nodes.push(Node {
+                centre: centre_of(&members, width),
+                pixels: members,
+            });
+        }
+        let mut g = SkeletonGraph {
+            width,
+            nodes,
+            branches: Vec::new(),
+        };
+        let mut visited = vec![false; skel.data.len()];
+        let on = |j: usize| skel.data[j] != 0;
+        for n in 0..g.nodes.len() {
+            for p in g.nodes[n].pixels.clone() {
+                for q in neighbours(p) {
+                    if !on(q) {
+                        continue;
+                    }
+                    let m = node_of[q];
+                    if m == NONE {
+                        if !visited[q] {
+                            let b = trace_reference(n, q, &mut visited, &node_of, &neighbours, &on);
+                            g.branches.push(b);
+                        }
+                    } else if m as usize > n
+                        && (degree[p] <= 1 || degree[q] <= 1)
+                        && !g.branches.iter().any(|b| b.ends == [n, m as usize])
+                    {
+                        g.branches.push(Branch {
+                            pixels: Vec::new(),
+                            ends: [n, m as usize],
+                        });
+                    }
+                }
+            }
+        }
+        // Closed curves without nodes: anchor each at its first pixel.
+        for &i in &pixels {
+            if degree[i] != 2 || visited[i] || node_of[i] != NONE {
+                continue;
+            }
+            let id = g.nodes.len();
+            node_of[i] = id as u32;
+            visited[i] = true;
+            g.nodes.push(Node {
+                pixels: vec![i],
+                centre: centre_of(&[i], width),
+            });
+            if let Some(q) = neighbours(i).find(|&q| on(q) && !visited[q]) {
+                let b = trace_reference(id, q, &mut visited, &node_of, &neighbours, &on);
+                g.branches.push(b);
+            }
+        }
+        // Tiny self-loops are artefacts of thick junction clusters (they enclose nothing).
+        let tiny: Vec<bool> = g
+            .branches
+            .iter()
+            .map(|b| {
+                b.ends[0] == b.ends[1] && b.pixels.len() <= 3 && g.nodes[b.ends[0]].pixels.len() > 1
+            })
+            .collect();
+        let mut k = 0;
+        g.branches.retain(|_| {
+            k += 1;
+            !tiny[k - 1]
+        });
+        g.dissolve_degree_two();
+        g
+    }
+
+    /// The original trace, over whole-image tables: follow branch pixels from `start` (a neighbour of node `from`) to the next node.
+    fn trace_reference<I: Iterator<Item = usize>>(
+        from: usize,
+        start: usize,
+        visited: &mut [bool],
+        node_of: &[u32],
+        neighbours: &impl Fn(usize) -> I,
+        on: &impl Fn(usize) -> bool,
+    ) -> Branch {
+        let mut path = vec![start];
+        visited[start] = true;
+        let mut cur = start;
+        loop {
+            if let Some(next) =
+                neighbours(cur).find(|&q| on(q) && node_of[q] == NONE && !visited[q])
+            {
+                visited[next] = true;
+                path.push(next);
+                cur = next;
+                continue;
+            }
+            let mut ends = neighbours(cur)
+                .filter(|&q| on(q) && node_of[q] != NONE)
+                .map(|q| node_of[q] as usize);
+            let first = ends.next();
+            let other = std::iter::once(first)
+                .flatten()
+                .chain(ends)
+                .find(|&m| m != from);
+            let end = other.or(first).unwrap_or(from);
+            return Branch {
+                pixels: path,
+                ends: [from, end],
+            };
+        }
+    }
+
+    #[test]
+    fn build_equals_the_reference_on_random_skeletons() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(31);
+        let (mut branches, mut loops) = (0, 0);
+        for _ in 0..300 {
+            let (w, h) = (rng.random_range(1..45), rng.random_range(1..45));
+            let p: f64 = rng.random_range(0.2..0.9);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                *v = rng.random_bool(p) as u8;
+            }
+            // Thinned masks (as the pipeline builds from), and raw ones for
+            // thick junction clusters and isolated pixels.
+            for skel in [crate::analysis::skeleton::skeletonize(&m), m.clone()] {
+                let g = SkeletonGraph::build(&skel);
+                assert_eq!(g, build_reference(&skel));
+                branches += g.branches.len();
+                loops += g.branches.iter().filter(|b| b.ends[0] == b.ends[1]).count();
+            }
+        }
+        assert!(branches > 3_000 && loops > 100, "{branches} {loops}");
+    }
 
     fn mask_from(rows: &[&str]) -> Mask {
         let mut m = Mask::new(rows[0].len(), rows.len());
