@@ -19,23 +19,28 @@ const MAX_SHIFT_PX: f64 = 1.5;
 /// Bilinear intensity at (x, y); `None` outside the image.
 #[inline]
 pub fn bilinear(img: &Gray, x: f64, y: f64) -> Option<f64> {
-    if !(x >= 0.0 && y >= 0.0) || x > (img.width - 1) as f64 || y > (img.height - 1) as f64 {
-        return None;
-    }
-    Some(bilinear_inside(img, x, y))
+    in_image(img, x, y).then(|| bilinear_inside(img, x, y))
 }
 
-/// [`bilinear`] for a point known to be inside the image. The truncating
-/// casts are the floor for non-negative coordinates (no libm call), and the
-/// four weights are applied in [`bilinear`]'s original order, so the result
-/// is the same to the last bit.
+/// Whether (x, y) is within the image's pixel centres (NaN is not).
 #[inline]
+fn in_image(img: &Gray, x: f64, y: f64) -> bool {
+    x >= 0.0 && y >= 0.0 && x <= (img.width - 1) as f64 && y <= (img.height - 1) as f64
+}
+
+/// [`bilinear`] for a point known to be inside the image. Truncation to
+/// `i32` is the floor for non-negative coordinates (images are far
+/// narrower than 2³¹ pixels; no libm call, and a
+/// cheaper conversion than to `usize` and back), and the four weights are
+/// applied in the original order, so the result is the same to the last bit.
+#[inline(always)]
 fn bilinear_inside(img: &Gray, x: f64, y: f64) -> f64 {
-    let (x0, y0) = (x as usize, y as usize);
+    let (x0, y0) = (x as i32, y as i32);
+    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
+    let (x0, y0) = (x0 as usize, y0 as usize);
     let step_x = usize::from(x0 + 1 < img.width);
     let step_y = if y0 + 1 < img.height { img.width } else { 0 };
     let i = y0 * img.width + x0;
-    let (fx, fy) = (x - x0 as f64, y - y0 as f64);
     let d = &img.data;
     d[i] as f64 * (1.0 - fx) * (1.0 - fy)
         + d[i + step_x] as f64 * fx * (1.0 - fy)
@@ -48,7 +53,7 @@ pub fn centre_along(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<[f64; 2]> {
     let mut vs = [0.0f64; STEPS];
     // The sample coordinates are monotone in t, so when both ends of the
     // profile are inside the image every sample is.
-    let inside = |t: f64| bilinear(img, p[0] + t * n[0], p[1] + t * n[1]).is_some();
+    let inside = |t: f64| in_image(img, p[0] + t * n[0], p[1] + t * n[1]);
     if !(inside(PROFILE_T[0]) && inside(PROFILE_T[STEPS - 1])) {
         return None;
     }
