@@ -10,7 +10,7 @@
 //! pixel, which is the order a flood fill from each unvisited pixel in
 //! raster order gives. No whole-image table is allocated.
 
-use super::raster::Mask;
+use super::raster::{all_zero, Mask};
 
 /// 8-connected components of the foreground of `mask`, each a list of
 /// linear indices in raster order; components come in raster order of their
@@ -55,10 +55,16 @@ fn push_runs(row: &[u8], base: usize, runs: &mut Vec<(usize, usize)>) {
     let n = row.len();
     let mut x = 0;
     while x < n {
-        // Masks are mostly background: skip eight zero bytes at a time.
-        if x + 8 <= n && u64::from_ne_bytes(row[x..x + 8].try_into().unwrap_or([1; 8])) == 0 {
-            x += 8;
-            continue;
+        // Masks are mostly background: at word boundaries, skip whole zero blocks.
+        if x % 8 == 0 {
+            if row.get(x..x + 32).is_some_and(all_zero) {
+                x += 32;
+                continue;
+            }
+            if row.get(x..x + 8).is_some_and(all_zero) {
+                x += 8;
+                continue;
+            }
         }
         if row[x] == 0 {
             x += 1;

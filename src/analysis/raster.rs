@@ -81,21 +81,48 @@ impl Mask {
     }
 
     /// Linear indices of the foreground pixels, in raster order. Masks are
-    /// mostly background, so the scan skips eight zero bytes at a time.
+    /// mostly background, so the scan skips 32 zero bytes at a time and
+    /// picks the non-zero bytes of an 8-byte word out of a bit mask.
     pub fn foreground(&self) -> Vec<usize> {
         let mut out = Vec::new();
-        let mut chunks = self.data.chunks_exact(8);
-        for (c, chunk) in chunks.by_ref().enumerate() {
-            let word = u64::from_ne_bytes(chunk.try_into().unwrap_or([0; 8]));
-            if word == 0 {
+        let d = &self.data;
+        let mut i = 0;
+        while let Some(b) = d.get(i..i + 8) {
+            if d.get(i..i + 32).is_some_and(all_zero) {
+                i += 32;
                 continue;
             }
-            out.extend((0..8).filter(|&k| chunk[k] != 0).map(|k| c * 8 + k));
+            let mut m = nonzero_bytes(word(b));
+            while m != 0 {
+                out.push(i + m.trailing_zeros() as usize / 8);
+                m &= m - 1;
+            }
+            i += 8;
         }
-        let base = self.data.len() - chunks.remainder().len();
-        out.extend((base..self.data.len()).filter(|&i| self.data[i] != 0));
+        out.extend((i..d.len()).filter(|&j| d[j] != 0));
         out
     }
+}
+
+/// Eight bytes as one little-endian word (byte k in bits 8k..8k+8).
+#[inline]
+fn word(b: &[u8]) -> u64 {
+    u64::from_le_bytes(b.try_into().unwrap_or([1; 8]))
+}
+
+/// The top bit of each non-zero byte of `w`: `(b & 0x7f) + 0x7f` carries
+/// into the top bit exactly when the low seven bits are not all zero, and
+/// never into the next byte.
+#[inline]
+fn nonzero_bytes(w: u64) -> u64 {
+    const LOW7: u64 = 0x7f7f_7f7f_7f7f_7f7f;
+    (((w & LOW7) + LOW7) | w) & !LOW7
+}
+
+/// Whether a block of (a multiple of 8) bytes is all zero.
+#[inline]
+pub fn all_zero(b: &[u8]) -> bool {
+    b.chunks_exact(8).fold(0, |acc, c| acc | word(c)) == 0
 }
 
 /// The 8 neighbour offsets (dx, dy), 4-neighbours first.
@@ -113,6 +140,25 @@ pub const NEIGHBOURS_8: [(i64, i64); 8] = [
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn foreground_equals_a_plain_scan_on_random_masks() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(41);
+        for _ in 0..500 {
+            let (w, h) = (rng.random_range(1..90), rng.random_range(1..20));
+            let p: f64 = rng.random_range(0.0..0.5);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                // Any non-zero byte, the top-bit ones (0x80) included.
+                if rng.random_bool(p) {
+                    *v = [1, 0x80, 0x7f, 0xff, rng.random_range(1..=255)][rng.random_range(0..5)];
+                }
+            }
+            let naive: Vec<usize> = (0..m.data.len()).filter(|&i| m.data[i] != 0).collect();
+            assert_eq!(m.foreground(), naive);
+        }
+    }
 
     #[test]
     fn foreground_lists_every_set_pixel_in_raster_order() {
