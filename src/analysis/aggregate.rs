@@ -18,7 +18,7 @@
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
 use super::raster::{Gray, Mask};
 use super::skeleton_graph::SkeletonGraph;
-use super::subpixel::refine_polyline;
+use super::subpixel::{refine_point, refine_polyline};
 
 /// A cell interior found in the skeleton.
 #[derive(Debug, Clone, PartialEq)]
@@ -533,12 +533,17 @@ pub fn branch_lines(
             if side == 1 {
                 pts.reverse();
             }
-            if let Some(img) = image {
-                let n = pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3);
-                pts = refine_polyline(img, &pts[..n]);
-            }
-            let pts: Vec<[f64; 2]> = pts
-                .into_iter()
+            let n = match image {
+                Some(_) => pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3),
+                None => pts.len(),
+            };
+            // Refined lazily: the points past the ring are never needed.
+            let point = |i: usize| match image {
+                Some(img) => refine_point(img, &pts[..n], i),
+                None => pts[i],
+            };
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(point)
                 .take_while(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < JUNCTION_OUTER_PX)
                 .filter(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= JUNCTION_INNER_PX)
                 .collect();

@@ -91,35 +91,39 @@ fn centroid_shift(vs: &[f64; STEPS]) -> Option<f64> {
 
 /// Refine the interior points of `poly` (the two end points are kept).
 pub fn refine_polyline(img: &Gray, poly: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    let n = poly.len();
-    (0..n)
-        .map(|i| {
-            if i == 0 || i + 1 == n {
-                return poly[i];
-            }
-            let (a, b) = (poly[i.saturating_sub(2)], poly[(i + 2).min(n - 1)]);
-            let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
-            let len = dx.hypot(dy);
-            if !(len > 0.0) {
-                return poly[i];
-            }
-            let n = [-dy / len, dx / len];
-            // Re-centre the window: a truncated centroid is pulled towards its start.
-            let mut p = poly[i];
-            for _ in 0..ITERATIONS {
-                match centre_along(img, p, n) {
-                    Some(q) => p = q,
-                    None => break,
-                }
-            }
-            let shift = (p[0] - poly[i][0]).hypot(p[1] - poly[i][1]);
-            if shift <= MAX_SHIFT_PX {
-                p
-            } else {
-                poly[i]
-            }
-        })
+    (0..poly.len())
+        .map(|i| refine_point(img, poly, i))
         .collect()
+}
+
+/// Point `i` of [`refine_polyline`]`(img, poly)`: each point depends only
+/// on the unrefined polyline, so a caller that needs a prefix refines just that.
+pub fn refine_point(img: &Gray, poly: &[[f64; 2]], i: usize) -> [f64; 2] {
+    let n = poly.len();
+    if i == 0 || i + 1 == n {
+        return poly[i];
+    }
+    let (a, b) = (poly[i.saturating_sub(2)], poly[(i + 2).min(n - 1)]);
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let len = dx.hypot(dy);
+    if !(len > 0.0) {
+        return poly[i];
+    }
+    let n = [-dy / len, dx / len];
+    // Re-centre the window: a truncated centroid is pulled towards its start.
+    let mut p = poly[i];
+    for _ in 0..ITERATIONS {
+        match centre_along(img, p, n) {
+            Some(q) => p = q,
+            None => break,
+        }
+    }
+    let shift = (p[0] - poly[i][0]).hypot(p[1] - poly[i][1]);
+    if shift <= MAX_SHIFT_PX {
+        p
+    } else {
+        poly[i]
+    }
 }
 
 #[cfg(test)]
