@@ -80,23 +80,6 @@ fn push_runs(row: &[u8], base: usize, runs: &mut Vec<(usize, usize)>) {
 
 const UNSET: u32 = u32::MAX;
 
-/// Runs of non-wall pixels of one row of a local box, as index ranges.
-fn push_free_runs(row: &[u32], base: usize, runs: &mut Vec<(usize, usize)>) {
-    let n = row.len();
-    let mut x = 0;
-    while x < n {
-        if row[x] == WALL {
-            x += 1;
-            continue;
-        }
-        let a = x;
-        while x < n && row[x] != WALL {
-            x += 1;
-        }
-        runs.push((base + a, base + x));
-    }
-}
-
 fn find(parent: &mut [u32], mut i: usize) -> usize {
     while parent[i] as usize != i {
         let up = parent[parent[i] as usize];
@@ -129,6 +112,25 @@ fn collect_components(runs: &[(usize, usize)], parent: &mut [u32]) -> Vec<Vec<us
     out
 }
 
+/// Bounding box [x0, y0, x1, y1] (inclusive) of `pixels` grown by one on
+/// each side; [−1, −1, 1, 1] for none.
+fn grown_bbox(pixels: &[usize], width: usize) -> [i64; 4] {
+    if pixels.is_empty() {
+        return [-1, -1, 1, 1];
+    }
+    let mut b = [usize::MAX, usize::MAX, 0, 0];
+    for &i in pixels {
+        let (x, y) = (i % width, i / width);
+        b = [b[0].min(x), b[1].min(y), b[2].max(x), b[3].max(y)];
+    }
+    [
+        b[0] as i64 - 1,
+        b[1] as i64 - 1,
+        b[2] as i64 + 1,
+        b[3] as i64 + 1,
+    ]
+}
+
 /// Region label of a wall pixel in a [`LocalComplement`].
 pub const WALL: u32 = 0;
 /// Region label of the part connected to the box's edge (the outside).
@@ -156,24 +158,41 @@ pub struct LocalComplement {
 impl LocalComplement {
     /// Label the complement of `walls` (linear indices into an image of width `width`).
     pub fn new(walls: &[usize], width: usize) -> Self {
-        let xs = walls.iter().map(|&i| (i % width) as i64);
-        let ys = walls.iter().map(|&i| (i / width) as i64);
-        let (x0, x1) = (xs.clone().min().unwrap_or(0) - 1, xs.max().unwrap_or(0) + 1);
-        let (y0, y1) = (ys.clone().min().unwrap_or(0) - 1, ys.max().unwrap_or(0) + 1);
+        let [x0, y0, x1, y1] = grown_bbox(walls, width);
         let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
-        let mut labels = vec![UNSET; w * h];
-        for &i in walls {
-            let (x, y) = ((i % width) as i64 - x0, (i / width) as i64 - y0);
-            labels[y as usize * w + x as usize] = WALL;
-        }
-        // Runs of free pixels, each row's joined (union–find) to the runs
-        // above that overlap it: the 4-connected regions without a flood.
+        // Walls in raster order give each row's free runs as the gaps
+        // between them, so the box is never scanned pixel by pixel.
+        let sorted: std::borrow::Cow<[usize]> = if walls.windows(2).all(|p| p[0] < p[1]) {
+            walls.into()
+        } else {
+            let mut v = walls.to_vec();
+            v.sort_unstable();
+            v.dedup();
+            v.into()
+        };
+        let mut labels = vec![WALL; w * h];
         let mut runs: Vec<(usize, usize)> = Vec::new();
         let mut parent: Vec<u32> = Vec::new();
         let mut above = 0..0;
-        for y in 0..h {
-            let first = runs.len();
-            push_free_runs(&labels[y * w..(y + 1) * w], y * w, &mut runs);
+        let mut next_wall = sorted.iter().peekable();
+        for ly in 0..h {
+            let (first, row) = (runs.len(), ly * w);
+            // Image index of this row's column x0 (the box may start at −1).
+            let y = ly as i64 + y0;
+            let (start, end) = (y * width as i64 + x0, (y + 1) * width as i64);
+            let mut x = 0;
+            while let Some(&&i) = next_wall.peek().filter(|&&&i| (i as i64) < end) {
+                let lx = (i as i64 - start) as usize;
+                if lx > x {
+                    runs.push((row + x, row + lx));
+                }
+                x = lx + 1;
+                next_wall.next();
+            }
+            if x < w {
+                runs.push((row + x, row + w));
+            }
+            // Joined 4-connected (by overlap) to the runs above, union–find.
             let mut k = above.start;
             for r in first..runs.len() {
                 parent.push(r as u32);
@@ -388,6 +407,13 @@ mod tests {
             // Whole components (as the pipeline passes them), and a raw pixel set.
             let mut sets = components_8(&m);
             sets.push(m.foreground());
+            // Out of order, with a repeated wall.
+            let mut shuffled = m.foreground();
+            if let Some(&i) = shuffled.first() {
+                shuffled.push(i);
+            }
+            shuffled.reverse();
+            sets.push(shuffled);
             for walls in sets {
                 let (a, b) = (
                     LocalComplement::new(&walls, w),
