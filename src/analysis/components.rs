@@ -56,7 +56,7 @@ fn push_runs(row: &[u8], base: usize, runs: &mut Vec<(usize, usize)>) {
     let mut x = 0;
     while x < n {
         // Masks are mostly background: at word boundaries, skip whole zero blocks.
-        if x % 8 == 0 {
+        if x.is_multiple_of(8) {
             if row.get(x..x + 32).is_some_and(all_zero) {
                 x += 32;
                 continue;

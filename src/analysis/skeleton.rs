@@ -82,7 +82,10 @@ pub fn skeletonize(mask: &Mask) -> Mask {
     for &i in &alive {
         out.data[i] = 1;
     }
-    let on_edge = |i: usize| i % w == 0 || i % w == w - 1 || i < w || i + w >= w * h;
+    let on_edge = |i: usize| {
+        let x = i % w;
+        x == 0 || x == w - 1 || i < w || i + w >= w * h
+    };
     let (mut edge, mut inner): (Vec<usize>, Vec<usize>) =
         alive.into_iter().partition(|&i| on_edge(i));
     let mut doomed: Vec<usize> = Vec::new();
