@@ -196,14 +196,18 @@ fn describe_cells(
     // included: the outermost pixels of a rim often touch the interior only
     // diagonally, and leaving them out would shorten the measured diameter.
     let mut outlines: Vec<Vec<[f64; 2]>> = vec![Vec::new(); n_cells];
+    let stride = lc.w as i64;
     for &p in comp {
         let (x, y) = ((p % width) as i64, (p / width) as i64);
+        // The box is the walls' grown by one, so every neighbour is inside it.
+        let centre = (y - lc.y0) * stride + (x - lc.x0);
         let mut seen: [Option<usize>; 8] = [None; 8];
         for (k, (dx, dy)) in crate::analysis::raster::NEIGHBOURS_8
             .into_iter()
             .enumerate()
         {
-            if let Some(c) = cell_of_label[lc.label_at(x + dx, y + dy) as usize] {
+            let label = lc.labels[(centre + dy * stride + dx) as usize];
+            if let Some(c) = cell_of_label[label as usize] {
                 if !seen.contains(&Some(c)) {
                     outlines[c].push([x as f64, y as f64]);
                 }
