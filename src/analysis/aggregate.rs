@@ -18,7 +18,7 @@
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
 use super::raster::{Gray, Mask};
 use super::skeleton_graph::SkeletonGraph;
-use super::subpixel::refine_polyline;
+use super::subpixel::{refine_point, refine_polyline};
 
 /// A cell interior found in the skeleton.
 #[derive(Debug, Clone, PartialEq)]
@@ -183,24 +183,31 @@ fn describe_cells(
     width: usize,
 ) -> Vec<Cell> {
     let mut sums = vec![(0.0f64, 0.0f64); n_cells];
-    for (i, &l) in lc.labels.iter().enumerate() {
-        if let Some(c) = cell_of_label[l as usize] {
-            sums[c].0 += ((i % lc.w) as i64 + lc.x0) as f64;
-            sums[c].1 += ((i / lc.w) as i64 + lc.y0) as f64;
+    for (ly, row) in lc.labels.chunks_exact(lc.w).enumerate() {
+        let y = (ly as i64 + lc.y0) as f64;
+        for (lx, &l) in row.iter().enumerate() {
+            if let Some(c) = cell_of_label[l as usize] {
+                sums[c].0 += (lx as i64 + lc.x0) as f64;
+                sums[c].1 += y;
+            }
         }
     }
     // A wall pixel is on a cell's outline when it touches the cell, diagonals
     // included: the outermost pixels of a rim often touch the interior only
     // diagonally, and leaving them out would shorten the measured diameter.
     let mut outlines: Vec<Vec<[f64; 2]>> = vec![Vec::new(); n_cells];
+    let stride = lc.w as i64;
     for &p in comp {
         let (x, y) = ((p % width) as i64, (p / width) as i64);
+        // The box is the walls' grown by one, so every neighbour is inside it.
+        let centre = (y - lc.y0) * stride + (x - lc.x0);
         let mut seen: [Option<usize>; 8] = [None; 8];
         for (k, (dx, dy)) in crate::analysis::raster::NEIGHBOURS_8
             .into_iter()
             .enumerate()
         {
-            if let Some(c) = cell_of_label[lc.label_at(x + dx, y + dy) as usize] {
+            let label = lc.labels[(centre + dy * stride + dx) as usize];
+            if let Some(c) = cell_of_label[label as usize] {
                 if !seen.contains(&Some(c)) {
                     outlines[c].push([x as f64, y as f64]);
                 }
@@ -388,9 +395,11 @@ pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option
         curve.t_node - MAX_JUNCTION_SHIFT_PX,
         curve.t_node + MAX_JUNCTION_SHIFT_PX,
     );
-    let x = (0..=400)
+    // Each candidate's cost once (min_by keeps the first minimum either way).
+    let (x, _) = (0..=400)
         .map(|k| curve.at(t_lo + (t_hi - t_lo) * k as f64 / 400.0))
-        .min_by(|a, b| cost(*a).total_cmp(&cost(*b)))?;
+        .map(|x| (x, cost(x)))
+        .min_by(|a, b| a.1.total_cmp(&b.1))?;
     ((x[0] - c[0]).hypot(x[1] - c[1]) < MAX_JUNCTION_SHIFT_PX).then_some(x)
 }
 
@@ -528,12 +537,17 @@ pub fn branch_lines(
             if side == 1 {
                 pts.reverse();
             }
-            if let Some(img) = image {
-                let n = pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3);
-                pts = refine_polyline(img, &pts[..n]);
-            }
-            let pts: Vec<[f64; 2]> = pts
-                .into_iter()
+            let n = match image {
+                Some(_) => pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3),
+                None => pts.len(),
+            };
+            // Refined lazily: the points past the ring are never needed.
+            let point = |i: usize| match image {
+                Some(img) => refine_point(img, &pts[..n], i),
+                None => pts[i],
+            };
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(point)
                 .take_while(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < JUNCTION_OUTER_PX)
                 .filter(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= JUNCTION_INNER_PX)
                 .collect();
