@@ -18,6 +18,7 @@ pub mod shape_class;
 pub mod sine_fit;
 pub mod skeleton;
 pub mod skeleton_graph;
+pub mod stretch;
 pub mod subpixel;
 pub mod threshold;
 pub mod valley_cut;

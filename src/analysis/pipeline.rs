@@ -23,13 +23,14 @@ use super::contact_end::{EndBound, FreeMembranes};
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
-use super::enhance::{plane_free_blur, Stretch};
+use super::enhance::plane_free_blur;
 use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize;
 use super::skeleton_graph::SkeletonGraph;
+use super::stretch::Stretch;
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
