@@ -11,7 +11,9 @@
 //!   on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in the hot
 //!   path of the 3 ms budget; the horizontal pass feeds the vertical one
 //!   through a ring of 2r + 1 rows, so the half-blurred image is never
-//!   written out whole.
+//!   written out whole. The page's plane removal and blur
+//!   ([`plane_free_blur`]) run as code compiled for AVX2 where the CPU has
+//!   it (a runtime check), with the same bits as the SSE2 build.
 //!
 //! The contrast stretch that follows is in [`super::stretch`].
 
