@@ -76,12 +76,32 @@ fn deletes(v: u8, pass: u8) -> bool {
 /// The thinning runs in the output mask itself: pixels off the image's edge
 /// read their neighbours directly, the few on it through bounds checks.
 pub fn skeletonize(mask: &Mask) -> Mask {
-    let (w, h) = (mask.width, mask.height);
-    let mut out = Mask::new(w, h);
+    let mut out = Mask::new(mask.width, mask.height);
     let alive = mask.foreground();
     for &i in &alive {
         out.data[i] = 1;
     }
+    thin(&mut out, alive);
+    out
+}
+
+/// [`skeletonize`] of a mask no longer needed: thinned in place, which
+/// spares a page-size allocation and clear. Non-zero bytes are set to 1
+/// first, as `skeletonize` writes them.
+pub fn skeletonize_owned(mut mask: Mask) -> Mask {
+    let alive = mask.foreground();
+    for &i in &alive {
+        mask.data[i] = 1;
+    }
+    thin(&mut mask, alive);
+    mask
+}
+
+/// Thin `out` (bytes 0 or 1), whose foreground pixels are `alive`. The
+/// order of `alive` does not matter: each pass reads the state left by the
+/// previous one, and a pass only clears the pixels it marked.
+fn thin(out: &mut Mask, alive: Vec<usize>) {
+    let (w, h) = (out.width, out.height);
     let on_edge = |i: usize| {
         let x = i % w;
         x == 0 || x == w - 1 || i < w || i + w >= w * h
@@ -99,7 +119,7 @@ pub fn skeletonize(mask: &Mask) -> Mask {
                 }
             }
             for &i in &edge {
-                if deletes(LUT[edge_neighbourhood(&out, i)], pass) {
+                if deletes(LUT[edge_neighbourhood(out, i)], pass) {
                     doomed.push(i);
                 }
             }
@@ -116,7 +136,6 @@ pub fn skeletonize(mask: &Mask) -> Mask {
             break;
         }
     }
-    out
 }
 
 #[cfg(test)]
@@ -179,6 +198,29 @@ mod tests {
                 *v = rng.random_bool(p) as u8;
             }
             assert_eq!(skeletonize(&m), skeletonize_reference(&m));
+        }
+    }
+
+    #[test]
+    fn owned_equals_reference_on_random_masks() {
+        let mut rng = ChaCha8Rng::seed_from_u64(8);
+        for _ in 0..200 {
+            let w = rng.random_range(1..40);
+            let h = rng.random_range(1..40);
+            let p: f64 = rng.random_range(0.2..0.95);
+            let mut m = Mask::new(w, h);
+            for v in m.data.iter_mut() {
+                // Any non-zero byte counts as foreground.
+                if rng.random_bool(p) {
+                    *v = [1, 2, 0x80, 0xff][rng.random_range(0..4)];
+                }
+            }
+            // The reference keeps the bytes it does not clear; the owned
+            // thinning writes 1, as `skeletonize` does.
+            let mut want = skeletonize_reference(&m);
+            want.data.iter_mut().for_each(|v| *v = (*v != 0) as u8);
+            assert_eq!(skeletonize(&m), want);
+            assert_eq!(skeletonize_owned(m), want);
         }
     }
 

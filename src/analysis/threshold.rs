@@ -112,24 +112,32 @@ impl Histogram16 {
 /// has fewer than two occupied bins.
 ///
 /// Only occupied bins can change the criterion (an empty bin leaves both
-/// classes as they were); they are listed first without a branch (a stretched
+/// classes as they were); they are listed without a branch (a stretched
 /// 16-bit histogram occupies about one bin in ten, at random, and skipping
-/// the others bin by bin mispredicts), then visited with the arithmetic of
-/// [`otsu_level_reference`], so the same level.
+/// the others bin by bin mispredicts) in the same single pass over the bins
+/// that takes the total and Σ i·c (one read of the 512 kB histogram instead
+/// of five), then visited with the arithmetic of [`otsu_level_reference`],
+/// so the same level.
 pub fn otsu_level(hist: &[u64]) -> Option<u16> {
-    let first = hist.iter().position(|&c| c > 0)?;
-    let last = hist.iter().rposition(|&c| c > 0)?;
-    let total: f64 = hist.iter().sum::<u64>() as f64;
-    let sum_all = weighted_sum(hist);
-    let mut occupied = vec![0u32; last - first + 1];
-    let mut n = 0;
-    for (i, &c) in hist[first..=last].iter().enumerate() {
-        occupied[n] = (first + i) as u32;
+    let mut occupied = vec![0u32; hist.len()];
+    let (mut n, mut total, mut wsum) = (0usize, 0u64, 0u64);
+    for (i, &c) in hist.iter().enumerate() {
+        occupied[n] = i as u32;
         n += (c != 0) as usize;
+        total = total.wrapping_add(c);
+        wsum = wsum.wrapping_add((i as u64).wrapping_mul(c));
     }
+    let occupied = &occupied[..n];
+    occupied.first()?;
+    let sum_all = if exact_weighted_sum(total, hist.len()) {
+        wsum as f64
+    } else {
+        weighted_sum(hist)
+    };
+    let total = total as f64;
     let (mut w0, mut sum0) = (0.0f64, 0.0f64);
     let mut best: Option<(f64, usize)> = None;
-    for &t in &occupied[..n] {
+    for &t in occupied {
         let (t, c) = (t as usize, hist[t as usize]);
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
@@ -146,13 +154,19 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
     best.map(|(_, t)| t as u16)
 }
 
+/// Whether the f64 sum of i·hist[i] taken bin by bin is exact, so equal to
+/// the integer sum: every partial sum is below total·len, which is below 2⁵³
+/// (any image under 1.3·10¹¹ pixels). The integer sum then cannot overflow.
+fn exact_weighted_sum(total: u64, len: usize) -> bool {
+    (total as u128) * (len as u128) < (1u128 << 53)
+}
+
 /// Σ i·hist[i] as the f64 sum taken bin by bin. While every partial sum is
 /// below 2⁵³ (any image under 1.3·10¹¹ pixels) that f64 sum is exact, so it
 /// equals the integer sum, which has no chain of dependent float additions.
 fn weighted_sum(hist: &[u64]) -> f64 {
     let total: u64 = hist.iter().sum();
-    let exact = (total as u128) * (hist.len() as u128) < (1u128 << 53);
-    if exact {
+    if exact_weighted_sum(total, hist.len()) {
         hist.iter()
             .enumerate()
             .map(|(i, &c)| i as u64 * c)
