@@ -28,7 +28,7 @@ use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
-use super::skeleton::skeletonize_owned;
+use super::skeleton::skeletonize_listed;
 use super::skeleton_graph::SkeletonGraph;
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
@@ -188,7 +188,8 @@ pub fn analyze_page(
     // join the component lists.
     let mut comps = components_8(&mask);
     cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
-    let mut skeleton = skeletonize_owned(mask);
+    // The component lists hold the foreground exactly (the cut pixels left them).
+    let mut skeleton = skeletonize_listed(mask, comps.concat());
     let mut graph = SkeletonGraph::build(&skeleton);
     for i in graph.prune_spurs(settings.prune_um / pixel_um, 3) {
         skeleton.data[i] = 0;

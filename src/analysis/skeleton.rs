@@ -88,8 +88,16 @@ pub fn skeletonize(mask: &Mask) -> Mask {
 /// [`skeletonize`] of a mask no longer needed: thinned in place, which
 /// spares a page-size allocation and clear. Non-zero bytes are set to 1
 /// first, as `skeletonize` writes them.
-pub fn skeletonize_owned(mut mask: Mask) -> Mask {
+pub fn skeletonize_owned(mask: Mask) -> Mask {
     let alive = mask.foreground();
+    skeletonize_listed(mask, alive)
+}
+
+/// [`skeletonize_owned`] given the list of the mask's foreground pixels
+/// (each exactly once, in any order), as the component lists at hand hold
+/// them: no scan of the page for them.
+pub fn skeletonize_listed(mut mask: Mask, alive: Vec<usize>) -> Mask {
+    debug_assert_eq!(alive.len(), mask.count());
     for &i in &alive {
         mask.data[i] = 1;
     }
@@ -220,6 +228,12 @@ mod tests {
             let mut want = skeletonize_reference(&m);
             want.data.iter_mut().for_each(|v| *v = (*v != 0) as u8);
             assert_eq!(skeletonize(&m), want);
+            let mut alive = m.foreground();
+            // Any order of the list: reversed, then rotated.
+            alive.reverse();
+            let k = rng.random_range(0..=alive.len());
+            alive.rotate_left(k);
+            assert_eq!(skeletonize_listed(m.clone(), alive), want);
             assert_eq!(skeletonize_owned(m), want);
         }
     }

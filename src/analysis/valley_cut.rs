@@ -316,6 +316,11 @@ mod tests {
             data: &data,
         };
         let n = cut_valleys(&mut mask, &mut comps, &img, 1000.0);
+        // The lists still hold the foreground exactly (the pipeline thins
+        // from them).
+        let mut listed = comps.concat();
+        listed.sort_unstable();
+        assert_eq!(listed, mask.foreground());
         (before, mask, n, w)
     }
 
