@@ -25,7 +25,7 @@ use super::contact_zone::{
 };
 use super::enhance::{plane_free_blur, Stretch};
 use super::frame::Frame;
-use super::mask_clean::{fill_small_holes, remove_small_components};
+use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize_listed;
@@ -182,11 +182,16 @@ pub fn analyze_page(
         height: page.height,
         data: &stretched,
     };
-    fill_small_holes(&mut mask, &comps, (settings.max_hole_um2 / px2) as usize);
     // After the fill: a closed interior often holds noise holes, and a cut
     // joining two of them would only be filled again; the filled pixels
-    // join the component lists.
-    let mut comps = components_8(&mask);
+    // join the component lists (by the fill itself when the components
+    // outsize the holes, by a new labelling otherwise).
+    let mut comps = comps;
+    let max_hole = (settings.max_hole_um2 / px2) as usize;
+    if !fill_small_holes_listed(&mut mask, &mut comps, max_hole) {
+        fill_small_holes(&mut mask, &comps, max_hole);
+        comps = components_8(&mask);
+    }
     cut_valleys(&mut mask, &mut comps, &intensity, background as f32);
     // The component lists hold the foreground exactly (the cut pixels left them).
     let mut skeleton = skeletonize_listed(mask, comps.concat());
