@@ -119,10 +119,24 @@ impl Histogram16 {
 /// of five), then visited with the arithmetic of [`otsu_level_reference`],
 /// so the same level.
 pub fn otsu_level(hist: &[u64]) -> Option<u16> {
-    let mut occupied = vec![0u32; hist.len()];
+    // A 16-bit histogram's bins listed as u16: half the list to clear.
+    if hist.len() <= 1 << 16 {
+        otsu_listed(hist, |i| i as u16)
+    } else {
+        otsu_listed(hist, |i| i as u32)
+    }
+}
+
+/// [`otsu_level`] with the occupied bins listed as `T` (`index` converts a
+/// bin; it must not lose bits).
+fn otsu_listed<T: Copy + Default + Into<u64>>(
+    hist: &[u64],
+    index: impl Fn(usize) -> T,
+) -> Option<u16> {
+    let mut occupied = vec![T::default(); hist.len()];
     let (mut n, mut total, mut wsum) = (0usize, 0u64, 0u64);
     for (i, &c) in hist.iter().enumerate() {
-        occupied[n] = i as u32;
+        occupied[n] = index(i);
         n += (c != 0) as usize;
         total = total.wrapping_add(c);
         wsum = wsum.wrapping_add((i as u64).wrapping_mul(c));
@@ -138,7 +152,8 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
     let (mut w0, mut sum0) = (0.0f64, 0.0f64);
     let mut best: Option<(f64, usize)> = None;
     for &t in occupied {
-        let (t, c) = (t as usize, hist[t as usize]);
+        let t = t.into() as usize;
+        let c = hist[t];
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
         let w1 = total - w0;
@@ -412,6 +427,13 @@ mod tests {
     fn otsu_over_listed_bins_equals_the_one_bin_loop() {
         for h in random_histograms() {
             assert_eq!(otsu_level(&h), otsu_level_reference(&h), "len {}", h.len());
+        }
+        // Wider than 16 bits: the bins listed as u32 (the level as u16,
+        // truncated alike).
+        for h in random_histograms().into_iter().filter(|h| h.len() == 65536) {
+            let mut wide = vec![0u64; 70_000];
+            wide[4464..].copy_from_slice(&h);
+            assert_eq!(otsu_level(&wide), otsu_level_reference(&wide));
         }
     }
 
