@@ -112,25 +112,48 @@ impl Histogram16 {
 /// has fewer than two occupied bins.
 ///
 /// Only occupied bins can change the criterion (an empty bin leaves both
-/// classes as they were); they are listed first without a branch (a stretched
+/// classes as they were); they are listed without a branch (a stretched
 /// 16-bit histogram occupies about one bin in ten, at random, and skipping
-/// the others bin by bin mispredicts), then visited with the arithmetic of
-/// [`otsu_level_reference`], so the same level.
+/// the others bin by bin mispredicts) in the same single pass over the bins
+/// that takes the total and Σ i·c (one read of the 512 kB histogram instead
+/// of five), then visited with the arithmetic of [`otsu_level_reference`],
+/// so the same level.
 pub fn otsu_level(hist: &[u64]) -> Option<u16> {
-    let first = hist.iter().position(|&c| c > 0)?;
-    let last = hist.iter().rposition(|&c| c > 0)?;
-    let total: f64 = hist.iter().sum::<u64>() as f64;
-    let sum_all = weighted_sum(hist);
-    let mut occupied = vec![0u32; last - first + 1];
-    let mut n = 0;
-    for (i, &c) in hist[first..=last].iter().enumerate() {
-        occupied[n] = (first + i) as u32;
-        n += (c != 0) as usize;
+    // A 16-bit histogram's bins listed as u16: half the list to clear.
+    if hist.len() <= 1 << 16 {
+        otsu_listed(hist, |i| i as u16)
+    } else {
+        otsu_listed(hist, |i| i as u32)
     }
+}
+
+/// [`otsu_level`] with the occupied bins listed as `T` (`index` converts a
+/// bin; it must not lose bits).
+fn otsu_listed<T: Copy + Default + Into<u64>>(
+    hist: &[u64],
+    index: impl Fn(usize) -> T,
+) -> Option<u16> {
+    let mut occupied = vec![T::default(); hist.len()];
+    let (mut n, mut total, mut wsum) = (0usize, 0u64, 0u64);
+    for (i, &c) in hist.iter().enumerate() {
+        occupied[n] = index(i);
+        n += (c != 0) as usize;
+        total = total.wrapping_add(c);
+        wsum = wsum.wrapping_add((i as u64).wrapping_mul(c));
+    }
+    let occupied = &occupied[..n];
+    occupied.first()?;
+    let sum_all = if exact_weighted_sum(total, hist.len()) {
+        wsum as f64
+    } else {
+        weighted_sum(hist)
+    };
+    let total = total as f64;
     let (mut w0, mut sum0) = (0.0f64, 0.0f64);
     let mut best: Option<(f64, usize)> = None;
-    for &t in &occupied[..n] {
-        let (t, c) = (t as usize, hist[t as usize]);
+    for &t in occupied {
+        let t = t.into() as usize;
+        let c = hist[t];
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
         let w1 = total - w0;
@@ -146,13 +169,19 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
     best.map(|(_, t)| t as u16)
 }
 
+/// Whether the f64 sum of i·hist[i] taken bin by bin is exact, so equal to
+/// the integer sum: every partial sum is below total·len, which is below 2⁵³
+/// (any image under 1.3·10¹¹ pixels). The integer sum then cannot overflow.
+fn exact_weighted_sum(total: u64, len: usize) -> bool {
+    (total as u128) * (len as u128) < (1u128 << 53)
+}
+
 /// Σ i·hist[i] as the f64 sum taken bin by bin. While every partial sum is
 /// below 2⁵³ (any image under 1.3·10¹¹ pixels) that f64 sum is exact, so it
 /// equals the integer sum, which has no chain of dependent float additions.
 fn weighted_sum(hist: &[u64]) -> f64 {
     let total: u64 = hist.iter().sum();
-    let exact = (total as u128) * (hist.len() as u128) < (1u128 << 53);
-    if exact {
+    if exact_weighted_sum(total, hist.len()) {
         hist.iter()
             .enumerate()
             .map(|(i, &c)| i as u64 * c)
@@ -398,6 +427,13 @@ mod tests {
     fn otsu_over_listed_bins_equals_the_one_bin_loop() {
         for h in random_histograms() {
             assert_eq!(otsu_level(&h), otsu_level_reference(&h), "len {}", h.len());
+        }
+        // Wider than 16 bits: the bins listed as u32 (the level as u16,
+        // truncated alike).
+        for h in random_histograms().into_iter().filter(|h| h.len() == 65536) {
+            let mut wide = vec![0u64; 70_000];
+            wide[4464..].copy_from_slice(&h);
+            assert_eq!(otsu_level(&wide), otsu_level_reference(&wide));
         }
     }
 
