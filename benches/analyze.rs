@@ -4,13 +4,13 @@
 //! noisy 16-bit field barely compresses, 470 of 664 kB, and `weezl` spends
 //! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
-//! Last measured (idle machine, session 5, meeting-point ends on): 12.0 ms
-//! LZW, 6.2 ms uncompressed, the batch 0.60 s. Before them: 10.0 ms LZW, 4.9 ms uncompressed, the
-//! 100-image batch 0.50 s on 2 cores (before the `analyze-speed` pass,
-//! machine shared: 10.9 and 6.6 ms). Stage minima on this page after it (ms): decode 0.2, plane
-//! fit + blur 0.70, stretch percentiles 0.33, stretch map 0.36, histogram
-//! 0.20, Otsu + noise floor 0.17, mask clean-up and valley cuts 0.57,
-//! thinning 0.12, graph 0.17, aggregates 0.78, fits and end slides 1.12.
+//! Last measured (idle machine, session 6, outputs byte-identical to
+//! session 5): 8.7 ms LZW, 3.85 ms uncompressed, the batch 0.44 s (session
+//! 5: 12.0 ms, 6.2 ms, 0.60 s). Stage minima on this page (ms): decode 0.11,
+//! plane fit + blur 0.65, stretch percentiles 0.17, stretch map + 16-bit
+//! histogram 0.28, Otsu + noise floor 0.13, mask clean-up 0.10, valley cuts
+//! 0.15, thinning 0.07, graph 0.10, aggregates 0.44, and the measurement
+//! (meeting-point ends, fits, end slides) the remaining ≈ 1.5.
 //!
 //! Run: `cargo bench --bench analyze`.
 
