@@ -76,6 +76,8 @@ impl Stretch {
     /// x86-64, eight values at a time in SSE2: the compiler keeps the
     /// clamp and the float-to-u16 conversion scalar (≈1 ns a pixel).
     pub fn apply_slice(&self, src: &[f32], out: &mut [u16]) {
+        let n = src.len().min(out.len());
+        let (src, out) = (&src[..n], &mut out[..n]);
         #[cfg(target_arch = "x86_64")]
         {
             let mut s = src.chunks_exact(8);
@@ -298,6 +300,15 @@ mod tests {
             let want: Vec<u16> = v[..len].iter().map(|&x| st.apply(x)).collect();
             assert_eq!(out, want, "{len}");
         }
+        // Unequal lengths: the first min(len) values, the rest untouched.
+        let mut out = vec![7u16; 9];
+        st.apply_slice(&v[..20], &mut out);
+        let want: Vec<u16> = v[..9].iter().map(|&x| st.apply(x)).collect();
+        assert_eq!(out, want);
+        let mut out = vec![7u16; 20];
+        st.apply_slice(&v[..9], &mut out);
+        assert_eq!(&out[..9], &want[..]);
+        assert!(out[9..].iter().all(|&o| o == 7));
         let mut h = Histogram16::new();
         let out = st.apply_counting(&v, &mut h);
         assert_eq!(h.counts(), crate::analysis::threshold::histogram_u16(&out));
