@@ -451,7 +451,11 @@ mod tests {
             };
             *v = 200.0 + 1.3 * x - 0.8 * y + line + noise;
         }
+        // `subtract_background_plane` and `gaussian_blur` are the baseline
+        // build, so on a CPU with AVX2 this also holds the AVX2 build of
+        // `plane_free_blur` to the same bits; the direct call covers the rest.
         for sigma in [0.0, 1.0, 1.7] {
+            assert_eq!(plane_free_blur(&g, sigma), plane_free_blur_any(&g, sigma));
             let mut reference = g.clone();
             subtract_background_plane(&mut reference);
             gaussian_blur(&mut reference, sigma);
