@@ -24,7 +24,7 @@ pub fn bilinear(img: &Gray, x: f64, y: f64) -> Option<f64> {
 
 /// Whether (x, y) is within the image's pixel centres (NaN is not).
 #[inline]
-fn in_image(img: &Gray, x: f64, y: f64) -> bool {
+pub(crate) fn in_image(img: &Gray, x: f64, y: f64) -> bool {
     x >= 0.0 && y >= 0.0 && x <= (img.width - 1) as f64 && y <= (img.height - 1) as f64
 }
 
@@ -34,7 +34,7 @@ fn in_image(img: &Gray, x: f64, y: f64) -> bool {
 /// cheaper conversion than to `usize` and back), and the four weights are
 /// applied in the original order, so the result is the same to the last bit.
 #[inline(always)]
-fn bilinear_inside(img: &Gray, x: f64, y: f64) -> f64 {
+pub(crate) fn bilinear_inside(img: &Gray, x: f64, y: f64) -> f64 {
     let (x0, y0) = (x as i32, y as i32);
     let (fx, fy) = (x - x0 as f64, y - y0 as f64);
     let (x0, y0) = (x0 as usize, y0 as usize);

@@ -6,27 +6,19 @@
 //! (a libm call on this target; for x ≥ 0 the truncating cast is floor).
 
 use super::super::raster::Gray;
-use super::super::subpixel::bilinear;
+use super::super::subpixel::{self, bilinear};
 
 /// Whether [`bilinear`] gives a value at `q`.
+#[inline]
 pub(super) fn inside(img: &Gray, q: [f64; 2]) -> bool {
-    q[0] >= 0.0 && q[1] >= 0.0 && q[0] <= (img.width - 1) as f64 && q[1] <= (img.height - 1) as f64
+    subpixel::in_image(img, q[0], q[1])
 }
 
-/// [`bilinear`] at a point where [`inside`] holds: the same expression, so the same bits.
+/// [`bilinear`] at a point where [`inside`] holds, without its checks: the
+/// same expression, so the same bits.
+#[inline]
 pub(super) fn bilinear_inside(img: &Gray, q: [f64; 2]) -> f64 {
-    let (x, y) = (q[0], q[1]);
-    // Through i32: cheaper casts both ways, the same integers.
-    let (xi, yi) = (x as i32, y as i32);
-    let (x0, y0) = (xi as usize, yi as usize);
-    let (x1, y1) = ((x0 + 1).min(img.width - 1), (y0 + 1).min(img.height - 1));
-    let (fx, fy) = (x - xi as f64, y - yi as f64);
-    let w = img.width;
-    let v = |x: usize, y: usize| img.data[y * w + x] as f64;
-    v(x0, y0) * (1.0 - fx) * (1.0 - fy)
-        + v(x1, y0) * fx * (1.0 - fy)
-        + v(x0, y1) * (1.0 - fx) * fy
-        + v(x1, y1) * fx * fy
+    subpixel::bilinear_inside(img, q[0], q[1])
 }
 
 /// The samples of `img` at `at(k)` for k in `0..count`, `at` affine in k
