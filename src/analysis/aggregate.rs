@@ -562,7 +562,7 @@ pub fn branch_lines(
 }
 
 /// Centroid and unit direction of the principal axis of `pts`.
-fn fit_line(pts: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
+pub(super) fn fit_line(pts: &[[f64; 2]]) -> ([f64; 2], [f64; 2]) {
     let n = pts.len() as f64;
     let m = pts
         .iter()

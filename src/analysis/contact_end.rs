@@ -54,7 +54,7 @@
 //! blob there moves the node by pixels), and an end placed by closeness to
 //! those lines slides out along the continuing membrane.
 
-use super::aggregate::MembraneCurve;
+use super::aggregate::{fit_line, MembraneCurve};
 use super::raster::Gray;
 
 /// Half-width of the across-curve window searched for the ridge peak (pixels).
@@ -207,19 +207,8 @@ fn principal_normal(pts: &[[f64; 2]]) -> Option<[f64; 2]> {
     if pts.len() < 3 {
         return None;
     }
-    let n = pts.len() as f64;
-    let m = pts
-        .iter()
-        .fold([0.0, 0.0], |a, p| [a[0] + p[0] / n, a[1] + p[1] / n]);
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in pts {
-        let (dx, dy) = (p[0] - m[0], p[1] - m[1]);
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
-    }
-    let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    Some([-angle.sin(), angle.cos()])
+    let (_, [c, s]) = fit_line(pts);
+    Some([-s, c])
 }
 
 /// The first place along `curve(s)`, s from `s_in` (inside the interface)

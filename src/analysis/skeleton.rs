@@ -85,15 +85,8 @@ pub fn skeletonize(mask: &Mask) -> Mask {
     out
 }
 
-/// [`skeletonize`] of a mask no longer needed: thinned in place, which
-/// spares a page-size allocation and clear. Non-zero bytes are set to 1
-/// first, as `skeletonize` writes them.
-pub fn skeletonize_owned(mask: Mask) -> Mask {
-    let alive = mask.foreground();
-    skeletonize_listed(mask, alive)
-}
-
-/// [`skeletonize_owned`] given the list of the mask's foreground pixels
+/// [`skeletonize`] of a mask no longer needed, thinned in place (no
+/// page-size allocation and clear), given the list of its foreground pixels
 /// (each exactly once, in any order), as the component lists at hand hold
 /// them: no scan of the page for them.
 pub fn skeletonize_listed(mut mask: Mask, alive: Vec<usize>) -> Mask {
@@ -210,7 +203,7 @@ mod tests {
     }
 
     #[test]
-    fn owned_equals_reference_on_random_masks() {
+    fn in_place_equals_reference_on_random_masks() {
         let mut rng = ChaCha8Rng::seed_from_u64(8);
         for _ in 0..200 {
             let w = rng.random_range(1..40);
@@ -223,7 +216,7 @@ mod tests {
                     *v = [1, 2, 0x80, 0xff][rng.random_range(0..4)];
                 }
             }
-            // The reference keeps the bytes it does not clear; the owned
+            // The reference keeps the bytes it does not clear; the in-place
             // thinning writes 1, as `skeletonize` does.
             let mut want = skeletonize_reference(&m);
             want.data.iter_mut().for_each(|v| *v = (*v != 0) as u8);
@@ -234,7 +227,8 @@ mod tests {
             let k = rng.random_range(0..=alive.len());
             alive.rotate_left(k);
             assert_eq!(skeletonize_listed(m.clone(), alive), want);
-            assert_eq!(skeletonize_owned(m), want);
+            let alive = m.foreground();
+            assert_eq!(skeletonize_listed(m, alive), want);
         }
     }
 
