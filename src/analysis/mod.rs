@@ -21,6 +21,7 @@ pub mod skeleton_graph;
 pub mod stretch;
 pub mod subpixel;
 pub mod threshold;
+pub mod trig;
 pub mod valley_cut;
 
 pub use contact_zone::{

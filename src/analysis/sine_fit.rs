@@ -14,12 +14,16 @@
 //! grid cells. This finds the global optimum to the grid's resolution of the
 //! basins, which the "bounded least squares" asks for.
 
+use super::trig;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
 use std::f64::consts::PI;
 
 /// Grid points over the λ interval before the Brent refinement.
 const LAMBDA_GRID: usize = 48;
+
+/// Points whose basis fits on the stack in a fixed-λ solve.
+const STACK_POINTS: usize = 128;
 
 /// The result of one sine fit, in the fit frame's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -39,9 +43,10 @@ pub struct SineFit {
 }
 
 impl SineFit {
-    /// The fitted curve at abscissa `x`.
+    /// The fitted curve at abscissa `x` (sine by [`trig::sin`], within
+    /// 2 ulp of libm's).
     pub fn eval(&self, x: f64) -> f64 {
-        self.amplitude * (2.0 * PI * x / self.wavelength + self.phase_rad).sin() + self.offset
+        self.amplitude * trig::sin(2.0 * PI * x / self.wavelength + self.phase_rad) + self.offset
     }
 }
 
@@ -178,25 +183,86 @@ impl SineFitter {
 
     /// Coefficients (a, b, c) in the scaled frame and the residual sum of squares.
     ///
-    /// Each point's sine and cosine are computed once and kept for the
-    /// residual pass (same arithmetic, so the same bits, as recomputing them).
+    /// The points' sines and cosines are computed four at a time
+    /// ([`super::trig`]) and kept for the residual pass.
     fn solve(&self, wavelength: f64) -> ([f64; 3], f64) {
+        let k = 2.0 * PI * self.scale / wavelength;
+        let n = self.u.len();
+        // On the stack for the usual interface lengths.
+        let mut stack = [0.0f64; 2 * STACK_POINTS];
+        let mut heap = Vec::new();
+        let buf: &mut [f64] = if n <= STACK_POINTS {
+            &mut stack[..2 * n]
+        } else {
+            heap.resize(2 * n, 0.0);
+            &mut heap
+        };
+        let (sin, cos) = buf.split_at_mut(n);
+        trig::sin_cos_scaled(k, &self.u, sin, cos);
+        self.solve_basis(sin, cos)
+    }
+
+    /// The least-squares (a, b, c) and residual for the basis
+    /// (sin kuᵢ, cos kuᵢ, 1) given as its two columns. The sums run in
+    /// two interleaved halves (even and odd points), so that each is two
+    /// independent chains of additions instead of one.
+    fn solve_basis(&self, sin: &[f64], cos: &[f64]) -> ([f64; 3], f64) {
+        // Σs², Σsc, Σs, Σc², Σc, Σsy, Σcy, Σy in two lanes each.
+        let mut acc = [[0.0f64; 2]; 8];
+        let mut add = |lane: usize, s: f64, c: f64, y: f64| {
+            for (a, v) in acc
+                .iter_mut()
+                .zip([s * s, s * c, s, c * c, c, s * y, c * y, y])
+            {
+                a[lane] += v;
+            }
+        };
+        let (mut s2, mut c2, mut y2) = (
+            sin.chunks_exact(2),
+            cos.chunks_exact(2),
+            self.y.chunks_exact(2),
+        );
+        for ((s, c), y) in (&mut s2).zip(&mut c2).zip(&mut y2) {
+            add(0, s[0], c[0], y[0]);
+            add(1, s[1], c[1], y[1]);
+        }
+        for ((&s, &c), &y) in s2
+            .remainder()
+            .iter()
+            .zip(c2.remainder())
+            .zip(y2.remainder())
+        {
+            add(0, s, c, y);
+        }
+        let [ss, sc, s1, cc, c1, sy, cy, y1] = acc.map(|a| a[0] + a[1]);
+        let n = self.y.len() as f64;
+        let m = [[ss, sc, s1], [sc, cc, c1], [s1, c1, n]];
+        let coef = solve3(m, [sy, cy, y1]).unwrap_or_else(|| {
+            // Degenerate basis (kx tiny everywhere): fall back to a constant.
+            let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
+            [0.0, 0.0, mean]
+        });
+        let ssr = sin
+            .iter()
+            .zip(cos)
+            .zip(&self.y)
+            .map(|((&s, &c), &y)| {
+                let f = coef[0] * s + coef[1] * c + coef[2];
+                (y - f).powi(2)
+            })
+            .sum();
+        (coef, ssr)
+    }
+
+    /// [`Self::solve`] with libm's sine and cosine and the normal equations
+    /// summed point by point: the reference the fast solve is tested against.
+    #[cfg(test)]
+    fn solve_reference(&self, wavelength: f64) -> ([f64; 3], f64) {
         let k = 2.0 * PI * self.scale / wavelength;
         let mut m = [[0.0f64; 3]; 3];
         let mut r = [0.0f64; 3];
-        // On the stack for the usual interface lengths.
-        let mut stack = [(0.0f64, 0.0f64); 128];
-        let mut heap = Vec::new();
-        let basis: &mut [(f64, f64)] = if self.u.len() <= stack.len() {
-            &mut stack[..self.u.len()]
-        } else {
-            heap.resize(self.u.len(), (0.0, 0.0));
-            &mut heap
-        };
-        for (b, &u) in basis.iter_mut().zip(&self.u) {
-            *b = (k * u).sin_cos();
-        }
-        for (&(s, c), &y) in basis.iter().zip(&self.y) {
+        for (&u, &y) in self.u.iter().zip(&self.y) {
+            let (s, c) = (k * u).sin_cos();
             let phi = [s, c, 1.0];
             for i in 0..3 {
                 r[i] += phi[i] * y;
@@ -205,17 +271,14 @@ impl SineFitter {
                 }
             }
         }
-        let coef = solve3(m, r).unwrap_or_else(|| {
-            // Degenerate basis (kx tiny everywhere): fall back to a constant.
-            let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
-            [0.0, 0.0, mean]
-        });
-        let ssr = basis
+        let mean = self.y.iter().sum::<f64>() / self.y.len() as f64;
+        let coef = solve3(m, r).unwrap_or([0.0, 0.0, mean]);
+        let ssr = self
+            .u
             .iter()
             .zip(&self.y)
-            .map(|(&(s, c), &y)| {
-                let f = coef[0] * s + coef[1] * c + coef[2];
-                (y - f).powi(2)
+            .map(|(&u, &y)| {
+                (y - coef[0] * (k * u).sin() - coef[1] * (k * u).cos() - coef[2]).powi(2)
             })
             .sum();
         (coef, ssr)
@@ -386,6 +449,45 @@ mod tests {
             let (fit, range) = fitter.fit_bounded_with_range(lo, hi);
             assert_eq!(fit, fitter.fit_bounded(lo, hi), "{lo} {hi}");
             assert_eq!(range, fitter.amplitude_range(lo, hi), "{lo} {hi}");
+        }
+    }
+
+    #[test]
+    fn fast_basis_solves_equal_the_libm_reference_to_1e_12() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for trial in 0..300 {
+            // Lengths either side of the stack limit and of the 4-lane chunks.
+            let n = [16, 37, 127, 128, 129, 300][trial % 6];
+            let pts: Vec<[f64; 2]> = (0..n)
+                .map(|i| {
+                    let x = i as f64 * 0.2 + rng.random_range(-0.05..0.05);
+                    [x, rng.random_range(-1.0..1.0) + (x / 1.7).sin()]
+                })
+                .collect();
+            let fitter = SineFitter::new(&pts).unwrap();
+            let span = 2.0 * fitter.scale;
+            // Well conditioned (from 4 points a period to λ twice the
+            // span): the coefficients
+            // agree to 1e-12; far beyond it sin and cos are nearly collinear
+            // on the points, and their large, cancelling coefficients carry
+            // each basis's last bits: only the residuals are compared.
+            let lambda = rng.random_range(0.25 * span..2.0 * span);
+            let (c, ssr) = fitter.solve(lambda);
+            let (cr, ssr_r) = fitter.solve_reference(lambda);
+            let scale = cr.iter().fold(1.0f64, |a, v| a.max(v.abs()));
+            for (a, b) in c.iter().zip(&cr) {
+                assert!(
+                    (a - b).abs() <= 1e-12 * scale,
+                    "n {n} λ {lambda}: {c:?} vs {cr:?}"
+                );
+            }
+            let sy2: f64 = pts.iter().map(|p| p[1] * p[1]).sum();
+            assert!((ssr - ssr_r).abs() <= 1e-12 * sy2, "{ssr} vs {ssr_r}");
+            let long = rng.random_range(2.0 * span..100.0 * span);
+            let (_, ssr) = fitter.solve(long);
+            let (_, ssr_r) = fitter.solve_reference(long);
+            assert!((ssr - ssr_r).abs() <= 1e-9 * sy2, "{ssr} vs {ssr_r}");
         }
     }
 
