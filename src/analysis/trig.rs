@@ -3,14 +3,22 @@
 //! zone"): a page's fits take some 20 000 of them, and libm's `sincos`, one
 //! call per argument, was the largest single item of the measurement.
 //!
-//! Four arguments at a time through `wide`'s `f64x4::sin_cos` (Agner Fog's
-//! vector-class method: Cody–Waite reduction by π/2 in three parts,
-//! minimax polynomials on |r| ≤ π/4, quadrant by bit operations; no branch
-//! on the argument). In the default build (no FMA) it is within 2 ulp of
-//! libm, the slow reference it is tested against; a build with FMA
-//! enabled fuses its multiply-adds and may differ in the last bit.
-//! Arguments beyond ±[`FAST_LIMIT`] go to libm, whose reduction stays
-//! exact where the three-part one loses digits.
+//! Method (the textbook one): n = round(x·2/π) by the 1.5·2⁵² trick (no
+//! rounding instruction is needed on baseline x86-64), Cody–Waite
+//! reduction r = x − n·π/2 with π/2 split into a 33-bit head (n·head is
+//! exact for |n| < 2²⁰) and a 53-bit tail, then sin r and cos r by their
+//! Taylor series on |r| ≤ π/4, truncated where the next term is below
+//! 10⁻¹⁹, and the quadrant n mod 4 swaps and signs the two by bit
+//! operations. No branch depends on the argument, so the loop over a
+//! slice vectorises: SSE2 everywhere, AVX2 where the CPU has it (a runtime
+//! check; the same IEEE operations, never fused, so the same bits). It is
+//! within 2 ulp of libm, the slow reference it is tested against.
+//! Arguments beyond ±[`FAST_LIMIT`] or not finite go to libm.
+//!
+//! Written by hand rather than taken from `wide` (`f64x4::sin_cos`, the
+//! same method): in the baseline build its four lanes run as SSE2 pairs,
+//! ≈2.8 times this kernel's instructions on a page's
+//! fits (callgrind), and a build with FMA enabled changes its bits.
 
 /// Largest |x| given to the branch-free kernel (|n| < 2²⁰ keeps n·head exact).
 pub const FAST_LIMIT: f64 = 1.0e5;
