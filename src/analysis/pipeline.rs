@@ -280,6 +280,8 @@ pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64
 const END_ROUNDS: usize = 8;
 /// Farthest an end may slide from its refined junction (pixels).
 const END_SLIDE_PX: f64 = 3.0;
+/// Steps of a slide's search over its interval (candidates: one more).
+const SLIDE_STEPS: usize = 120;
 
 /// Measure one interface. Its ends start at the refined junctions; then,
 /// a few times, each end slides along the fitted sine to the point closest
@@ -322,6 +324,9 @@ fn measure_interface(
     // the final measurement redoes the full fit.
     let wavelength = fitted_wavelength_um(&points, &refs, diameter_um, settings).ok()?;
     let start = [points[0], points[points.len() - 1]];
+    // The candidates' abscissae and curve heights, reused across rounds.
+    let mut xs: Vec<f64> = Vec::with_capacity(SLIDE_STEPS + 1);
+    let mut ys_buf = [0.0f64; SLIDE_STEPS + 1];
     for _ in 0..END_ROUNDS {
         let Some(frame) = Frame::of(&points, settings.frame) else {
             break;
@@ -330,7 +335,6 @@ fn measure_interface(
             break;
         };
         let fit = fitter.fit_fixed(wavelength);
-        let curve = |x: f64| frame.to_global([x, fit.eval(x)]);
         let n = points.len();
         let mut moved: f64 = 0.0;
         for (k, lines) in lines_px.iter().enumerate() {
@@ -360,10 +364,18 @@ fn measure_interface(
             // the frame's axis: those too far along it are dropped before
             // the sine is evaluated (the margin covers rounding).
             let x_s0 = frame.to_local(s0)[0];
-            let best = (0..=120)
-                .map(|i| lo + (hi - lo) * i as f64 / 120.0)
-                .filter(|x| (x - x_s0).abs() <= reach * (1.0 + 1e-9))
-                .map(curve)
+            xs.clear();
+            xs.extend(
+                (0..=SLIDE_STEPS)
+                    .map(|i| lo + (hi - lo) * i as f64 / SLIDE_STEPS as f64)
+                    .filter(|x| (x - x_s0).abs() <= reach * (1.0 + 1e-9)),
+            );
+            let ys = &mut ys_buf[..xs.len()];
+            fit.eval_each(&xs, ys);
+            let best = xs
+                .iter()
+                .zip(ys.iter())
+                .map(|(&x, &y)| frame.to_global([x, y]))
                 .filter(|p| within(p[0] - s0[0], p[1] - s0[1], reach))
                 .map(|p| (p, lines_cost(to_px(&p), lines)))
                 .min_by(|a, b| a.1.total_cmp(&b.1))

@@ -46,7 +46,25 @@ impl SineFit {
     /// The fitted curve at abscissa `x` (sine by [`trig::sin`], within
     /// 2 ulp of libm's).
     pub fn eval(&self, x: f64) -> f64 {
-        self.amplitude * trig::sin(2.0 * PI * x / self.wavelength + self.phase_rad) + self.offset
+        self.amplitude * trig::sin(self.angle(x)) + self.offset
+    }
+
+    /// [`Self::eval`] at each of `xs`, into `out` (the same length): the
+    /// same numbers, with the sines computed side by side.
+    pub fn eval_each(&self, xs: &[f64], out: &mut [f64]) {
+        assert_eq!(xs.len(), out.len());
+        for (o, &x) in out.iter_mut().zip(xs) {
+            *o = self.angle(x);
+        }
+        trig::sin_in_place(out);
+        for o in out.iter_mut() {
+            *o = self.amplitude * *o + self.offset;
+        }
+    }
+
+    /// The sine's argument at `x`.
+    fn angle(&self, x: f64) -> f64 {
+        2.0 * PI * x / self.wavelength + self.phase_rad
     }
 }
 
@@ -488,6 +506,24 @@ mod tests {
             let (_, ssr) = fitter.solve(long);
             let (_, ssr_r) = fitter.solve_reference(long);
             assert!((ssr - ssr_r).abs() <= 1e-9 * sy2, "{ssr} vs {ssr_r}");
+        }
+    }
+
+    #[test]
+    fn eval_each_equals_eval() {
+        let fit = SineFit {
+            amplitude: 0.83,
+            wavelength: 9.7,
+            phase_rad: -2.1,
+            offset: 0.2,
+            rms: 0.0,
+            r2: 1.0,
+        };
+        let xs: Vec<f64> = (0..131).map(|i| -30.0 + 0.61 * i as f64).collect();
+        let mut out = vec![0.0; xs.len()];
+        fit.eval_each(&xs, &mut out);
+        for (x, y) in xs.iter().zip(&out) {
+            assert_eq!(y.to_bits(), fit.eval(*x).to_bits(), "{x}");
         }
     }
 

@@ -90,6 +90,38 @@ fn sin_cos_scaled_any(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     }
 }
 
+/// Each value of `x` replaced by its sine, the same bits as [`sin`]: a loop
+/// without dependencies between values, where the one-value call is bound
+/// by its polynomial's chain of multiply-adds.
+pub fn sin_in_place(x: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        // SAFETY: the CPU supports AVX2 (checked just above).
+        unsafe { sin_in_place_avx2(x) };
+        return;
+    }
+    sin_in_place_any(x);
+}
+
+/// [`sin_in_place_any`] compiled for AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn sin_in_place_avx2(x: &mut [f64]) {
+    sin_in_place_any(x);
+}
+
+/// [`sin_in_place`] for whatever the build targets.
+#[inline(always)]
+fn sin_in_place_any(x: &mut [f64]) {
+    for v in x.iter_mut() {
+        let arg = *v;
+        *v = sin_cos_reduced(arg).0;
+        if !(arg.abs() <= FAST_LIMIT) {
+            *v = arg.sin();
+        }
+    }
+}
+
 /// (sin x, cos x) for one argument, the same bits as [`sin_cos_scaled`].
 pub fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= FAST_LIMIT {
@@ -261,6 +293,10 @@ mod tests {
         for x in [-7.3, -0.4, 0.0, 1.1, 2.5, 4.0, 5.9, 1e4, 1e7] {
             assert_eq!(sin(x).to_bits(), sin_cos(x).0.to_bits(), "{x}");
         }
+        let mut xs: Vec<f64> = u.iter().map(|v| v * 40.0).chain([1e6, f64::NAN]).collect();
+        let want: Vec<u64> = xs.iter().map(|&x| sin(x).to_bits()).collect();
+        sin_in_place(&mut xs);
+        assert_eq!(xs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want);
         let (s, c) = sin_cos(1e7);
         assert_eq!((s, c), 1e7f64.sin_cos());
         assert!(sin(f64::NAN).is_nan() && sin_cos(f64::INFINITY).1.is_nan());
