@@ -7,9 +7,9 @@
 //! rounding instruction is needed on baseline x86-64), Cody–Waite
 //! reduction r = x − n·π/2 with π/2 split into a 33-bit head (n·head is
 //! exact for |n| < 2²⁰) and a 53-bit tail, then sin r and cos r by their
-//! Taylor series on |r| ≤ π/4, truncated where the next term is below
-//! 10⁻¹⁹, and the quadrant n mod 4 swaps and signs the two by bit
-//! operations. No branch depends on the argument, so the loop over a
+//! Taylor series on |r| ≤ π/4 (truncated where the next term is below
+//! 10⁻¹⁹, summed by Estrin's scheme), and the quadrant n mod 4 swaps and
+//! signs the two by bit operations. No branch depends on the argument, so the loop over a
 //! slice vectorises: SSE2 everywhere, AVX2 where the CPU has it (a runtime
 //! check; the same IEEE operations, never fused, so the same bits). It is
 //! within 2 ulp of libm, the slow reference it is tested against.
@@ -176,21 +176,28 @@ fn reduce(x: f64) -> (f64, u64) {
 /// sin r for |r| ≤ π/4, given z = r².
 #[inline(always)]
 fn sin_poly(r: f64, z: f64) -> f64 {
-    let mut p = SIN_TAYLOR[7];
-    for &c in SIN_TAYLOR[..7].iter().rev() {
-        p = p * z + c;
-    }
-    r + (r * z) * p
+    r + (r * z) * estrin8(&SIN_TAYLOR, z)
 }
 
 /// cos r for |r| ≤ π/4, given z = r².
 #[inline(always)]
 fn cos_poly(z: f64) -> f64 {
-    let mut p = COS_TAYLOR[7];
-    for &c in COS_TAYLOR[..7].iter().rev() {
-        p = p * z + c;
-    }
-    (1.0 - 0.5 * z) + (z * z) * p
+    (1.0 - 0.5 * z) + (z * z) * estrin8(&COS_TAYLOR, z)
+}
+
+/// Σ cᵢ zⁱ by Estrin's scheme: pairs, then pairs of pairs, so the chain of
+/// dependent multiply-adds is 3 long instead of Horner's 7 (the loops of
+/// one-value calls are bound by that chain). The terms fall off by ≥ 20
+/// times each, so the grouping costs no accuracy.
+#[inline(always)]
+fn estrin8(c: &[f64; 8], z: f64) -> f64 {
+    let z2 = z * z;
+    let z4 = z2 * z2;
+    let p01 = c[0] + c[1] * z;
+    let p23 = c[2] + c[3] * z;
+    let p45 = c[4] + c[5] * z;
+    let p67 = c[6] + c[7] * z;
+    (p01 + p23 * z2) + (p45 + p67 * z2) * z4
 }
 
 #[cfg(test)]
