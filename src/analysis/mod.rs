@@ -11,6 +11,7 @@ pub mod contour_contacts;
 pub mod enhance;
 pub mod focus;
 pub mod frame;
+pub mod grid_search;
 pub mod mask_clean;
 pub mod pipeline;
 pub mod raster;

@@ -25,6 +25,7 @@ use super::contact_zone::{
 };
 use super::enhance::plane_free_blur;
 use super::frame::Frame;
+use super::grid_search::first_minimum;
 use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
@@ -282,6 +283,9 @@ const END_ROUNDS: usize = 8;
 const END_SLIDE_PX: f64 = 3.0;
 /// Steps of a slide's search over its interval (candidates: one more).
 const SLIDE_STEPS: usize = 120;
+/// Every how many candidates the slide's coarse pass takes (see
+/// [`first_minimum`]: the lines' cost is smooth on this scale, 0.2 px).
+const SLIDE_COARSE_STRIDE: usize = 4;
 
 /// Measure one interface. Its ends start at the refined junctions; then,
 /// a few times, each end slides along the fitted sine to the point closest
@@ -372,14 +376,16 @@ fn measure_interface(
             );
             let ys = &mut ys_buf[..xs.len()];
             fit.eval_each(&xs, ys);
+            let at = |j: usize| frame.to_global([xs[j], ys[j]]);
+            let cost = |j: usize| {
+                let p = at(j);
+                within(p[0] - s0[0], p[1] - s0[1], reach).then(|| lines_cost(to_px(&p), lines))
+            };
             let best = xs
-                .iter()
-                .zip(ys.iter())
-                .map(|(&x, &y)| frame.to_global([x, y]))
-                .filter(|p| within(p[0] - s0[0], p[1] - s0[1], reach))
-                .map(|p| (p, lines_cost(to_px(&p), lines)))
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-                .map_or(points[end], |(p, _)| p);
+                .len()
+                .checked_sub(1)
+                .and_then(|last| first_minimum(last, SLIDE_COARSE_STRIDE, cost))
+                .map_or(points[end], |(j, _)| at(j));
             // Clamped, not constrained: the slide's minimum, wherever it
             // is, and the meeting point if that lies beyond it. A minimum
             // searched only short of the meeting point lands, when the

@@ -113,12 +113,26 @@ fn sin_in_place_avx2(x: &mut [f64]) {
 /// [`sin_in_place`] for whatever the build targets.
 #[inline(always)]
 fn sin_in_place_any(x: &mut [f64]) {
-    for v in x.iter_mut() {
-        let arg = *v;
-        *v = sin_cos_reduced(arg).0;
-        if !(arg.abs() <= FAST_LIMIT) {
-            *v = arg.sin();
+    // Arguments out of range are rare: listed first, so that the kernel's
+    // loop has no branch and vectorises.
+    let mut far = [(0usize, 0.0f64); 8];
+    let mut n_far = 0;
+    let mut far_heap = Vec::new();
+    for (i, &v) in x.iter().enumerate() {
+        if !(v.abs() <= FAST_LIMIT) {
+            if n_far < far.len() {
+                far[n_far] = (i, v);
+            } else {
+                far_heap.push((i, v));
+            }
+            n_far += 1;
         }
+    }
+    for v in x.iter_mut() {
+        *v = sin_cos_reduced(*v).0;
+    }
+    for &(i, v) in far[..n_far.min(far.len())].iter().chain(&far_heap) {
+        x[i] = v.sin();
     }
 }
 
@@ -300,7 +314,19 @@ mod tests {
         for x in [-7.3, -0.4, 0.0, 1.1, 2.5, 4.0, 5.9, 1e4, 1e7] {
             assert_eq!(sin(x).to_bits(), sin_cos(x).0.to_bits(), "{x}");
         }
-        let mut xs: Vec<f64> = u.iter().map(|v| v * 40.0).chain([1e6, f64::NAN]).collect();
+        let far = [
+            1e6,
+            f64::NAN,
+            -2e5,
+            f64::INFINITY,
+            3e5,
+            4e5,
+            5e5,
+            6e5,
+            7e5,
+            8e5,
+        ];
+        let mut xs: Vec<f64> = u.iter().map(|v| v * 40.0).chain(far).collect();
         let want: Vec<u64> = xs.iter().map(|&x| sin(x).to_bits()).collect();
         sin_in_place(&mut xs);
         assert_eq!(xs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want);
