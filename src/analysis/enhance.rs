@@ -43,58 +43,147 @@ pub fn subtract_background_plane(img: &mut Gray) {
 const PLANE_STRIDE: usize = 4;
 
 /// Plane through the (subsampled) pixels, or (with `below`) through those at
-/// or below that plane. Branch-free weights: the below/above test is a coin
-/// toss on noisy background and would defeat branch prediction. Each row's
-/// sums are serial chains of dependent additions, so four rows are summed
-/// side by side (four independent chains per sum), each in its own x order,
-/// and added to the normal equations in row order: the sums of
-/// [`fit_plane_reference`], bit for bit.
+/// or below that plane, with the portable [`lane_sums`].
 #[inline(always)]
 fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
-    const LANES: usize = 2;
+    fit_plane_with(img, below, lane_sums::<4>)
+}
+
+/// Four rows of the page (see [`fit_plane_with`]).
+type Rows4<'a> = [&'a [f32]; 4];
+
+/// The sums of four rows' columns: see [`lane_sums`].
+type Sums4 = [[f64; 4]; 5];
+
+/// [`fit_plane`] with the sums of four rows at a time taken by `sums4`
+/// ([`lane_sums`], or [`lane_sums_avx2`] in the AVX2 build). Branch-free
+/// weights: the below/above test is a coin toss on noisy background and
+/// would defeat branch prediction. Each row's sums are serial chains of
+/// dependent additions, so four rows are summed side by side (lane l of
+/// each sum is row l, so one vector addition advances all four chains),
+/// each in its own x order, and added to the normal equations in row order:
+/// the sums of [`fit_plane_reference`], bit for bit.
+#[inline(always)]
+fn fit_plane_with(
+    img: &Gray,
+    below: Option<[f64; 3]>,
+    sums4: impl Fn(Rows4, [usize; 4], Option<[f64; 3]>) -> Sums4,
+) -> Option<[f64; 3]> {
+    let w = img.width;
     let mut eq = NormalEquations::default();
     let rows: Vec<usize> = (0..img.height).step_by(PLANE_STRIDE).collect();
-    let mut blocks = rows.chunks_exact(LANES);
+    let mut blocks = rows.chunks_exact(4);
+    let row = |y: usize| &img.data[y * w..(y + 1) * w];
     for block in blocks.by_ref() {
-        let ys: [usize; LANES] = std::array::from_fn(|l| block[l]);
-        for (y, sums) in ys.iter().zip(row_sums::<LANES>(img, ys, below)) {
-            eq.add_row(*y as f64, sums);
+        let ys: [usize; 4] = std::array::from_fn(|l| block[l]);
+        let sums = sums4(ys.map(row), ys, below);
+        for (l, y) in ys.iter().enumerate() {
+            eq.add_row(*y as f64, std::array::from_fn(|k| sums[k][l]));
         }
     }
     for &y in blocks.remainder() {
-        eq.add_row(y as f64, row_sums::<1>(img, [y], below)[0]);
+        let sums = lane_sums::<1>([row(y)], [y], below);
+        eq.add_row(y as f64, std::array::from_fn(|k| sums[k][0]));
     }
     eq.solve()
 }
 
-/// The weighted sums n, Σx, Σx², Σv, Σxv of each row in `ys` over every
-/// `PLANE_STRIDE`th pixel (weights: finite, and at or below the plane `below`).
+/// The weighted sums n, Σx, Σx², Σv, Σxv (outer index) of the rows `rows`,
+/// numbered `ys` (inner index), over every `PLANE_STRIDE`th pixel (weights:
+/// finite, and at or below the plane `below`). The rows' subsampled pixels
+/// are first gathered side by side, so the sums read `L` neighbouring
+/// values per column.
 #[inline(always)]
-fn row_sums<const L: usize>(img: &Gray, ys: [usize; L], below: Option<[f64; 3]>) -> [[f64; 5]; L] {
-    let w = img.width;
-    let rows: [&[f32]; L] = std::array::from_fn(|l| &img.data[ys[l] * w..(ys[l] + 1) * w]);
+fn lane_sums<const L: usize>(
+    rows: [&[f32]; L],
+    ys: [usize; L],
+    below: Option<[f64; 3]>,
+) -> [[f64; L]; 5] {
+    let w = rows[0].len();
+    let mut cols = vec![[0f32; L]; w.div_ceil(PLANE_STRIDE)];
+    for (l, row) in rows.iter().enumerate() {
+        for (col, &v) in cols.iter_mut().zip(row.iter().step_by(PLANE_STRIDE)) {
+            col[l] = v;
+        }
+    }
     let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
-    let yf: [f64; L] = std::array::from_fn(|l| ys[l] as f64);
-    let mut s = [[0.0f64; 5]; L];
-    for x in (0..w).step_by(PLANE_STRIDE) {
-        let xf = x as f64;
+    let cy: [f64; L] = std::array::from_fn(|l| c * ys[l] as f64);
+    let [mut n, mut sx, mut sxx, mut sv, mut sxv] = [[0.0f64; L]; 5];
+    for (i, col) in cols.iter().enumerate() {
+        let xf = (i * PLANE_STRIDE) as f64;
+        let ax = a + b * xf;
         for l in 0..L {
-            let v = rows[l][x] as f64;
+            let v = col[l] as f64;
             let limit = if below.is_some() {
-                a + b * xf + c * yf[l]
+                ax + cy[l]
             } else {
                 f64::INFINITY
             };
             let wt = ((v <= limit) & v.is_finite()) as u8 as f64;
             let v = if v.is_finite() { v } else { 0.0 };
-            s[l][0] += wt;
-            s[l][1] += wt * xf;
-            s[l][2] += wt * xf * xf;
-            s[l][3] += wt * v;
-            s[l][4] += wt * xf * v;
+            n[l] += wt;
+            sx[l] += wt * xf;
+            sxx[l] += wt * xf * xf;
+            sv[l] += wt * v;
+            sxv[l] += wt * xf * v;
         }
     }
-    s
+    [n, sx, sxx, sv, sxv]
+}
+
+/// [`lane_sums`] of four rows in AVX2, one row per lane of each sum: the
+/// same IEEE operations lane by lane (the weight 1 or 0 is a mask of 1.0,
+/// a non-finite value is masked to +0, an ordered compare is false for NaN;
+/// Rust does not fuse the multiply and add of `a + b·x` on its own). The
+/// compiler keeps [`lane_sums`]'s sums in scalar registers and shuffles
+/// them each step; the four values of a column are read straight from the
+/// rows into one vector (no gathered copy).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+fn lane_sums_avx2(rows: Rows4, ys: [usize; 4], below: Option<[f64; 3]>) -> Sums4 {
+    use std::arch::x86_64::*;
+    let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
+    let cy = _mm256_set_pd(
+        c * ys[3] as f64,
+        c * ys[2] as f64,
+        c * ys[1] as f64,
+        c * ys[0] as f64,
+    );
+    let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
+    let (inf, one) = (_mm256_set1_pd(f64::INFINITY), _mm256_set1_pd(1.0));
+    let mut acc = [_mm256_setzero_pd(); 5];
+    let [r0, r1, r2, r3] = rows;
+    let w = r0.len().min(r1.len()).min(r2.len()).min(r3.len());
+    for x in (0..w).step_by(PLANE_STRIDE) {
+        let xf = x as f64;
+        let v = _mm256_cvtps_pd(_mm_set_ps(r3[x], r2[x], r1[x], r0[x]));
+        let x = _mm256_set1_pd(xf);
+        let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(v, abs), inf);
+        let keep = if below.is_some() {
+            let limit = _mm256_add_pd(_mm256_set1_pd(a + b * xf), cy);
+            _mm256_and_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(v, limit), finite)
+        } else {
+            finite
+        };
+        let wt = _mm256_and_pd(keep, one);
+        let v = _mm256_and_pd(finite, v);
+        let wx = _mm256_mul_pd(wt, x);
+        acc[0] = _mm256_add_pd(acc[0], wt);
+        acc[1] = _mm256_add_pd(acc[1], wx);
+        acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(wx, x));
+        acc[3] = _mm256_add_pd(acc[3], _mm256_mul_pd(wt, v));
+        acc[4] = _mm256_add_pd(acc[4], _mm256_mul_pd(wx, v));
+    }
+    let lanes = |v: __m256d| {
+        let (lo, hi) = (_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
+        [
+            _mm_cvtsd_f64(lo),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
+            _mm_cvtsd_f64(hi),
+            _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi)),
+        ]
+    };
+    acc.map(lanes)
 }
 
 /// The normal equations of the plane a + b·x + c·y, summed row by row.
@@ -143,23 +232,31 @@ pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
         // SAFETY: the CPU supports AVX2 (checked just above).
         return unsafe { plane_free_blur_avx2(page, sigma_px) };
     }
-    plane_free_blur_any(page, sigma_px)
+    plane_free_blur_any(page, sigma_px, lane_sums::<4>)
 }
 
 /// [`plane_free_blur_any`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
 fn plane_free_blur_avx2(page: &Gray, sigma_px: f64) -> Gray {
-    plane_free_blur_any(page, sigma_px)
+    plane_free_blur_any(page, sigma_px, |rows, ys, below| {
+        lane_sums_avx2(rows, ys, below)
+    })
 }
 
-/// [`plane_free_blur`] for whatever the build targets.
+/// [`plane_free_blur`] for whatever the build targets, the plane fitted
+/// with `sums4` (see [`fit_plane_with`]).
 #[inline(always)]
-fn plane_free_blur_any(page: &Gray, sigma_px: f64) -> Gray {
+fn plane_free_blur_any(
+    page: &Gray,
+    sigma_px: f64,
+    sums4: impl Fn(Rows4, [usize; 4], Option<[f64; 3]>) -> Sums4,
+) -> Gray {
     let plane = if page.width < 2 || page.height < 2 {
         None
     } else {
-        fit_plane(page, None).map(|first| fit_plane(page, Some(first)).unwrap_or(first))
+        fit_plane_with(page, None, &sums4)
+            .map(|first| fit_plane_with(page, Some(first), &sums4).unwrap_or(first))
     };
     let (w, h) = (page.width, page.height);
     // b·x once per column: the integer-to-float conversion does not
@@ -421,8 +518,34 @@ mod tests {
             }
             g.data[w * (h / 2)] = f32::NAN;
             g.data[w * h - 1] = f32::INFINITY;
+            // Non-finite pixels the subsample reads, in different lanes.
+            for (x, y, v) in [
+                (4, 4, f32::NAN),
+                (8, 8, f32::NEG_INFINITY),
+                (0, 12, f32::INFINITY),
+            ] {
+                if x < w && y < h {
+                    g.data[y * w + x] = v;
+                }
+            }
             let first = fit_plane(&g, None);
             assert_eq!(first, fit_plane_reference(&g, None), "{w}x{h}");
+            #[cfg(target_arch = "x86_64")]
+            let avx2 = std::arch::is_x86_feature_detected!("avx2");
+            #[cfg(target_arch = "x86_64")]
+            if avx2 {
+                // SAFETY: the CPU supports AVX2 (checked just above).
+                let sums4 = |r: Rows4, ys, b| unsafe { lane_sums_avx2(r, ys, b) };
+                assert_eq!(fit_plane_with(&g, None, sums4), first, "{w}x{h} AVX2");
+                if let Some(p) = first {
+                    let want = fit_plane_reference(&g, Some(p));
+                    assert_eq!(
+                        fit_plane_with(&g, Some(p), sums4),
+                        want,
+                        "{w}x{h} AVX2 below"
+                    );
+                }
+            }
             // 3x2 holds one subsampled pixel: no plane, for both.
             let Some(first) = first else {
                 assert_eq!((w, h), (3, 2));
@@ -455,7 +578,10 @@ mod tests {
         // build, so on a CPU with AVX2 this also holds the AVX2 build of
         // `plane_free_blur` to the same bits; the direct call covers the rest.
         for sigma in [0.0, 1.0, 1.7] {
-            assert_eq!(plane_free_blur(&g, sigma), plane_free_blur_any(&g, sigma));
+            assert_eq!(
+                plane_free_blur(&g, sigma),
+                plane_free_blur_any(&g, sigma, lane_sums::<4>)
+            );
             let mut reference = g.clone();
             subtract_background_plane(&mut reference);
             gaussian_blur(&mut reference, sigma);
