@@ -13,7 +13,8 @@
 //!   through a ring of 2r + 1 rows, so the half-blurred image is never
 //!   written out whole. The page's plane removal and blur
 //!   ([`plane_free_blur`]) run as code compiled for AVX2 where the CPU has
-//!   it (a runtime check), with the same bits as the SSE2 build.
+//!   it (a runtime check), with the same bits as the SSE2 build; there the
+//!   plane fit sums four rows at once, one row per AVX2 lane.
 //!
 //! The contrast stretch that follows is in [`super::stretch`].
 
@@ -322,6 +323,11 @@ fn gaussian_kernel(sigma_px: f64) -> Vec<f32> {
 /// vertical one into a ring of 2r + 1 rows, so the intermediate image never
 /// leaves the L1 cache: the same sums in the same order as a full
 /// horizontal pass followed by a full vertical one ([`two_pass_blur`]).
+/// The taps' rows are picked by a closure, not listed on the heap (two
+/// allocations a row otherwise). The vertical pass zero-extends the output
+/// by a row and sums into it: appending the sums through `Vec::extend`
+/// instead does not vectorise (measured 3× slower), and the zeroing of a
+/// row in the L1 cache costs little.
 #[inline(always)]
 fn separable_blur(
     w: usize,
@@ -346,10 +352,9 @@ fn separable_blur(
             let s = (y as i64 + d).clamp(0, h as i64 - 1) as usize % taps;
             &ring[s * w..(s + 1) * w]
         };
-        let start = out.len();
-        out.resize(start + w, 0.0);
-        let pairs: Vec<[&[f32]; 2]> = (1..=r as i64).map(|j| [src(-j), src(j)]).collect();
-        symmetric_taps(&mut out[start..], kernel, src(0), &pairs);
+        symmetric_taps(Sink::Append(&mut out), w, kernel, src(0), |j| {
+            [src(-(j as i64)), src(j as i64)]
+        });
     }
     out
 }
@@ -363,31 +368,55 @@ fn horizontal_row(padded: &mut [f32], kernel: &[f32], out: &mut [f32]) {
     let (first, last) = (padded[r], padded[r + w - 1]);
     padded[..r].fill(first);
     padded[r + w..].fill(last);
-    let pairs: Vec<[&[f32]; 2]> = (1..=r)
-        .map(|j| [&padded[r - j..r - j + w], &padded[r + j..r + j + w]])
-        .collect();
-    symmetric_taps(out, kernel, &padded[r..r + w], &pairs);
+    let padded = &*padded;
+    symmetric_taps(Sink::Slice(out), w, kernel, &padded[r..r + w], |j| {
+        [&padded[r - j..r - j + w], &padded[r + j..r + j + w]]
+    });
 }
 
-/// `out[x] = k[r]·centre[x] + Σ_j k[r+j]·(pairs[j−1][0][x] + pairs[j−1][1][x])`,
+/// Where [`symmetric_taps`] puts its `w` values.
+enum Sink<'a> {
+    /// Over a row of that length.
+    Slice(&'a mut [f32]),
+    /// Appended.
+    Append(&'a mut Vec<f32>),
+}
+
+/// `out[x] = k[r]·centre[x] + Σ_j k[r+j]·(pair(j)[0][x] + pair(j)[1][x])`,
 /// summed in the order j = 1, 2, … For the short kernels of the default σ
 /// every tap is summed in one pass over x (the partial sums stay in
 /// registers); longer kernels add one tap per pass. The same operations in
 /// the same order either way, so the same bits.
 #[inline(always)]
-fn symmetric_taps(out: &mut [f32], kernel: &[f32], centre: &[f32], pairs: &[[&[f32]; 2]]) {
-    match pairs.len() {
-        1 => taps_fixed::<1>(out, kernel, centre, pairs),
-        2 => taps_fixed::<2>(out, kernel, centre, pairs),
-        3 => taps_fixed::<3>(out, kernel, centre, pairs),
-        4 => taps_fixed::<4>(out, kernel, centre, pairs),
+fn symmetric_taps<'a>(
+    out: Sink,
+    w: usize,
+    kernel: &[f32],
+    centre: &'a [f32],
+    pair: impl Fn(usize) -> [&'a [f32]; 2],
+) {
+    let r = (kernel.len() - 1) / 2;
+    match r {
+        1 => taps_fixed::<1>(out, w, kernel, centre, pair),
+        2 => taps_fixed::<2>(out, w, kernel, centre, pair),
+        3 => taps_fixed::<3>(out, w, kernel, centre, pair),
+        4 => taps_fixed::<4>(out, w, kernel, centre, pair),
         r => {
+            let out = match out {
+                Sink::Slice(out) => &mut out[..w],
+                Sink::Append(out) => {
+                    let start = out.len();
+                    out.resize(start + w, 0.0);
+                    &mut out[start..]
+                }
+            };
             for (o, &p) in out.iter_mut().zip(centre) {
                 *o = kernel[r] * p;
             }
-            for (j, [a, b]) in pairs.iter().enumerate() {
-                for ((o, &a), &b) in out.iter_mut().zip(*a).zip(*b) {
-                    *o += kernel[r + 1 + j] * (a + b);
+            for j in 1..=r {
+                let [a, b] = pair(j);
+                for ((o, &a), &b) in out.iter_mut().zip(a).zip(b) {
+                    *o += kernel[r + j] * (a + b);
                 }
             }
         }
@@ -396,24 +425,38 @@ fn symmetric_taps(out: &mut [f32], kernel: &[f32], centre: &[f32], pairs: &[[&[f
 
 /// [`symmetric_taps`] for a kernel radius `R` known at compile time.
 #[inline(always)]
-fn taps_fixed<const R: usize>(
-    out: &mut [f32],
+fn taps_fixed<'a, const R: usize>(
+    out: Sink,
+    w: usize,
     kernel: &[f32],
-    centre: &[f32],
-    pairs: &[[&[f32]; 2]],
+    centre: &'a [f32],
+    pair: impl Fn(usize) -> [&'a [f32]; 2],
 ) {
-    let w = out.len();
     let centre = &centre[..w];
     let k: [f32; R] = std::array::from_fn(|j| kernel[R + 1 + j]);
-    let a: [&[f32]; R] = std::array::from_fn(|j| &pairs[j][0][..w]);
-    let b: [&[f32]; R] = std::array::from_fn(|j| &pairs[j][1][..w]);
+    let a: [&[f32]; R] = std::array::from_fn(|j| &pair(j + 1)[0][..w]);
+    let b: [&[f32]; R] = std::array::from_fn(|j| &pair(j + 1)[1][..w]);
     let k0 = kernel[R];
-    for x in 0..w {
+    let tap = |x: usize| {
         let mut v = k0 * centre[x];
         for j in 0..R {
             v += k[j] * (a[j][x] + b[j][x]);
         }
-        out[x] = v;
+        v
+    };
+    match out {
+        Sink::Slice(out) => {
+            for (x, o) in out[..w].iter_mut().enumerate() {
+                *o = tap(x);
+            }
+        }
+        Sink::Append(out) => {
+            let start = out.len();
+            out.resize(start + w, 0.0);
+            for (x, o) in out[start..].iter_mut().enumerate() {
+                *o = tap(x);
+            }
+        }
     }
 }
 
