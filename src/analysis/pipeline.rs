@@ -164,10 +164,13 @@ pub fn analyze_page(
     let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
     let mut counts = Histogram16::new();
     let stretched = stretch.apply_counting(&img.data, &mut counts);
-    let hist = counts.counts();
-    let (level, background) =
-        level_and_background(settings.threshold, &hist, settings.noise_floor_sigmas)
-            .ok_or(PageError::Blank)?;
+    let (method, k) = (settings.threshold, settings.noise_floor_sigmas);
+    // The u32 table as counted: no 512 kB widened copy to write and read.
+    let (level, background) = match counts.table() {
+        Some(table) => level_and_background(method, table, k),
+        None => level_and_background(method, &counts.counts(), k),
+    }
+    .ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,

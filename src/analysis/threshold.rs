@@ -98,6 +98,14 @@ impl Histogram16 {
         self.pending = 0;
     }
 
+    /// The u32 table as counted, unless it was ever folded into the u64
+    /// counts (more than `u32::MAX` values): the counts without the
+    /// widened copy, for [`level_and_background`] and the others, which
+    /// take either.
+    pub fn table(&self) -> Option<&[u32]> {
+        self.wide.is_empty().then_some(&self.narrow[..])
+    }
+
     /// The counts, bin by bin.
     pub fn counts(mut self) -> Vec<u64> {
         if self.wide.is_empty() {
@@ -109,16 +117,16 @@ impl Histogram16 {
 }
 
 /// Otsu's level: pixels `> level` are foreground. `None` when the histogram
-/// has fewer than two occupied bins.
+/// has fewer than two occupied bins. The counts may be `u32` (a
+/// [`Histogram16`] table as counted, see [`Histogram16::table`]) or `u64`.
 ///
 /// Only occupied bins can change the criterion (an empty bin leaves both
 /// classes as they were); they are listed without a branch (a stretched
 /// 16-bit histogram occupies about one bin in ten, at random, and skipping
-/// the others bin by bin mispredicts) in the same single pass over the bins
-/// that takes the total and Σ i·c (one read of the 512 kB histogram instead
-/// of five), then visited with the arithmetic of [`otsu_level_reference`],
-/// so the same level.
-pub fn otsu_level(hist: &[u64]) -> Option<u16> {
+/// the others bin by bin mispredicts), then visited with the arithmetic of
+/// [`otsu_level_reference`], so the same level. The listing takes the
+/// total and Σ i·c in the same single pass over the bins.
+pub fn otsu_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
     // A 16-bit histogram's bins listed as u16: half the list to clear.
     if hist.len() <= 1 << 16 {
         otsu_listed(hist, |i| i as u16)
@@ -129,20 +137,20 @@ pub fn otsu_level(hist: &[u64]) -> Option<u16> {
 
 /// [`otsu_level`] with the occupied bins listed as `T` (`index` converts a
 /// bin; it must not lose bits).
-fn otsu_listed<T: Copy + Default + Into<u64>>(
-    hist: &[u64],
+fn otsu_listed<C: Copy + Into<u64>, T: Copy + Default + Into<u64>>(
+    hist: &[C],
     index: impl Fn(usize) -> T,
 ) -> Option<u16> {
     let mut occupied = vec![T::default(); hist.len()];
     let (mut n, mut total, mut wsum) = (0usize, 0u64, 0u64);
     for (i, &c) in hist.iter().enumerate() {
+        let c: u64 = c.into();
         occupied[n] = index(i);
         n += (c != 0) as usize;
         total = total.wrapping_add(c);
         wsum = wsum.wrapping_add((i as u64).wrapping_mul(c));
     }
     let occupied = &occupied[..n];
-    occupied.first()?;
     let sum_all = if exact_weighted_sum(total, hist.len()) {
         wsum as f64
     } else {
@@ -153,7 +161,7 @@ fn otsu_listed<T: Copy + Default + Into<u64>>(
     let mut best: Option<(f64, usize)> = None;
     for &t in occupied {
         let t = t.into() as usize;
-        let c = hist[t];
+        let c: u64 = hist[t].into();
         w0 += c as f64;
         sum0 += t as f64 * c as f64;
         let w1 = total - w0;
@@ -179,17 +187,17 @@ fn exact_weighted_sum(total: u64, len: usize) -> bool {
 /// Σ i·hist[i] as the f64 sum taken bin by bin. While every partial sum is
 /// below 2⁵³ (any image under 1.3·10¹¹ pixels) that f64 sum is exact, so it
 /// equals the integer sum, which has no chain of dependent float additions.
-fn weighted_sum(hist: &[u64]) -> f64 {
-    let total: u64 = hist.iter().sum();
+fn weighted_sum<C: Copy + Into<u64>>(hist: &[C]) -> f64 {
+    let total: u64 = hist.iter().map(|&c| c.into()).sum();
     if exact_weighted_sum(total, hist.len()) {
         hist.iter()
             .enumerate()
-            .map(|(i, &c)| i as u64 * c)
+            .map(|(i, &c)| i as u64 * c.into())
             .sum::<u64>() as f64
     } else {
         hist.iter()
             .enumerate()
-            .map(|(i, &c)| i as f64 * c as f64)
+            .map(|(i, &c)| i as f64 * c.into() as f64)
             .sum()
     }
 }
@@ -230,19 +238,21 @@ fn otsu_level_reference(hist: &[u64]) -> Option<u16> {
 
 /// Triangle level: the bin farthest from the line joining the histogram's
 /// peak to its last occupied bin (bright side). Pixels `> level` are foreground.
-pub fn triangle_level(hist: &[u64]) -> Option<u16> {
-    let peak = (0..hist.len()).max_by_key(|&i| (hist[i], std::cmp::Reverse(i)))?;
-    let last = (0..hist.len()).rev().find(|&i| hist[i] > 0)?;
+pub fn triangle_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
+    let len = hist.len();
+    let hist = |i: usize| -> u64 { hist[i].into() };
+    let peak = (0..len).max_by_key(|&i| (hist(i), std::cmp::Reverse(i)))?;
+    let last = (0..len).rev().find(|&i| hist(i) > 0)?;
     if last <= peak {
         return None;
     }
-    let (x0, y0, x1, y1) = (peak as f64, hist[peak] as f64, last as f64, 0.0);
+    let (x0, y0, x1, y1) = (peak as f64, hist(peak) as f64, last as f64, 0.0);
     let (dx, dy) = (x1 - x0, y1 - y0);
     let norm = dx.hypot(dy);
     (peak..=last)
         .map(|i| {
             (
-                ((i as f64 - x0) * dy - (hist[i] as f64 - y0) * dx).abs() / norm,
+                ((i as f64 - x0) * dy - (hist(i) as f64 - y0) * dx).abs() / norm,
                 i,
             )
         })
@@ -251,7 +261,7 @@ pub fn triangle_level(hist: &[u64]) -> Option<u16> {
 }
 
 /// The level of the chosen method.
-pub fn level(method: Threshold, hist: &[u64]) -> Option<u16> {
+pub fn level<C: Copy + Into<u64>>(method: Threshold, hist: &[C]) -> Option<u16> {
     match method {
         Threshold::Otsu => otsu_level(hist),
         Threshold::Triangle => triangle_level(hist),
@@ -263,8 +273,8 @@ pub fn level(method: Threshold, hist: &[u64]) -> Option<u16> {
 /// binned: the count within distance d of the median grows by the two bins
 /// at median ± d, so the MAD is found by walking d outwards from 0 (a few
 /// noise σ, not the whole histogram).
-pub fn median_and_robust_sigma(hist: &[u64]) -> Option<(f64, f64)> {
-    let total: u64 = hist.iter().sum();
+pub fn median_and_robust_sigma<C: Copy + Into<u64>>(hist: &[C]) -> Option<(f64, f64)> {
+    let total: u64 = hist.iter().map(|&c| c.into()).sum();
     if total == 0 {
         return None;
     }
@@ -272,16 +282,16 @@ pub fn median_and_robust_sigma(hist: &[u64]) -> Option<(f64, f64)> {
     let med = hist
         .iter()
         .position(|&c| {
-            acc += c;
+            acc += c.into();
             acc * 2 > total
         })
         .unwrap_or(hist.len() - 1);
     let mut within = 0;
     let mut mad = 0;
     loop {
-        within += hist.get(med + mad).copied().unwrap_or(0);
+        within += hist.get(med + mad).map_or(0, |&c| c.into());
         if mad > 0 && mad <= med {
-            within += hist[med - mad];
+            within += hist[med - mad].into();
         }
         if within * 2 > total || (mad >= med && med + mad >= hist.len()) {
             break;
@@ -325,12 +335,20 @@ fn median_and_robust_sigma_reference(hist: &[u64]) -> Option<(f64, f64)> {
 /// set: 40% of the pixels above Otsu's level). The floor keeps the
 /// threshold above the noise whatever the method; on clean images Otsu's
 /// level is above it and is used as is.
-pub fn level_with_noise_floor(method: Threshold, hist: &[u64], k: f64) -> Option<u16> {
+pub fn level_with_noise_floor<C: Copy + Into<u64>>(
+    method: Threshold,
+    hist: &[C],
+    k: f64,
+) -> Option<u16> {
     level_and_background(method, hist, k).map(|(level, _)| level)
 }
 
 /// [`level_with_noise_floor`] and the background median it used (bins).
-pub fn level_and_background(method: Threshold, hist: &[u64], k: f64) -> Option<(u16, f64)> {
+pub fn level_and_background<C: Copy + Into<u64>>(
+    method: Threshold,
+    hist: &[C],
+    k: f64,
+) -> Option<(u16, f64)> {
     let base = level(method, hist)?;
     let (med, sigma) = median_and_robust_sigma(hist)?;
     let floor = (med + k * sigma).round().min(65534.0) as u16;
@@ -358,6 +376,7 @@ mod tests {
             h.add(piece);
         }
         assert!(!h.wide.is_empty());
+        assert!(h.table().is_none());
         assert_eq!(h.counts(), plain);
     }
 
@@ -427,6 +446,14 @@ mod tests {
     fn otsu_over_listed_bins_equals_the_one_bin_loop() {
         for h in random_histograms() {
             assert_eq!(otsu_level(&h), otsu_level_reference(&h), "len {}", h.len());
+            // The same counts as u32, as a `Histogram16` table holds them.
+            let narrow: Vec<u32> = h.iter().map(|&c| c as u32).collect();
+            assert_eq!(
+                otsu_level(&narrow),
+                otsu_level_reference(&h),
+                "u32 len {}",
+                h.len()
+            );
         }
         // Wider than 16 bits: the bins listed as u32 (the level as u16,
         // truncated alike).
@@ -435,6 +462,31 @@ mod tests {
             wide[4464..].copy_from_slice(&h);
             assert_eq!(otsu_level(&wide), otsu_level_reference(&wide));
         }
+    }
+
+    #[test]
+    fn levels_of_the_u32_table_equal_those_of_the_u64_counts() {
+        // Counts up to 10⁵ a bin: all fit in u32.
+        for h in random_histograms() {
+            let narrow: Vec<u32> = h.iter().map(|&c| c as u32).collect();
+            for method in [Threshold::Otsu, Threshold::Triangle] {
+                for k in [0.0, 3.0] {
+                    assert_eq!(
+                        level_and_background(method, &narrow, k),
+                        level_and_background(method, &h, k),
+                        "len {}",
+                        h.len()
+                    );
+                }
+            }
+        }
+        let values: Vec<u16> = (0..5000u64)
+            .map(|i| ((i * 2_654_435_761) % 70_001).min(65_535) as u16)
+            .collect();
+        let mut h = Histogram16::new();
+        h.add(&values);
+        let table: Vec<u64> = h.table().unwrap().iter().map(|&c| c as u64).collect();
+        assert_eq!(table, h.counts());
     }
 
     #[test]
