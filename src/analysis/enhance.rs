@@ -228,21 +228,31 @@ impl NormalEquations {
 /// lanes of SSE2 in the taps and the plane subtraction); Rust never fuses
 /// a multiply and an add on its own, so the bits are the same either way.
 pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
+    plane_free_blur_rows(page, sigma_px, |_, _| {})
+}
+
+/// [`plane_free_blur`], handing each output row to `on_row(y, row)` as it
+/// is finished (rows in order, while the row is still in the L1 cache), so
+/// a statistic of the output needs no pass of its own over the page.
+pub fn plane_free_blur_rows(page: &Gray, sigma_px: f64, on_row: impl FnMut(usize, &[f32])) -> Gray {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { plane_free_blur_avx2(page, sigma_px) };
+        return unsafe { plane_free_blur_avx2(page, sigma_px, on_row) };
     }
-    plane_free_blur_any(page, sigma_px, lane_sums::<4>)
+    plane_free_blur_any(page, sigma_px, lane_sums::<4>, on_row)
 }
 
 /// [`plane_free_blur_any`] compiled for AVX2.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2")]
-fn plane_free_blur_avx2(page: &Gray, sigma_px: f64) -> Gray {
-    plane_free_blur_any(page, sigma_px, |rows, ys, below| {
-        lane_sums_avx2(rows, ys, below)
-    })
+fn plane_free_blur_avx2(page: &Gray, sigma_px: f64, on_row: impl FnMut(usize, &[f32])) -> Gray {
+    plane_free_blur_any(
+        page,
+        sigma_px,
+        |rows, ys, below| lane_sums_avx2(rows, ys, below),
+        on_row,
+    )
 }
 
 /// [`plane_free_blur`] for whatever the build targets, the plane fitted
@@ -252,6 +262,7 @@ fn plane_free_blur_any(
     page: &Gray,
     sigma_px: f64,
     sums4: impl Fn(Rows4, [usize; 4], Option<[f64; 3]>) -> Sums4,
+    mut on_row: impl FnMut(usize, &[f32]),
 ) -> Gray {
     let plane = if page.width < 2 || page.height < 2 {
         None
@@ -281,7 +292,9 @@ fn plane_free_blur_any(
     if !(sigma_px > 0.0) || page.data.is_empty() {
         let mut out = Gray::zeros(w, h);
         for y in 0..h {
-            fill(y, &mut out.data[y * w..(y + 1) * w]);
+            let row = &mut out.data[y * w..(y + 1) * w];
+            fill(y, row);
+            on_row(y, row);
         }
         return out;
     }
@@ -289,7 +302,7 @@ fn plane_free_blur_any(
     Gray {
         width: w,
         height: h,
-        data: separable_blur(w, h, &kernel, fill),
+        data: separable_blur(w, h, &kernel, fill, on_row),
     }
 }
 
@@ -300,9 +313,13 @@ pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
     }
     let (w, h) = (img.width, img.height);
     let kernel = gaussian_kernel(sigma_px);
-    img.data = separable_blur(w, h, &kernel, |y, out| {
-        out.copy_from_slice(&img.data[y * w..(y + 1) * w])
-    });
+    img.data = separable_blur(
+        w,
+        h,
+        &kernel,
+        |y, out| out.copy_from_slice(&img.data[y * w..(y + 1) * w]),
+        |_, _| {},
+    );
 }
 
 /// Normalised Gaussian kernel of standard deviation `sigma_px`, truncated at 3σ.
@@ -334,6 +351,7 @@ fn separable_blur(
     h: usize,
     kernel: &[f32],
     mut fill: impl FnMut(usize, &mut [f32]),
+    mut on_row: impl FnMut(usize, &[f32]),
 ) -> Vec<f32> {
     let r = (kernel.len() - 1) / 2;
     let taps = 2 * r + 1;
@@ -355,6 +373,7 @@ fn separable_blur(
         symmetric_taps(Sink::Append(&mut out), w, kernel, src(0), |j| {
             [src(-(j as i64)), src(j as i64)]
         });
+        on_row(y, &out[y * w..]);
     }
     out
 }
@@ -623,7 +642,7 @@ mod tests {
         for sigma in [0.0, 1.0, 1.7] {
             assert_eq!(
                 plane_free_blur(&g, sigma),
-                plane_free_blur_any(&g, sigma, lane_sums::<4>)
+                plane_free_blur_any(&g, sigma, lane_sums::<4>, |_, _| {})
             );
             let mut reference = g.clone();
             subtract_background_plane(&mut reference);

@@ -23,14 +23,14 @@ use super::contact_end::{EndBound, FreeMembranes};
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
-use super::enhance::plane_free_blur;
+use super::enhance::plane_free_blur_rows;
 use super::frame::Frame;
 use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
 use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize_listed;
 use super::skeleton_graph::SkeletonGraph;
-use super::stretch::Stretch;
+use super::stretch::{Stretch, SubsampleRange};
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
@@ -159,9 +159,16 @@ pub fn analyze_page(
     if page.width < 8 || page.height < 8 {
         return Err(PageError::TooSmall(page.width, page.height));
     }
-    let img = plane_free_blur(page, settings.blur_sigma_px);
+    // The stretch's subsample range (rows 0, 2, 4, …) taken as the blur
+    // writes each row, not in a pass of its own over the page.
+    let mut range = SubsampleRange::new();
+    let img = plane_free_blur_rows(page, settings.blur_sigma_px, |y, row| {
+        if y.is_multiple_of(2) {
+            range.add_row(row);
+        }
+    });
     let [lo, hi] = settings.stretch_percentiles;
-    let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
+    let stretch = Stretch::of_ranged(&img, &range, lo, hi).ok_or(PageError::Blank)?;
     let mut counts = Histogram16::new();
     let stretched = stretch.apply_counting(&img.data, &mut counts);
     let (method, k) = (settings.threshold, settings.noise_floor_sigmas);

@@ -2,7 +2,8 @@
 //! the 16-bit Otsu (paper, S.I. "Contact zone contour extraction": the raw
 //! images were contrast enhanced; DESIGN.md pipeline step 2): the two
 //! percentiles come from a 4096-bin histogram of a 1-in-4 subsample (every
-//! other pixel of every other row), and the map is counted into the page's
+//! other pixel of every other row; its range can be taken as the blur
+//! writes the rows, [`Stretch::of_ranged`]), and the map is counted into the page's
 //! 16-bit histogram as it goes. The hot loops are written for SSE2, part of
 //! the x86-64 baseline (the compiler keeps the clamp and the float-to-int
 //! casts scalar); elsewhere the scalar forms run. Both give the same bits.
@@ -24,6 +25,22 @@ impl Stretch {
     /// percentile at 65535, percentiles from a 4096-bin histogram of every
     /// other pixel of every other row. `None` for a constant image.
     pub fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
+        let mut range = SubsampleRange::new();
+        for y in (0..img.height).step_by(2) {
+            range.add_row(&img.data[y * img.width..(y + 1) * img.width]);
+        }
+        Stretch::of_ranged(img, &range, lo_pct, hi_pct)
+    }
+
+    /// [`Stretch::of`] with the subsample's range already taken: `range`
+    /// was given rows 0, 2, 4, … of `img` in that order (by the blur, say,
+    /// as each row came out, so the page is not read once more for it).
+    pub fn of_ranged(
+        img: &Gray,
+        range: &SubsampleRange,
+        lo_pct: f64,
+        hi_pct: f64,
+    ) -> Option<Stretch> {
         // The subsample, read in place (no copy of it), row by row.
         let (w, h) = (img.width, img.height);
         let rows = || {
@@ -31,7 +48,7 @@ impl Stretch {
                 .step_by(2)
                 .map(move |y| &img.data[y * w..(y + 1) * w])
         };
-        let (min, max, count) = subsample_range(rows());
+        let (min, max, count) = range.finish();
         if !(max > min) {
             return None;
         }
@@ -136,17 +153,43 @@ impl Stretch {
     }
 }
 
+/// Lanes of [`SubsampleRange`].
+const LANES: usize = 8;
+
 /// Smallest and largest finite value, and how many are finite, over every
-/// other value of each row (columns 0, 2, 4, …). Eight running minima and
-/// maxima, one per lane, so the loop vectorises; min and max do not depend
-/// on the order they are taken in, so this equals the one-by-one scan.
-fn subsample_range<'a>(rows: impl Iterator<Item = &'a [f32]>) -> (f32, f32, usize) {
-    const LANES: usize = 8;
-    let mut lo = [f32::INFINITY; LANES];
-    let mut hi = [f32::NEG_INFINITY; LANES];
-    let mut count = [0u32; LANES];
-    let mut tail = (f32::INFINITY, f32::NEG_INFINITY, 0usize);
-    for row in rows {
+/// other value of each row given (columns 0, 2, 4, …), taken row by row.
+/// Eight running minima and maxima, one per lane, so the loop vectorises;
+/// min and max do not depend on the order they are taken in, so this
+/// equals the one-by-one scan.
+#[derive(Debug, Clone)]
+pub struct SubsampleRange {
+    lo: [f32; LANES],
+    hi: [f32; LANES],
+    count: [u32; LANES],
+    tail: (f32, f32, usize),
+}
+
+impl Default for SubsampleRange {
+    fn default() -> Self {
+        Self::new()
+    }
+}
+
+impl SubsampleRange {
+    /// No rows yet.
+    pub fn new() -> Self {
+        SubsampleRange {
+            lo: [f32::INFINITY; LANES],
+            hi: [f32::NEG_INFINITY; LANES],
+            count: [0; LANES],
+            tail: (f32::INFINITY, f32::NEG_INFINITY, 0),
+        }
+    }
+
+    /// Take in the even columns of `row`.
+    #[inline]
+    pub fn add_row(&mut self, row: &[f32]) {
+        let (lo, hi, count) = (&mut self.lo, &mut self.hi, &mut self.count);
         let mut blocks = row.chunks_exact(2 * LANES);
         for b in blocks.by_ref() {
             for l in 0..LANES {
@@ -159,14 +202,29 @@ fn subsample_range<'a>(rows: impl Iterator<Item = &'a [f32]>) -> (f32, f32, usiz
         }
         for &v in blocks.remainder().iter().step_by(2) {
             if v.is_finite() {
-                tail = (tail.0.min(v), tail.1.max(v), tail.2 + 1);
+                let t = &mut self.tail;
+                *t = (t.0.min(v), t.1.max(v), t.2 + 1);
             }
         }
     }
-    let min = lo.iter().fold(tail.0, |a, &b| a.min(b));
-    let max = hi.iter().fold(tail.1, |a, &b| a.max(b));
-    let n = count.iter().map(|&c| c as usize).sum::<usize>() + tail.2;
-    (min, max, n)
+
+    /// The smallest and largest finite value and how many there were.
+    fn finish(&self) -> (f32, f32, usize) {
+        let min = self.lo.iter().fold(self.tail.0, |a, &b| a.min(b));
+        let max = self.hi.iter().fold(self.tail.1, |a, &b| a.max(b));
+        let n = self.count.iter().map(|&c| c as usize).sum::<usize>() + self.tail.2;
+        (min, max, n)
+    }
+}
+
+/// [`SubsampleRange`] of `rows`, in order.
+#[cfg(test)]
+fn subsample_range<'a>(rows: impl Iterator<Item = &'a [f32]>) -> (f32, f32, usize) {
+    let mut range = SubsampleRange::new();
+    for row in rows {
+        range.add_row(row);
+    }
+    range.finish()
 }
 
 /// `BINS`-bin histogram of `(v − min)·scale` over the same subsample as
@@ -383,6 +441,44 @@ mod tests {
                 }
             }
             assert_eq!(subsample_histogram::<64>(rows(), min, scale), reference);
+        }
+    }
+
+    #[test]
+    fn range_taken_as_the_blur_writes_equals_the_stretch_of_the_page() {
+        // Seeded noise on a tilt with a few non-finite pixels, odd sizes.
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        for (w, h) in [(37, 23), (64, 41), (17, 16)] {
+            let mut g = Gray::zeros(w, h);
+            for (i, v) in g.data.iter_mut().enumerate() {
+                state = state
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1);
+                *v = 0.3 * (i % w) as f32 + (state >> 40) as f32 / 1e4;
+            }
+            g.data[w + 2] = f32::NAN;
+            for sigma in [0.0, 1.0] {
+                let mut range = SubsampleRange::new();
+                let mut next = 0;
+                let img = crate::analysis::enhance::plane_free_blur_rows(&g, sigma, |y, row| {
+                    assert_eq!(y, next);
+                    next += 1;
+                    if y.is_multiple_of(2) {
+                        range.add_row(row);
+                    }
+                });
+                assert_eq!(next, h);
+                // Bit for bit (the NaN spreads, and NaN != NaN).
+                let bits = |g: &Gray| g.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
+                let plain = crate::analysis::enhance::plane_free_blur(&g, sigma);
+                assert_eq!(bits(&img), bits(&plain));
+                let rows = || img.data.chunks(w).step_by(2);
+                assert_eq!(range.finish(), subsample_range(rows()), "{w}x{h}");
+                assert_eq!(
+                    Stretch::of_ranged(&img, &range, 0.5, 99.9),
+                    Stretch::of(&img, 0.5, 99.9)
+                );
+            }
         }
     }
 
