@@ -23,7 +23,7 @@ use super::contact_end::{EndBound, FreeMembranes};
 use super::contact_zone::{
     fitted_wavelength_um, measure_contact_zone, ContactZone, MeasureSettings,
 };
-use super::enhance::plane_free_blur;
+use super::enhance::plane_free_blur_rows;
 use super::frame::Frame;
 use super::grid_search::first_minimum;
 use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
@@ -31,7 +31,7 @@ use super::raster::{Gray, Mask};
 use super::sine_fit::SineFitter;
 use super::skeleton::skeletonize_listed;
 use super::skeleton_graph::SkeletonGraph;
-use super::stretch::Stretch;
+use super::stretch::{Stretch, SubsampleRange};
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use serde::{Deserialize, Serialize};
@@ -160,15 +160,25 @@ pub fn analyze_page(
     if page.width < 8 || page.height < 8 {
         return Err(PageError::TooSmall(page.width, page.height));
     }
-    let img = plane_free_blur(page, settings.blur_sigma_px);
+    // The stretch's subsample range (rows 0, 2, 4, …) taken as the blur
+    // writes each row, not in a pass of its own over the page.
+    let mut range = SubsampleRange::new();
+    let img = plane_free_blur_rows(page, settings.blur_sigma_px, |y, row| {
+        if y.is_multiple_of(2) {
+            range.add_row(row);
+        }
+    });
     let [lo, hi] = settings.stretch_percentiles;
-    let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
+    let stretch = Stretch::of_ranged(&img, &range, lo, hi).ok_or(PageError::Blank)?;
     let mut counts = Histogram16::new();
     let stretched = stretch.apply_counting(&img.data, &mut counts);
-    let hist = counts.counts();
-    let (level, background) =
-        level_and_background(settings.threshold, &hist, settings.noise_floor_sigmas)
-            .ok_or(PageError::Blank)?;
+    let (method, k) = (settings.threshold, settings.noise_floor_sigmas);
+    // The u32 table as counted: no 512 kB widened copy to write and read.
+    let (level, background) = match counts.table() {
+        Some(table) => level_and_background(method, table, k),
+        None => level_and_background(method, &counts.counts(), k),
+    }
+    .ok_or(PageError::Blank)?;
     let mut mask = Mask {
         width: page.width,
         height: page.height,
