@@ -16,6 +16,7 @@
 //!   rouleau index 0 is the interface at a tip and the indices follow the chain.
 
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
+use super::grid_search::first_minimum;
 use super::raster::{Gray, Mask};
 use super::skeleton_graph::SkeletonGraph;
 use super::subpixel::{refine_point, refine_polyline};
@@ -330,6 +331,10 @@ const JUNCTION_OUTER_PX: f64 = 8.0;
 const INTERFACE_OUTER_PX: f64 = 10.0;
 /// Largest accepted move of a junction from the skeleton's node (pixels).
 const MAX_JUNCTION_SHIFT_PX: f64 = 5.0;
+/// Steps of the junction's search over ±`MAX_JUNCTION_SHIFT_PX` (candidates: one more).
+const JUNCTION_STEPS: usize = 400;
+/// Every how many candidates the junction search's coarse pass takes.
+const JUNCTION_COARSE_STRIDE: usize = 8;
 
 /// Replace each junction end of the interface polyline by the refined
 /// junction and drop the interface pixels inside the distorted zone.
@@ -395,11 +400,13 @@ pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option
         curve.t_node - MAX_JUNCTION_SHIFT_PX,
         curve.t_node + MAX_JUNCTION_SHIFT_PX,
     );
-    // Each candidate's cost once (min_by keeps the first minimum either way).
-    let (x, _) = (0..=400)
-        .map(|k| curve.at(t_lo + (t_hi - t_lo) * k as f64 / 400.0))
-        .map(|x| (x, cost(x)))
-        .min_by(|a, b| a.1.total_cmp(&b.1))?;
+    // Candidates every 0.025 px, searched coarse to fine (every 0.2 px
+    // first, as the end slides: the cost is as smooth on that scale).
+    let at = |k: usize| curve.at(t_lo + (t_hi - t_lo) * k as f64 / JUNCTION_STEPS as f64);
+    let (k, _) = first_minimum(JUNCTION_STEPS, JUNCTION_COARSE_STRIDE, |k| {
+        Some(cost(at(k)))
+    })?;
+    let x = at(k);
     ((x[0] - c[0]).hypot(x[1] - c[1]) < MAX_JUNCTION_SHIFT_PX).then_some(x)
 }
 

@@ -44,10 +44,11 @@ pub fn first_minimum(
     let mut best = first_of(coarse.iter().copied());
     for k in 0..coarse.len() {
         let (at, c) = coarse[k];
-        // An excluded or absent coarse neighbour counts as higher.
+        // An excluded or absent coarse neighbour counts as higher; costs
+        // compare as the full scan orders them (a NaN above every number).
         let next_to = |n: Option<&(usize, f64)>, is_adjacent: &dyn Fn(usize) -> bool| {
             n.filter(|(i, _)| is_adjacent(*i))
-                .is_none_or(|(_, cn)| c <= *cn)
+                .is_none_or(|(_, cn)| c.total_cmp(cn).is_le())
         };
         let prev = k.checked_sub(1).map(|p| &coarse[p]);
         let below_prev = next_to(prev, &|i| i + stride >= at);
@@ -141,6 +142,17 @@ mod tests {
         assert_eq!(first_minimum(12, 4, two), Some((3, 0.0)));
         assert_eq!(first_minimum(12, 1, two), full_scan(12, two));
         assert_eq!(first_minimum(5, 4, |_| None), None);
+        // NaN costs order above every number, as in the full scan.
+        let nan_edge = |i: usize| Some(if i < 8 { f64::NAN } else { i as f64 });
+        assert_eq!(first_minimum(20, 4, nan_edge), full_scan(20, nan_edge));
+        let nan_dip = |i: usize| {
+            Some(if i == 8 {
+                f64::NAN
+            } else {
+                (i as f64 - 6.0).abs()
+            })
+        };
+        assert_eq!(first_minimum(20, 4, nan_dip), full_scan(20, nan_dip));
         // The last candidate is always among the coarse ones.
         assert_eq!(first_minimum(7, 4, |i| Some(-(i as f64))), Some((7, -7.0)));
         // A lone admissible candidate between two coarse ones: the full scan.
