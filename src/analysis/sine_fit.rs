@@ -17,13 +17,12 @@
 use super::trig;
 use argmin::core::{CostFunction, Executor};
 use argmin::solver::brent::BrentOpt;
+use std::cell::RefCell;
 use std::f64::consts::PI;
 
 /// Grid points over the λ interval before the Brent refinement.
 const LAMBDA_GRID: usize = 48;
 
-/// Points whose basis fits on the stack in a fixed-λ solve.
-const STACK_POINTS: usize = 128;
 
 /// The result of one sine fit, in the fit frame's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -77,6 +76,8 @@ pub struct SineFitter {
     x_mid: f64,
     scale: f64,
     sst: f64,
+    /// Scratch for a solve's sines and cosines (2 × the points).
+    basis: RefCell<Vec<f64>>,
 }
 
 impl SineFitter {
@@ -108,6 +109,7 @@ impl SineFitter {
             x_mid,
             scale,
             sst,
+            basis: RefCell::new(vec![0.0; 2 * points.len()]),
         })
     }
 
@@ -206,15 +208,9 @@ impl SineFitter {
     fn solve(&self, wavelength: f64) -> ([f64; 3], f64) {
         let k = 2.0 * PI * self.scale / wavelength;
         let n = self.u.len();
-        // On the stack for the usual interface lengths.
-        let mut stack = [0.0f64; 2 * STACK_POINTS];
-        let mut heap = Vec::new();
-        let buf: &mut [f64] = if n <= STACK_POINTS {
-            &mut stack[..2 * n]
-        } else {
-            heap.resize(2 * n, 0.0);
-            &mut heap
-        };
+        // One buffer per fitter: zeroing a fresh one for each of a fit's
+        // ~70 solves showed in the profile.
+        let mut buf = self.basis.borrow_mut();
         let (sin, cos) = buf.split_at_mut(n);
         trig::sin_cos_scaled(k, &self.u, sin, cos);
         self.solve_basis(sin, cos)
@@ -475,7 +471,7 @@ mod tests {
         use rand::{Rng, SeedableRng};
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
         for trial in 0..300 {
-            // Lengths either side of the stack limit and of the 4-lane chunks.
+            // Lengths on and off the 4- and 2-lane chunks, short to long.
             let n = [16, 37, 127, 128, 129, 300][trial % 6];
             let pts: Vec<[f64; 2]> = (0..n)
                 .map(|i| {
