@@ -480,17 +480,48 @@ fn normal(a: [f64; 2], b: [f64; 2]) -> Option<[f64; 2]> {
     (len > 0.0).then(|| [-dy / len, dx / len])
 }
 
+/// The element at index n / 2 of `v` ordered by `total_cmp` (the upper of
+/// the two middle ones for even n), found by selection: elements equal
+/// under `total_cmp` have the same bits, so it is the sort's element.
+/// Reorders `v`.
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
+    let mid = v.len() / 2;
+    Some(*v.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_is_the_sorted_middle_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let specials = [0.0, -0.0, f64::NAN, -f64::NAN, f64::INFINITY, 1.0, 1.0];
+        for _ in 0..3000 {
+            let n = (next() % 40) as usize;
+            let v: Vec<f64> = (0..n)
+                .map(|_| match next() % 4 {
+                    0 => specials[(next() % specials.len() as u64) as usize],
+                    1 => (next() % 5) as f64,
+                    _ => f64::from_bits(next() >> 2) - 1.0,
+                })
+                .collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let reference = sorted.get(n / 2).copied();
+            let mut w = v.clone();
+            assert_eq!(median(&mut w).map(f64::to_bits), reference.map(f64::to_bits));
+        }
+    }
 
     /// A Gaussian line of peak `amp` along y = 20 for x ≤ x_end, and two
     /// lines of half that leaving (x_end, 20) at ±55° beyond it.

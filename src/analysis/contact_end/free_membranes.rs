@@ -22,6 +22,9 @@ use std::cell::OnceCell;
 /// they feed, far above the coordinates' rounding.
 const WINDOW_SLACK_PX: f64 = 1e-6;
 
+/// Samples in a membrane's cross profile (±`PROFILE_PX` every `PROFILE_STEP_PX`).
+const PROFILE_LEN: usize = 2 * (PROFILE_PX / PROFILE_STEP_PX) as usize + 1;
+
 /// The cells' outlines on one image, with their pixels' measures filled in on demand.
 pub struct FreeMembranes<'a> {
     img: &'a Gray,
@@ -86,7 +89,11 @@ impl<'a> FreeMembranes<'a> {
             })
             .collect();
         let near_interface = ByRows::new(interface);
-        let (mut single, mut sigmas) = (Vec::new(), Vec::new());
+        let free_max: usize = cells.iter().map(|&c| self.outlines[c].pts.len()).sum();
+        let (mut single, mut sigmas) = (
+            Vec::with_capacity(free_max),
+            Vec::with_capacity(free_max),
+        );
         for &c in cells {
             let o = &self.outlines[c];
             for (i, p) in o.pts.iter().enumerate() {
@@ -152,19 +159,20 @@ impl<'a> FreeMembranes<'a> {
         };
         let n = principal_normal(near)?;
         let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
-        let count = (2 * half_n + 1) as usize;
         let at = |k: usize| {
             let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
             [p[0] + t * n[0], p[1] + t * n[1]]
         };
         // A profile leaving the image is not read; inside, the samples
-        // are taken as the half width's search reaches them.
-        if !(inside(self.img, at(0)) && inside(self.img, at(count - 1))) {
+        // are taken as the half width's search reaches them (about 26 of
+        // the 33 on outlines). Taking all 33 in one loop, or keeping the
+        // taken ones as one run extended in a loop, cost more.
+        if !(inside(self.img, at(0)) && inside(self.img, at(PROFILE_LEN - 1))) {
             return None;
         }
-        let mut prof = [None; 64];
+        let mut prof = [None; PROFILE_LEN];
         let value = |k: usize| *prof[k].get_or_insert_with(|| bilinear_inside(self.img, at(k)));
-        Some(half_width(count, value, self.background)? / HWHM_PER_SIGMA)
+        Some(half_width(PROFILE_LEN, value, self.background)? / HWHM_PER_SIGMA)
     }
 }
 
@@ -177,7 +185,11 @@ impl<'a> FreeMembranes<'a> {
 /// sample at a pixel is the pixel plus zero products, which can only turn a
 /// −0 into +0: the same number.)
 fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
-    if p[0].fract() != 0.0 || p[1].fract() != 0.0 || !inside(img, p) {
+    // Whole numbers by a round trip through i64 rather than `fract` (a
+    // libm `trunc` call here); they disagree only beyond 2⁶³ or at
+    // non-finite values, which are not inside the image either way.
+    let whole = |c: f64| c == (c as i64) as f64;
+    if !(whole(p[0]) && whole(p[1])) || !inside(img, p) {
         let h = ridge_peak(img, p, [1.0, 0.0])?;
         let v = ridge_peak(img, p, [0.0, 1.0])?;
         return Some(h.max(v));
@@ -212,7 +224,8 @@ impl ByRows {
             .copied()
             .filter(|q| q[0].is_finite() && q[1].is_finite())
             .collect();
-        v.sort_by(|a, b| a[1].total_cmp(&b[1]));
+        // Only "is any within" is asked, so the order among equal y does not matter.
+        v.sort_unstable_by(|a, b| a[1].total_cmp(&b[1]));
         ByRows(v)
     }
 
