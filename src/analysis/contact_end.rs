@@ -169,13 +169,13 @@ const HWHM_PER_SIGMA: f64 = 1.177_410_022_515_474_7;
 /// `PEAK_SEARCH_PX` of the middle, each side's fall to the half level
 /// interpolated linearly. `None` unless both sides fall inside the profile.
 /// Only the samples the search reaches are asked for.
-fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) -> Option<f64> {
+fn half_width(len: usize, prof: &mut impl Profile, background: f64) -> Option<f64> {
     let c = len / 2;
     let peak_n = ((PEAK_SEARCH_PX / PROFILE_STEP_PX) as usize).min(c);
     // The last of equal maxima, as `Iterator::max_by` picks.
     let mut peak: Option<(usize, f64)> = None;
     for i in c - peak_n..=c + peak_n {
-        let v = value(i);
+        let v = prof.sample(i);
         if peak.is_none_or(|(_, b)| v.total_cmp(&b).is_ge()) {
             peak = Some((i, v));
         }
@@ -190,7 +190,7 @@ fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) 
         loop {
             let j = i + dir;
             let j_index = usize::try_from(j).ok().filter(|&j| j < len)?;
-            let v = value(j_index);
+            let v = prof.sample(j_index);
             if v < half {
                 let f = (v_i - half) / (v_i - v);
                 return Some((i as f64 + dir as f64 * f - pk as f64).abs() * PROFILE_STEP_PX);
@@ -200,6 +200,15 @@ fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) 
     };
     let left = side(-1)?;
     Some(0.5 * (left + side(1)?))
+}
+
+/// The samples of a profile, by index, for [`half_width`]: a trait rather
+/// than a closure so that the sampling is inlined into the search (a
+/// closure taking a bilinear sample was called, not inlined, at each of
+/// its three call sites there).
+trait Profile {
+    /// The `i`-th sample.
+    fn sample(&mut self, i: usize) -> f64;
 }
 
 /// Unit normal of the principal axis of `pts` (at least 3).

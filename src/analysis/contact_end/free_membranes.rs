@@ -11,7 +11,7 @@
 
 use super::sampling::{bilinear_inside, inside};
 use super::{
-    dist, half_width, median, normal, principal_normal, ridge_peak, within, RidgeLevels,
+    dist, half_width, median, normal, principal_normal, ridge_peak, within, Profile, RidgeLevels,
     END_MARGIN_PX, FREE_CLEARANCE_PX, HWHM_PER_SIGMA, MIN_CONTRAST, NORMAL_RADIUS_PX, PROFILE_PX,
     PROFILE_STEP_PX,
 };
@@ -158,21 +158,51 @@ impl<'a> FreeMembranes<'a> {
             &heap[..]
         };
         let n = principal_normal(near)?;
-        let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
-        let at = |k: usize| {
-            let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
-            [p[0] + t * n[0], p[1] + t * n[1]]
-        };
         // A profile leaving the image is not read; inside, the samples
         // are taken as the half width's search reaches them (about 26 of
         // the 33 on outlines). Taking all 33 in one loop, or keeping the
         // taken ones as one run extended in a loop, cost more.
-        if !(inside(self.img, at(0)) && inside(self.img, at(PROFILE_LEN - 1))) {
+        if !(inside(self.img, profile_point(p, n, 0))
+            && inside(self.img, profile_point(p, n, PROFILE_LEN - 1)))
+        {
             return None;
         }
-        let mut prof = [None; PROFILE_LEN];
-        let value = |k: usize| *prof[k].get_or_insert_with(|| bilinear_inside(self.img, at(k)));
-        Some(half_width(PROFILE_LEN, value, self.background)? / HWHM_PER_SIGMA)
+        let mut prof = CrossProfile {
+            img: self.img,
+            p,
+            n,
+            taken: [None; PROFILE_LEN],
+        };
+        Some(half_width(PROFILE_LEN, &mut prof, self.background)? / HWHM_PER_SIGMA)
+    }
+}
+
+/// The `k`-th point of the cross profile through `p` along the unit normal `n`.
+#[inline(always)]
+fn profile_point(p: [f64; 2], n: [f64; 2], k: usize) -> [f64; 2] {
+    let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
+    let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
+    [p[0] + t * n[0], p[1] + t * n[1]]
+}
+
+/// A cross profile whose points are all inside the image, each sample
+/// taken when first asked for.
+struct CrossProfile<'a> {
+    img: &'a Gray,
+    p: [f64; 2],
+    n: [f64; 2],
+    taken: [Option<f64>; PROFILE_LEN],
+}
+
+impl Profile for CrossProfile<'_> {
+    #[inline(always)]
+    fn sample(&mut self, k: usize) -> f64 {
+        if let Some(v) = self.taken[k] {
+            return v;
+        }
+        let v = bilinear_inside(self.img, profile_point(self.p, self.n, k));
+        self.taken[k] = Some(v);
+        v
     }
 }
 
@@ -196,13 +226,19 @@ fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
     }
     let (x, y) = (p[0] as usize, p[1] as usize);
     let (w, h) = (img.width, img.height);
-    let mut best = f64::NEG_INFINITY;
-    for i in x.saturating_sub(2)..=(x + 2).min(w - 1) {
-        best = best.max(img.data[y * w + i] as f64);
-    }
-    for j in y.saturating_sub(2)..=(y + 2).min(h - 1) {
-        best = best.max(img.data[j * w + x] as f64);
-    }
+    // The row's and then the column's pixels, in the order of the index
+    // loops this replaces (the same maxima in the same order), read
+    // through slices so the loops carry no bounds checks.
+    let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
+    let row = &img.data[y * w + x0..=y * w + (x + 2).min(w - 1)];
+    let column = img.data[y0 * w + x..]
+        .iter()
+        .step_by(w)
+        .take((y + 2).min(h - 1) + 1 - y0);
+    let best = row
+        .iter()
+        .chain(column)
+        .fold(f64::NEG_INFINITY, |best, &v| best.max(v as f64));
     Some(best)
 }
 

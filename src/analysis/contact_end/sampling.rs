@@ -16,7 +16,7 @@ pub(super) fn inside(img: &Gray, q: [f64; 2]) -> bool {
 
 /// [`bilinear`] at a point where [`inside`] holds, without its checks: the
 /// same expression, so the same bits.
-#[inline]
+#[inline(always)]
 pub(super) fn bilinear_inside(img: &Gray, q: [f64; 2]) -> f64 {
     subpixel::bilinear_inside(img, q[0], q[1])
 }
