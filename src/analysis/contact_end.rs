@@ -528,7 +528,10 @@ mod tests {
             sorted.sort_by(f64::total_cmp);
             let reference = sorted.get(n / 2).copied();
             let mut w = v.clone();
-            assert_eq!(median(&mut w).map(f64::to_bits), reference.map(f64::to_bits));
+            assert_eq!(
+                median(&mut w).map(f64::to_bits),
+                reference.map(f64::to_bits)
+            );
         }
     }
 

@@ -90,10 +90,7 @@ impl<'a> FreeMembranes<'a> {
             .collect();
         let near_interface = ByRows::new(interface);
         let free_max: usize = cells.iter().map(|&c| self.outlines[c].pts.len()).sum();
-        let (mut single, mut sigmas) = (
-            Vec::with_capacity(free_max),
-            Vec::with_capacity(free_max),
-        );
+        let (mut single, mut sigmas) = (Vec::with_capacity(free_max), Vec::with_capacity(free_max));
         for &c in cells {
             let o = &self.outlines[c];
             for (i, p) in o.pts.iter().enumerate() {
@@ -219,7 +216,7 @@ fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
     // libm `trunc` call here); they disagree only beyond 2⁶³ or at
     // non-finite values, which are not inside the image either way.
     let whole = |c: f64| c == (c as i64) as f64;
-    if !(whole(p[0]) && whole(p[1])) || !inside(img, p) {
+    if !(whole(p[0]) && whole(p[1]) && inside(img, p)) {
         let h = ridge_peak(img, p, [1.0, 0.0])?;
         let v = ridge_peak(img, p, [0.0, 1.0])?;
         return Some(h.max(v));
