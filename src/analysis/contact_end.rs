@@ -169,13 +169,13 @@ const HWHM_PER_SIGMA: f64 = 1.177_410_022_515_474_7;
 /// `PEAK_SEARCH_PX` of the middle, each side's fall to the half level
 /// interpolated linearly. `None` unless both sides fall inside the profile.
 /// Only the samples the search reaches are asked for.
-fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) -> Option<f64> {
+fn half_width(len: usize, prof: &mut impl Profile, background: f64) -> Option<f64> {
     let c = len / 2;
     let peak_n = ((PEAK_SEARCH_PX / PROFILE_STEP_PX) as usize).min(c);
     // The last of equal maxima, as `Iterator::max_by` picks.
     let mut peak: Option<(usize, f64)> = None;
     for i in c - peak_n..=c + peak_n {
-        let v = value(i);
+        let v = prof.sample(i);
         if peak.is_none_or(|(_, b)| v.total_cmp(&b).is_ge()) {
             peak = Some((i, v));
         }
@@ -190,7 +190,7 @@ fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) 
         loop {
             let j = i + dir;
             let j_index = usize::try_from(j).ok().filter(|&j| j < len)?;
-            let v = value(j_index);
+            let v = prof.sample(j_index);
             if v < half {
                 let f = (v_i - half) / (v_i - v);
                 return Some((i as f64 + dir as f64 * f - pk as f64).abs() * PROFILE_STEP_PX);
@@ -200,6 +200,15 @@ fn half_width(len: usize, mut value: impl FnMut(usize) -> f64, background: f64) 
     };
     let left = side(-1)?;
     Some(0.5 * (left + side(1)?))
+}
+
+/// The samples of a profile, by index, for [`half_width`]: a trait rather
+/// than a closure so that the sampling is inlined into the search (a
+/// closure taking a bilinear sample was called, not inlined, at each of
+/// its three call sites there).
+trait Profile {
+    /// The `i`-th sample.
+    fn sample(&mut self, i: usize) -> f64;
 }
 
 /// Unit normal of the principal axis of `pts` (at least 3).
@@ -480,17 +489,51 @@ fn normal(a: [f64; 2], b: [f64; 2]) -> Option<[f64; 2]> {
     (len > 0.0).then(|| [-dy / len, dx / len])
 }
 
+/// The element at index n / 2 of `v` ordered by `total_cmp` (the upper of
+/// the two middle ones for even n), found by selection: elements equal
+/// under `total_cmp` have the same bits, so it is the sort's element.
+/// Reorders `v`.
 fn median(v: &mut [f64]) -> Option<f64> {
     if v.is_empty() {
         return None;
     }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
+    let mid = v.len() / 2;
+    Some(*v.select_nth_unstable_by(mid, f64::total_cmp).1)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn median_is_the_sorted_middle_bit_for_bit() {
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        let specials = [0.0, -0.0, f64::NAN, -f64::NAN, f64::INFINITY, 1.0, 1.0];
+        for _ in 0..3000 {
+            let n = (next() % 40) as usize;
+            let v: Vec<f64> = (0..n)
+                .map(|_| match next() % 4 {
+                    0 => specials[(next() % specials.len() as u64) as usize],
+                    1 => (next() % 5) as f64,
+                    _ => f64::from_bits(next() >> 2) - 1.0,
+                })
+                .collect();
+            let mut sorted = v.clone();
+            sorted.sort_by(f64::total_cmp);
+            let reference = sorted.get(n / 2).copied();
+            let mut w = v.clone();
+            assert_eq!(
+                median(&mut w).map(f64::to_bits),
+                reference.map(f64::to_bits)
+            );
+        }
+    }
 
     /// A Gaussian line of peak `amp` along y = 20 for x ≤ x_end, and two
     /// lines of half that leaving (x_end, 20) at ±55° beyond it.

@@ -11,7 +11,7 @@
 
 use super::sampling::{bilinear_inside, inside};
 use super::{
-    dist, half_width, median, normal, principal_normal, ridge_peak, within, RidgeLevels,
+    dist, half_width, median, normal, principal_normal, ridge_peak, within, Profile, RidgeLevels,
     END_MARGIN_PX, FREE_CLEARANCE_PX, HWHM_PER_SIGMA, MIN_CONTRAST, NORMAL_RADIUS_PX, PROFILE_PX,
     PROFILE_STEP_PX,
 };
@@ -21,6 +21,9 @@ use std::cell::OnceCell;
 /// Widening of the binary searches' windows over the exact distance test
 /// they feed, far above the coordinates' rounding.
 const WINDOW_SLACK_PX: f64 = 1e-6;
+
+/// Samples in a membrane's cross profile (±`PROFILE_PX` every `PROFILE_STEP_PX`).
+const PROFILE_LEN: usize = 2 * (PROFILE_PX / PROFILE_STEP_PX) as usize + 1;
 
 /// The cells' outlines on one image, with their pixels' measures filled in on demand.
 pub struct FreeMembranes<'a> {
@@ -86,7 +89,8 @@ impl<'a> FreeMembranes<'a> {
             })
             .collect();
         let near_interface = ByRows::new(interface);
-        let (mut single, mut sigmas) = (Vec::new(), Vec::new());
+        let free_max: usize = cells.iter().map(|&c| self.outlines[c].pts.len()).sum();
+        let (mut single, mut sigmas) = (Vec::with_capacity(free_max), Vec::with_capacity(free_max));
         for &c in cells {
             let o = &self.outlines[c];
             for (i, p) in o.pts.iter().enumerate() {
@@ -151,20 +155,51 @@ impl<'a> FreeMembranes<'a> {
             &heap[..]
         };
         let n = principal_normal(near)?;
-        let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
-        let count = (2 * half_n + 1) as usize;
-        let at = |k: usize| {
-            let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
-            [p[0] + t * n[0], p[1] + t * n[1]]
-        };
         // A profile leaving the image is not read; inside, the samples
-        // are taken as the half width's search reaches them.
-        if !(inside(self.img, at(0)) && inside(self.img, at(count - 1))) {
+        // are taken as the half width's search reaches them (about 26 of
+        // the 33 on outlines). Taking all 33 in one loop, or keeping the
+        // taken ones as one run extended in a loop, cost more.
+        if !(inside(self.img, profile_point(p, n, 0))
+            && inside(self.img, profile_point(p, n, PROFILE_LEN - 1)))
+        {
             return None;
         }
-        let mut prof = [None; 64];
-        let value = |k: usize| *prof[k].get_or_insert_with(|| bilinear_inside(self.img, at(k)));
-        Some(half_width(count, value, self.background)? / HWHM_PER_SIGMA)
+        let mut prof = CrossProfile {
+            img: self.img,
+            p,
+            n,
+            taken: [None; PROFILE_LEN],
+        };
+        Some(half_width(PROFILE_LEN, &mut prof, self.background)? / HWHM_PER_SIGMA)
+    }
+}
+
+/// The `k`-th point of the cross profile through `p` along the unit normal `n`.
+#[inline(always)]
+fn profile_point(p: [f64; 2], n: [f64; 2], k: usize) -> [f64; 2] {
+    let half_n = (PROFILE_PX / PROFILE_STEP_PX) as i32;
+    let t = (k as i32 - half_n) as f64 * PROFILE_STEP_PX;
+    [p[0] + t * n[0], p[1] + t * n[1]]
+}
+
+/// A cross profile whose points are all inside the image, each sample
+/// taken when first asked for.
+struct CrossProfile<'a> {
+    img: &'a Gray,
+    p: [f64; 2],
+    n: [f64; 2],
+    taken: [Option<f64>; PROFILE_LEN],
+}
+
+impl Profile for CrossProfile<'_> {
+    #[inline(always)]
+    fn sample(&mut self, k: usize) -> f64 {
+        if let Some(v) = self.taken[k] {
+            return v;
+        }
+        let v = bilinear_inside(self.img, profile_point(self.p, self.n, k));
+        self.taken[k] = Some(v);
+        v
     }
 }
 
@@ -177,20 +212,30 @@ impl<'a> FreeMembranes<'a> {
 /// sample at a pixel is the pixel plus zero products, which can only turn a
 /// −0 into +0: the same number.)
 fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
-    if p[0].fract() != 0.0 || p[1].fract() != 0.0 || !inside(img, p) {
+    // Whole numbers by a round trip through i64 rather than `fract` (a
+    // libm `trunc` call here); they disagree only beyond 2⁶³ or at
+    // non-finite values, which are not inside the image either way.
+    let whole = |c: f64| c == (c as i64) as f64;
+    if !(whole(p[0]) && whole(p[1]) && inside(img, p)) {
         let h = ridge_peak(img, p, [1.0, 0.0])?;
         let v = ridge_peak(img, p, [0.0, 1.0])?;
         return Some(h.max(v));
     }
     let (x, y) = (p[0] as usize, p[1] as usize);
     let (w, h) = (img.width, img.height);
-    let mut best = f64::NEG_INFINITY;
-    for i in x.saturating_sub(2)..=(x + 2).min(w - 1) {
-        best = best.max(img.data[y * w + i] as f64);
-    }
-    for j in y.saturating_sub(2)..=(y + 2).min(h - 1) {
-        best = best.max(img.data[j * w + x] as f64);
-    }
+    // The row's and then the column's pixels, in the order of the index
+    // loops this replaces (the same maxima in the same order), read
+    // through slices so the loops carry no bounds checks.
+    let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
+    let row = &img.data[y * w + x0..=y * w + (x + 2).min(w - 1)];
+    let column = img.data[y0 * w + x..]
+        .iter()
+        .step_by(w)
+        .take((y + 2).min(h - 1) + 1 - y0);
+    let best = row
+        .iter()
+        .chain(column)
+        .fold(f64::NEG_INFINITY, |best, &v| best.max(v as f64));
     Some(best)
 }
 
@@ -212,7 +257,8 @@ impl ByRows {
             .copied()
             .filter(|q| q[0].is_finite() && q[1].is_finite())
             .collect();
-        v.sort_by(|a, b| a[1].total_cmp(&b[1]));
+        // Only "is any within" is asked, so the order among equal y does not matter.
+        v.sort_unstable_by(|a, b| a[1].total_cmp(&b[1]));
         ByRows(v)
     }
 
