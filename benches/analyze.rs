@@ -4,13 +4,21 @@
 //! noisy 16-bit field barely compresses, 470 of 664 kB, and `weezl` spends
 //! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
-//! Last measured (idle machine, session 6, outputs byte-identical to
-//! session 5): 8.7 ms LZW, 3.85 ms uncompressed, the batch 0.44 s (session
-//! 5: 12.0 ms, 6.2 ms, 0.60 s). Stage minima on this page (ms): decode 0.11,
-//! plane fit + blur 0.65, stretch percentiles 0.17, stretch map + 16-bit
-//! histogram 0.28, Otsu + noise floor 0.13, mask clean-up 0.10, valley cuts
-//! 0.15, thinning 0.07, graph 0.10, aggregates 0.44, and the measurement
-//! (meeting-point ends, fits, end slides) the remaining ≈ 1.5.
+//! The one-core cases run inside a one-thread rayon pool entered once
+//! around the timing loop (since session 7): entering it for every
+//! iteration also timed a worker's wake-up, ≈ 0.06 ms an image here, which
+//! is not part of analysing one (a batch's workers stay busy).
+//!
+//! Last measured (idle machine, session 7): 2.91–2.94 ms uncompressed
+//! (3.00–3.10 ms entering the pool every iteration), 7.7 ms LZW, the batch
+//! 0.40 s. The session's starting code (4ba96af) in this bench: 3.95 ms
+//! uncompressed, 8.7 ms LZW. Session 6: 3.85 ms, 8.7 ms, 0.44 s (pool
+//! entered every iteration). Stage minima on this page (ms, the untracked
+//! harness of the notes): decode 0.10, plane fit + blur (with the stretch
+//! range) 0.56, stretch percentiles 0.14, stretch map + 16-bit histogram
+//! 0.28, Otsu + noise floor 0.10–0.13, mask clean-up 0.14, valley cuts
+//! 0.15, thinning 0.11, graph 0.10, aggregates 0.36, and the measurement
+//! (meeting-point ends, fits, end slides) the remaining ≈ 0.77.
 //!
 //! Run: `cargo bench --bench analyze`.
 
@@ -82,12 +90,12 @@ fn bench(c: &mut Criterion) {
         .build()
         .unwrap();
     c.bench_function("analyze 576x576 u16, one core", |b| {
-        b.iter(|| pool.install(|| one_image(&bytes, &settings)))
+        pool.install(|| b.iter(|| one_image(&bytes, &settings)))
     });
     let raw = tiff_bytes_with(&image, tiff::encoder::Compression::Uncompressed);
     assert_eq!(one_image(&raw, &settings), 5);
     c.bench_function("analyze 576x576 u16 uncompressed, one core", |b| {
-        b.iter(|| pool.install(|| one_image(&raw, &settings)))
+        pool.install(|| b.iter(|| one_image(&raw, &settings)))
     });
     let batch: Vec<Vec<u8>> = (0..100)
         .map(|k| {
