@@ -23,7 +23,6 @@ use std::f64::consts::PI;
 /// Grid points over the λ interval before the Brent refinement.
 const LAMBDA_GRID: usize = 48;
 
-
 /// The result of one sine fit, in the fit frame's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SineFit {
