@@ -13,6 +13,9 @@
 //! and Brent's method (`argmin::BrentOpt`) refines it inside the neighbouring
 //! grid cells. This finds the global optimum to the grid's resolution of the
 //! basins, which the "bounded least squares" asks for.
+//!
+//! The fixed-λ solves take their sines and cosines from the branch-free
+//! kernel of [`super::trig`] (within 2 ulp of libm), four points at a time.
 
 use super::trig;
 use argmin::core::{CostFunction, Executor};
@@ -481,10 +484,10 @@ mod tests {
             let fitter = SineFitter::new(&pts).unwrap();
             let span = 2.0 * fitter.scale;
             // Well conditioned (from 4 points a period to λ twice the
-            // span): the coefficients
-            // agree to 1e-12; far beyond it sin and cos are nearly collinear
-            // on the points, and their large, cancelling coefficients carry
-            // each basis's last bits: only the residuals are compared.
+            // span): the coefficients agree to 1e-12. Far beyond it sin and
+            // cos are nearly collinear on the points, and their large,
+            // cancelling coefficients carry each basis's last bits: only the
+            // residuals are compared.
             let lambda = rng.random_range(0.25 * span..2.0 * span);
             let (c, ssr) = fitter.solve(lambda);
             let (cr, ssr_r) = fitter.solve_reference(lambda);

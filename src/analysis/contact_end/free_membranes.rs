@@ -223,9 +223,8 @@ fn pixel_ridge_peak(img: &Gray, p: [f64; 2]) -> Option<f64> {
     }
     let (x, y) = (p[0] as usize, p[1] as usize);
     let (w, h) = (img.width, img.height);
-    // The row's and then the column's pixels, in the order of the index
-    // loops this replaces (the same maxima in the same order), read
-    // through slices so the loops carry no bounds checks.
+    // The row's pixels, then the column's, read through slices so the
+    // loops carry no bounds checks.
     let (x0, y0) = (x.saturating_sub(2), y.saturating_sub(2));
     let row = &img.data[y * w + x0..=y * w + (x + 2).min(w - 1)];
     let column = img.data[y0 * w + x..]
