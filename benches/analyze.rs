@@ -9,9 +9,9 @@
 //! iteration also timed a worker's wake-up, ≈ 0.06 ms an image here, which
 //! is not part of analysing one (a batch's workers stay busy).
 //!
-//! Last measured (idle machine, session 7): 2.91–2.94 ms uncompressed
-//! (3.00–3.10 ms entering the pool every iteration), 7.7 ms LZW, the batch
-//! 0.40 s. The session's starting code (4ba96af) in this bench: 3.95 ms
+//! Last measured (idle machine, session 7, three runs): 2.91–2.99 ms
+//! uncompressed (3.00–3.10 ms entering the pool every iteration), 7.7 ms
+//! LZW, the batch 0.39–0.40 s. The session's starting code (4ba96af) in this bench: 3.95 ms
 //! uncompressed, 8.7 ms LZW. Session 6: 3.85 ms, 8.7 ms, 0.44 s (pool
 //! entered every iteration). Stage minima on this page (ms, the untracked
 //! harness of the notes): decode 0.10, plane fit + blur (with the stretch

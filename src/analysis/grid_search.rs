@@ -36,34 +36,33 @@ pub fn first_minimum(
         }
         i = (i + stride).min(last);
     }
-    if coarse.is_empty() || stride == 1 {
+    if stride == 1 {
+        return first_of(coarse.into_iter());
+    }
+    if coarse.is_empty() {
         // Nothing to refine around: what the coarse pass missed, if
         // anything, only the full scan finds.
         return first_of((0..=last).filter_map(|i| cost(i).map(|c| (i, c))));
     }
-    let mut best = first_of(coarse.iter().copied());
+    // A coarse neighbour that is excluded (not the next coarse candidate
+    // in the list) or absent counts as higher; costs compare as the full
+    // scan orders them (a NaN above every number).
+    let below = |(at, c): (usize, f64), neighbour: Option<&(usize, f64)>| {
+        neighbour.is_none_or(|&(i, cn)| i.abs_diff(at) > stride || c.total_cmp(&cn).is_le())
+    };
+    let mut fine = Vec::new();
     for k in 0..coarse.len() {
-        let (at, c) = coarse[k];
-        // An excluded or absent coarse neighbour counts as higher; costs
-        // compare as the full scan orders them (a NaN above every number).
-        let next_to = |n: Option<&(usize, f64)>, is_adjacent: &dyn Fn(usize) -> bool| {
-            n.filter(|(i, _)| is_adjacent(*i))
-                .is_none_or(|(_, cn)| c.total_cmp(cn).is_le())
-        };
         let prev = k.checked_sub(1).map(|p| &coarse[p]);
-        let below_prev = next_to(prev, &|i| i + stride >= at);
-        let below_next = next_to(coarse.get(k + 1), &|i| i <= at + stride);
-        if !(below_prev && below_next) {
+        if !(below(coarse[k], prev) && below(coarse[k], coarse.get(k + 1))) {
             continue;
         }
-        let fine = at.saturating_sub(stride - 1)..=(at + stride - 1).min(last);
-        for j in fine.filter(|&j| j % stride != 0 && j != last) {
-            if let Some(c) = cost(j) {
-                best = first_of(best.into_iter().chain([(j, c)]));
-            }
+        let at = coarse[k].0;
+        let window = at.saturating_sub(stride - 1)..=(at + stride - 1).min(last);
+        for j in window.filter(|&j| j % stride != 0 && j != last) {
+            fine.extend(cost(j).map(|c| (j, c)));
         }
     }
-    best
+    first_of(coarse.into_iter().chain(fine))
 }
 
 /// The candidate of least cost, the lower index among equal costs (the

@@ -227,7 +227,7 @@ mod tests {
         let ulp = if want == 0.0 {
             f64::MIN_POSITIVE
         } else {
-            (f64::from_bits(want.abs().to_bits() + 1) - want.abs()).max(f64::EPSILON * 1e-300)
+            f64::from_bits(want.abs().to_bits() + 1) - want.abs()
         };
         (got - want).abs() / ulp
     }
