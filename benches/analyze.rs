@@ -27,8 +27,9 @@ mod draw;
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rayon::prelude::*;
-use rouleau::analysis::{analyze_page, AnalyzeSettings, Gray};
+use rouleau::analysis::{analyze_page, AnalyzeSettings};
 use rouleau::io::image_read::decode_image_bytes;
+use rouleau::raster::Gray;
 use std::path::Path;
 
 const PX: f64 = 0.25;

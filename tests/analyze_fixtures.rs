@@ -9,7 +9,8 @@
 //! (`fixture_set_acceptance_met`).
 
 use rouleau::analysis::batch::{analyze_file, BatchSettings, PageReport, PageSelect};
-use rouleau::analysis::{AnalyzeSettings, Gray, InterfaceResult, PageAnalysis};
+use rouleau::analysis::{AnalyzeSettings, InterfaceResult, PageAnalysis};
+use rouleau::raster::Gray;
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

@@ -5,9 +5,10 @@ mod common;
 use common::draw::{doublet, Scene};
 use common::tiff_fixture::{temp_dir, write_f32, write_u16, write_u8, Res};
 use rouleau::analysis::batch::{analyze_file, BatchSettings, PageReport, PageSelect};
-use rouleau::analysis::{AnalyzeSettings, Gray};
+use rouleau::analysis::AnalyzeSettings;
 use rouleau::io::image_read::read_image_file;
 use rouleau::io::pixel_size::PixelSizeSource;
+use rouleau::raster::Gray;
 use std::path::Path;
 use tiff::encoder::{Compression, DeflateLevel};
 

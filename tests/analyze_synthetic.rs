@@ -2,7 +2,8 @@
 
 mod common;
 use common::draw::{doublet, lone_cell, rouleau, Scene};
-use rouleau::analysis::{analyze_page, AnalyzeSettings, ShapeClass};
+use rouleau::analysis::{analyze_page, AnalyzeSettings};
+use rouleau::measure::ShapeClass;
 
 const PX: f64 = 0.25;
 

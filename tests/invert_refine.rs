@@ -311,9 +311,9 @@ fn a_pair_outside_the_tables_gets_a_coarse_table_on_the_fly() {
 /// equilibria, so no amplitude pins ε_ad to 2% there (see the issue note).
 #[test]
 fn real_simulator_round_trip_within_two_percent() {
+    use rouleau::inverse::doublet_simulator::FastDoubletSimulator;
     use rouleau::inverse::read_table_dir;
     use rouleau::model::RbcModel;
-    use rouleau::sim::doublet_simulator::FastDoubletSimulator;
     let sim = FastDoubletSimulator::new(RbcModel::default(), 128);
     let dir = temp_dir("real");
     let cache = DiskCache::new(&dir);

@@ -3,8 +3,8 @@
 //! class; photons are conserved by the PSF splatting; the same seed gives
 //! the same bytes.
 
-use rouleau::analysis::ShapeClass;
 use rouleau::io::contours::read_contours;
+use rouleau::measure::ShapeClass;
 use rouleau::render::compose::ExactAggregate;
 use rouleau::render::set::{plan_set, write_set, SetSettings};
 use rouleau::render::shapes::{

@@ -2,7 +2,7 @@
 //! committed masks (fixtures/skeleton/, made by make_skeletons.py there).
 
 use rouleau::analysis::skeleton::skeletonize;
-use rouleau::analysis::Mask;
+use rouleau::raster::Mask;
 use std::path::Path;
 
 fn load(path: &Path) -> Mask {

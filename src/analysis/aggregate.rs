@@ -17,9 +17,9 @@
 
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
 use super::grid_search::first_minimum;
-use super::raster::{Gray, Mask};
 use super::skeleton_graph::SkeletonGraph;
 use super::subpixel::{refine_point, refine_polyline};
+use crate::raster::{Gray, Mask};
 
 /// A cell interior found in the skeleton.
 #[derive(Debug, Clone, PartialEq)]
@@ -203,10 +203,7 @@ fn describe_cells(
         // The box is the walls' grown by one, so every neighbour is inside it.
         let centre = (y - lc.y0) * stride + (x - lc.x0);
         let mut seen: [Option<usize>; 8] = [None; 8];
-        for (k, (dx, dy)) in crate::analysis::raster::NEIGHBOURS_8
-            .into_iter()
-            .enumerate()
-        {
+        for (k, (dx, dy)) in crate::raster::NEIGHBOURS_8.into_iter().enumerate() {
             let label = lc.labels[(centre + dy * stride + dx) as usize];
             if let Some(c) = cell_of_label[label as usize] {
                 if !seen.contains(&Some(c)) {

@@ -10,10 +10,10 @@
 
 use super::focus::laplacian_variance;
 use super::pipeline::{analyze_page, AggregateResult, AnalyzeSettings, PageAnalysis};
-use super::raster::Gray;
 use crate::error::{Error, Result};
 use crate::io::image_read::read_image_file;
 use crate::io::pixel_size::PixelSizeSource;
+use crate::raster::Gray;
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 

@@ -10,7 +10,7 @@
 //! pixel, which is the order a flood fill from each unvisited pixel in
 //! raster order gives. No whole-image table is allocated.
 
-use super::raster::{all_zero, Mask};
+use crate::raster::{all_zero, Mask};
 
 /// 8-connected components of the foreground of `mask`, each a list of
 /// linear indices in raster order; components come in raster order of their
@@ -266,7 +266,7 @@ impl LocalComplement {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::analysis::raster::NEIGHBOURS_8;
+    use crate::raster::NEIGHBOURS_8;
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 

@@ -18,7 +18,7 @@
 //!
 //! The contrast stretch that follows is in [`super::stretch`].
 
-use super::raster::Gray;
+use crate::raster::Gray;
 
 /// Subtract the least-squares plane a + b·x + c·y fitted to the background.
 pub fn subtract_background_plane(img: &mut Gray) {

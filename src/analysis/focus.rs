@@ -4,7 +4,7 @@
 //! membranes, and both lower the Laplacian's variance; the measure is
 //! compared between pages of one stack only, so its scale does not matter.
 
-use super::raster::Gray;
+use crate::raster::Gray;
 
 /// Variance of the Laplacian of `img` (0 for images smaller than 3×3).
 pub fn laplacian_variance(img: &Gray) -> f64 {

@@ -5,7 +5,7 @@
 //! the hole limit and are kept.
 
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
-use super::raster::Mask;
+use crate::raster::Mask;
 
 /// Remove 8-connected foreground components with fewer than `min_px` pixels.
 /// Returns the components kept.

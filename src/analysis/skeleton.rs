@@ -18,7 +18,7 @@
 //! never whole-image passes, and the thinning works in the output mask
 //! (no padded copy).
 
-use super::raster::Mask;
+use crate::raster::Mask;
 
 /// scikit-image's thinning table: 0 keep, 1 delete in pass 0, 2 delete in
 /// pass 1, 3 delete in either.

@@ -10,7 +10,7 @@
 //! digital staircase, or what a pruned spur leaves) are dissolved so each
 //! branch runs from a real end point or junction to another.
 
-use super::raster::{Mask, NEIGHBOURS_8};
+use crate::raster::{Mask, NEIGHBOURS_8};
 
 /// A node: end point, junction, or loop anchor.
 #[derive(Debug, Clone, PartialEq)]
@@ -160,7 +160,7 @@ impl SkeletonGraph {
 
     /// Arclength of a branch in pixels.
     pub fn length_px(&self, b: &Branch) -> f64 {
-        super::contact_zone::polyline_length(&self.polyline(b))
+        crate::measure::contact_zone::polyline_length(&self.polyline(b))
     }
 
     /// Remove spurs (branches from an end point to a junction) shorter than

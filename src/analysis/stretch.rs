@@ -8,8 +8,8 @@
 //! the x86-64 baseline (the compiler keeps the clamp and the float-to-int
 //! casts scalar); elsewhere the scalar forms run. Both give the same bits.
 
-use super::raster::Gray;
 use super::threshold::Histogram16;
+use crate::raster::Gray;
 
 /// A linear contrast stretch onto the 16-bit range: `v ↦ clamp((v − lo)·k, 0, 65535)`.
 #[derive(Debug, Clone, Copy, PartialEq)]

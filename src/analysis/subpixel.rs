@@ -6,7 +6,7 @@
 //! (profile ±`HALF_WIDTH_PX`, bilinear samples, minimum subtracted), the
 //! window re-centred a few times — the usual centroid line-centre estimator.
 
-use super::raster::Gray;
+use crate::raster::Gray;
 
 /// Half-length of the profile across the membrane (pixels).
 pub const HALF_WIDTH_PX: f64 = 2.0;

@@ -33,7 +33,7 @@
 //! a binary mask.
 
 use super::components::{LocalComplement, WALL};
-use super::raster::Mask;
+use crate::raster::Mask;
 
 /// Largest |λ₂| / λ₁ for negative λ₂ (see the module header).
 pub const MAX_RIDGE_RATIO: f32 = 0.5;

@@ -9,7 +9,8 @@ use rouleau::analysis::batch::{
     analyze_files, collect_files, BatchSettings, BatchSummary, PageSelect,
 };
 use rouleau::analysis::threshold::Threshold;
-use rouleau::analysis::{AnalyzeSettings, FitFrame};
+use rouleau::analysis::AnalyzeSettings;
+use rouleau::measure::FitFrame;
 use rouleau::model::RbcModel;
 use rouleau::report::{design_plots, design_summary, overlay, results_table};
 use std::io::IsTerminal;

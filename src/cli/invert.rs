@@ -9,6 +9,7 @@ use super::progress::bar;
 use super::values::parse_list;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
+use rouleau::inverse::doublet_simulator::FastDoubletSimulator;
 use rouleau::inverse::{
     invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider, DiskCache,
     InvertReport, InvertSettings, RefineSettings, ResultKind, SimulatorProvider, SolveSettings,
@@ -16,7 +17,6 @@ use rouleau::inverse::{
 };
 use rouleau::model::{AgentMapping, RbcModel};
 use rouleau::report::invert_outputs::{report_json, write_bell_plot, write_tables};
-use rouleau::sim::doublet_simulator::FastDoubletSimulator;
 use std::path::PathBuf;
 
 /// Where A(ε_ad) comes from.

@@ -9,9 +9,9 @@ use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rouleau::analysis::contour_contacts::ContactSettings;
 use rouleau::io::contours::read_contours;
 use rouleau::io::tiff_write::{ResUnit, TiffCompression};
+use rouleau::measure::contour_contacts::ContactSettings;
 use rouleau::model::AgentMapping;
 use rouleau::render::design_set::{write_design_set, DesignSetSettings, ForwardModel};
 use rouleau::render::set::{

@@ -7,8 +7,9 @@ use super::values::parse_list;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::model::RbcModel;
+use rouleau::report::sweep_plot::plot_amplitudes;
 use rouleau::sim::aggregate::{AggregateParams, Start};
-use rouleau::sim::sweep::{merge, plot_amplitudes, run_sweep, shard, write_csv, Continuation};
+use rouleau::sim::sweep::{merge, run_sweep, shard, write_csv, Continuation};
 use std::path::PathBuf;
 
 /// Continuation mode.

@@ -13,6 +13,7 @@
 
 pub mod cache;
 pub mod curve;
+pub mod doublet_simulator;
 pub mod groups;
 pub mod input;
 pub mod refine;

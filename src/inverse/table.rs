@@ -320,6 +320,36 @@ pub fn curve_for(tables: &[AmplitudeTable], key: &PairKey) -> Option<AmplitudeTa
 mod tests {
     use super::*;
 
+    /// A sweep's CSV, as `rouleau sweep` writes it, reads as one table per pair.
+    #[test]
+    fn a_sweep_csv_reads_as_a_table() {
+        use crate::model::RbcModel;
+        use crate::sim::aggregate::AggregateParams;
+        use crate::sim::sweep::{run_sweep, write_csv, Continuation};
+        let base = AggregateParams {
+            tau: vec![0.65, 0.65],
+            n: 64,
+            ..Default::default()
+        };
+        let rows = run_sweep(
+            &RbcModel::default(),
+            &base,
+            &[0.5, 1.0],
+            Continuation::Independent,
+            &|| {},
+        )
+        .unwrap();
+        let dir = std::env::temp_dir().join(format!("rouleau-table-sweep-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join("sweep.csv");
+        write_csv(&path, &rows).unwrap();
+        let tables = read_tables(&path, AmplitudeMeasure::Amplitude, None).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(tables.len(), 1);
+        assert_eq!(tables[0].points.len(), 2);
+        assert!((tables[0].key.tau1 - 0.65).abs() < 1e-12);
+    }
+
     fn write(name: &str, text: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("rouleau-table-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();

@@ -10,8 +10,8 @@
 //! decode is its own error (file and page), and the other pages are kept.
 
 use super::pixel_size::{from_tiff_tags, parse_imagej_description, PixelSizeSource};
-use crate::analysis::raster::Gray;
 use crate::error::{Error, Result};
+use crate::raster::Gray;
 use std::io::Cursor;
 use std::path::{Path, PathBuf};
 use tiff::decoder::{Decoder, DecodingResult, Limits};

@@ -14,9 +14,9 @@ use super::shapes::{build_aggregate, lone_cell, AggregateSpec, CellSpec, Interfa
 use super::truth::{
     exact_fit, AggregateTruth, DebrisTruth, ImageTruth, InterfaceTruth, LoneCellTruth,
 };
-use crate::analysis::contour_contacts::{feret_diameter_um, find_contacts, ContactSettings};
 use crate::error::{Error, Result};
 use crate::io::contours::CellContour;
+use crate::measure::contour_contacts::{feret_diameter_um, find_contacts, ContactSettings};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};

@@ -36,8 +36,8 @@
 //! interfaces of a rouleau, the spacing is the cell thickness, widened where
 //! two neighbouring interfaces would come closer than `MIN_THICKNESS_UM`.
 
-use crate::analysis::ShapeClass;
 use crate::error::{Error, Result};
+use crate::measure::ShapeClass;
 use serde::{Deserialize, Serialize};
 use std::f64::consts::PI;
 
@@ -315,7 +315,7 @@ impl Aggregate {
     }
 }
 
-pub use crate::analysis::contour_contacts::bounds;
+pub use crate::measure::contour_contacts::bounds;
 
 /// The exact profile of one interface: y(x) over x ∈ [−w/2, w/2] about its baseline.
 #[derive(Debug, Clone, Copy)]

@@ -8,7 +8,7 @@
 use super::camera::Camera;
 use super::optics::Optics;
 use super::shapes::{AggregateSpec, InterfaceClass};
-use crate::analysis::{measure_contact_zone, MeasureSettings, ShapeClass};
+use crate::measure::{measure_contact_zone, MeasureSettings, ShapeClass};
 use serde::{Deserialize, Serialize};
 
 /// The shared fit on the exact geometry.

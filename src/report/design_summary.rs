@@ -10,8 +10,8 @@
 //! is the same for the whole group, else the distinct values joined by `|`.
 
 use crate::analysis::batch::PageReport;
-use crate::analysis::shape_class::ShapeClass;
 use crate::error::{Error, Result};
+use crate::measure::shape_class::ShapeClass;
 use std::path::Path;
 
 /// One row of the design table.

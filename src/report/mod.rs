@@ -6,5 +6,7 @@ pub mod invert_outputs;
 pub mod overlay;
 pub mod plot;
 pub mod results_table;
+pub mod sim_plots;
+pub mod sweep_plot;
 pub mod theory_figures;
 pub mod theory_table;

@@ -7,8 +7,8 @@
 //! 400 pixels are drawn at twice the size so the text stays readable.
 
 use crate::analysis::pipeline::PageAnalysis;
-use crate::analysis::raster::Gray;
 use crate::error::{Error, Result};
+use crate::raster::Gray;
 use ab_glyph::{point, Font, FontRef, PxScale, ScaleFont};
 use image::{Rgb, RgbImage};
 use imageproc::drawing::draw_line_segment_mut;

@@ -10,9 +10,9 @@
 //! that failed.
 
 use crate::analysis::batch::PageReport;
-use crate::analysis::contact_zone::FitQuality;
 use crate::analysis::pipeline::{AggregateResult, InterfaceResult};
 use crate::error::{Error, Result};
+use crate::measure::contact_zone::FitQuality;
 use serde::Serialize;
 use std::path::Path;
 

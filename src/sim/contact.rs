@@ -2,17 +2,17 @@
 //! (DESIGN.md, "Measuring a contact zone"; paper, Methods "Imaging of the
 //! interfacial shape").
 //!
-//! Interfaces come from [`crate::analysis::contour_contacts::find_contacts`]:
+//! Interfaces come from [`crate::measure::contour_contacts::find_contacts`]:
 //! the part of one membrane within the cut-off of its neighbour (default
 //! 1.0 µm ≈ 2·d0: the adhering zone plus the start of the rims), midline of
 //! the two membranes, ordered from one tip of the aggregate. Each is
-//! measured by [`crate::analysis::contact_zone::measure_contact_zone`], the
+//! measured by [`crate::measure::contact_zone::measure_contact_zone`], the
 //! same sine fit and classifier as the image pipeline; the cell diameter
 //! is the mean of the two cells' extents along the interface chord.
 
 use super::geometry::Curve;
-use crate::analysis::contact_zone::{measure_contact_zone, MeasureSettings};
-use crate::analysis::contour_contacts::{find_contacts, ContactSettings};
+use crate::measure::contact_zone::{measure_contact_zone, MeasureSettings};
+use crate::measure::contour_contacts::{find_contacts, ContactSettings};
 use serde::{Deserialize, Serialize};
 
 /// One measured interface (the same names as `rouleau analyze`).

@@ -5,7 +5,7 @@
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, Normal};
-use rouleau::analysis::Gray;
+use rouleau::raster::Gray;
 use std::f64::consts::PI;
 
 /// A picture: polylines in µm, drawn at `pixel_um` on `w` x `h` pixels.

@@ -1,7 +1,7 @@
 //! Writing test TIFFs with the `tiff` encoder (independent of the renderer).
 #![allow(dead_code)]
 
-use rouleau::analysis::Gray;
+use rouleau::raster::Gray;
 use std::path::{Path, PathBuf};
 use tiff::encoder::{colortype, Compression, Rational, TiffEncoder};
 use tiff::tags::{ResolutionUnit, Tag};

@@ -15,7 +15,7 @@ use super::{
     END_MARGIN_PX, FREE_CLEARANCE_PX, HWHM_PER_SIGMA, MIN_CONTRAST, NORMAL_RADIUS_PX, PROFILE_PX,
     PROFILE_STEP_PX,
 };
-use crate::analysis::raster::Gray;
+use crate::raster::Gray;
 use std::cell::OnceCell;
 
 /// Widening of the binary searches' windows over the exact distance test

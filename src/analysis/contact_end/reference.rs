@@ -2,9 +2,9 @@
 //! sample bounds-checked, all-pairs scans, profiles read in full), kept to
 //! test the fast ones against: they must give the same numbers.
 
-use super::super::raster::Gray;
 use super::super::subpixel::bilinear;
 use super::*;
+use crate::raster::Gray;
 
 fn ridge_peak_slow(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
     ridge_peak_of(&|q| bilinear(img, q[0], q[1]), p, n)

@@ -5,8 +5,8 @@
 //! same arithmetic as [`bilinear`] without its checks and without `floor`
 //! (a libm call on this target; for x ≥ 0 the truncating cast is floor).
 
-use super::super::raster::Gray;
 use super::super::subpixel::{self, bilinear};
+use crate::raster::Gray;
 
 /// Whether [`bilinear`] gives a value at `q`.
 #[inline]

@@ -1,10 +1,9 @@
 use super::*;
-use crate::inverse::table::{read_tables, AmplitudeMeasure};
 
 /// A small independent sweep (N = 64 for speed: plumbing, not physics) is
-/// identical on 1 and 2 threads, and its CSV is read by the inverse loop.
+/// identical on 1 and 2 threads, and its CSV reads back and merges.
 #[test]
-fn sweep_is_thread_independent_and_readable_as_a_table() {
+fn sweep_is_thread_independent_and_round_trips() {
     let model = RbcModel::default();
     let base = AggregateParams {
         tau: vec![0.65, 0.65],
@@ -29,10 +28,6 @@ fn sweep_is_thread_independent_and_readable_as_a_table() {
     let path = dir.join("sweep.csv");
     write_csv(&path, &one).unwrap();
     assert_eq!(read_csv(&path).unwrap(), one);
-    let tables = read_tables(&path, AmplitudeMeasure::Amplitude, None).unwrap();
-    assert_eq!(tables.len(), 1);
-    assert_eq!(tables[0].points.len(), 2);
-    assert!((tables[0].key.tau1 - 0.65).abs() < 1e-12);
     let merged = merge(&[path.clone(), path.clone()]).unwrap();
     assert_eq!(merged, one);
     std::fs::remove_dir_all(&dir).ok();

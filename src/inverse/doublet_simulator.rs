@@ -3,14 +3,14 @@
 //! cells at the pair's τ and κ_B scale, started from the paper's state or
 //! warm from a neighbouring equilibrium, measured on interface 0.
 
-use super::aggregate::{relax_aggregate, AggregateParams, AGGREGATE_MODEL_VERSION};
-use super::simulate::contours;
+use super::cache::fnv1a;
+use super::simulated::{DoubletSimulator, SimPoint};
+use super::table::PairKey;
 use crate::error::{Error, Result};
-use crate::inverse::cache::fnv1a;
-use crate::inverse::simulated::{DoubletSimulator, SimPoint};
-use crate::inverse::table::PairKey;
 use crate::io::contours::CellContour;
 use crate::model::RbcModel;
+use crate::sim::aggregate::{relax_aggregate, AggregateParams, AGGREGATE_MODEL_VERSION};
+use crate::sim::simulate::contours;
 
 /// Fast-path doublet equilibria for the inverse loop.
 #[derive(Debug, Clone)]

@@ -295,7 +295,7 @@ mod tests {
             assert!((z.wavelength_um - 6.0).abs() < 1e-5);
             assert!(z.amplitude_min_um <= z.amplitude_um && z.amplitude_um <= z.amplitude_max_um);
             assert!(
-                (z.contact_length_um - crate::analysis::contact_zone::polyline_length(&pts)).abs()
+                (z.contact_length_um - crate::measure::contact_zone::polyline_length(&pts)).abs()
                     < 1e-12
             );
         }

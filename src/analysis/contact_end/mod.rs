@@ -55,7 +55,7 @@
 //! those lines slides out along the continuing membrane.
 
 use super::aggregate::{fit_line, MembraneCurve};
-use super::raster::Gray;
+use crate::raster::Gray;
 
 /// Half-width of the across-curve window searched for the ridge peak (pixels).
 pub const ACROSS_PX: f64 = 2.0;
@@ -74,8 +74,10 @@ mod free_membranes;
 #[cfg(test)]
 mod reference;
 mod sampling;
+mod slide;
 
 pub use free_membranes::FreeMembranes;
+pub(crate) use slide::place_ends;
 
 /// Intensity at a sub-pixel position (pixels); `None` outside the image.
 type Sampler<'a> = &'a dyn Fn([f64; 2]) -> Option<f64>;

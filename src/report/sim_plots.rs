@@ -3,8 +3,8 @@
 //! PNG (plotters; the PNG is drawn into a buffer and encoded with `image`;
 //! text uses the embedded DejaVu Sans Mono so no system fonts are needed).
 
-use super::geometry::Curve;
 use crate::error::{Error, Result};
+use crate::sim::geometry::Curve;
 use plotters::coord::Shift;
 use plotters::prelude::*;
 use std::path::Path;

@@ -15,7 +15,6 @@ use super::simulate::contours;
 use crate::error::{Error, Result};
 use crate::io::atomic::write_atomic;
 use crate::model::RbcModel;
-use crate::report::plot::{write_figure, Figure, Panel, Series, SeriesKind};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
@@ -272,50 +271,5 @@ pub fn merge(paths: &[PathBuf]) -> Result<Vec<SweepRow>> {
     Ok(rows)
 }
 
-/// Plot amplitude vs ε_ad per branch and interface (paper Fig. 4b) to `<stem>.png/.svg`.
-pub fn plot_amplitudes(rows: &[SweepRow], stem: &Path, title: &str) -> Result<[PathBuf; 2]> {
-    // One series per (τ pair, branch, interface); τ enters the label only
-    // when several pairs are plotted together (merged tables).
-    let pair = |r: &SweepRow| format!("tau {:.2}/{:.2}", r.tau1, r.tau2);
-    let mut keys: Vec<(String, String, usize)> = rows
-        .iter()
-        .map(|r| (pair(r), r.branch.clone(), r.interface))
-        .collect();
-    keys.sort();
-    keys.dedup();
-    let many_pairs = keys.iter().any(|k| k.0 != keys[0].0);
-    let series = keys
-        .iter()
-        .enumerate()
-        .map(|(i, (t, b, f))| {
-            let pts: Vec<(f64, f64)> = rows
-                .iter()
-                .filter(|r| {
-                    &pair(r) == t
-                        && &r.branch == b
-                        && r.interface == *f
-                        && r.amplitude_um.is_finite()
-                })
-                .map(|r| (r.eps_ad_uj_m2, r.amplitude_um))
-                .collect();
-            let label = if many_pairs {
-                format!("{t}, {b}, interface {f}")
-            } else {
-                format!("{b}, interface {f}")
-            };
-            Series::line(label, pts, i).with_kind(SeriesKind::LinePoints)
-        })
-        .collect();
-    let fig = Figure::new(vec![Panel {
-        title: title.to_string(),
-        x_label: "eps_ad (uJ/m^2)".into(),
-        y_label: "amplitude (um)".into(),
-        series,
-        ..Default::default()
-    }]);
-    write_figure(&fig, stem)
-}
-
 #[cfg(test)]
-#[path = "sweep_tests.rs"]
 mod tests;
