@@ -107,7 +107,7 @@ fn bench(c: &mut Criterion) {
         let refined = rep
             .rows
             .iter()
-            .filter(|r| r.curve.as_deref() == Some("simulator"))
+            .filter(|r| r.curve == Some(rouleau::inverse::curve::CurveSource::Simulator))
             .count();
         eprintln!(
             "cache filled: {} equilibria; {refined} of {} rows refined on the simulator",

@@ -7,6 +7,7 @@
 //! `FastDoubletSimulator` is at the end, ignored for now (see its reason).
 
 use rouleau::error::{Error, Result};
+use rouleau::inverse::curve::CurveSource;
 use rouleau::inverse::{
     invert_rows, AmplitudeMeasure, AmplitudeTable, DiskCache, DoubletSimulator, GroupKey,
     InvertReport, InvertSettings, Measurement, PairKey, RefineSettings, ResultKind, SimPoint,
@@ -172,7 +173,7 @@ fn refinement_recovers_eps_the_table_misses_and_caches_every_point() {
     for (i, r) in rep.rows.iter().enumerate() {
         let truth = TRUTH[i % TRUTH.len()];
         assert_eq!(r.result, ResultKind::Value, "{r:?}");
-        assert_eq!(r.curve.as_deref(), Some("simulator"));
+        assert_eq!(r.curve, Some(CurveSource::Simulator));
         let eps = r.eps_ad_uj_m2.unwrap();
         // The closed-form inverse of the stand-in agrees.
         assert!((exact_inverse(r.amplitude_um.unwrap()) - truth).abs() < 1e-9);
@@ -247,7 +248,7 @@ fn a_failed_simulation_falls_back_to_the_table_and_says_so() {
     );
     for (i, r) in rep.rows.iter().enumerate() {
         if TRUTH[i] == 5.5 {
-            assert_eq!(r.curve.as_deref(), Some("table_fallback"));
+            assert_eq!(r.curve, Some(CurveSource::TableFallback));
             assert!(
                 r.warning.as_deref().unwrap().contains("not converged"),
                 "{r:?}"
@@ -255,7 +256,7 @@ fn a_failed_simulation_falls_back_to_the_table_and_says_so() {
             assert_eq!(r.result, ResultKind::Value);
             assert_eq!(r.eps_ad_uj_m2, table.rows[i].eps_ad_uj_m2);
         } else {
-            assert_eq!(r.curve.as_deref(), Some("simulator"), "{r:?}");
+            assert_eq!(r.curve, Some(CurveSource::Simulator), "{r:?}");
             assert!(r.warning.is_none());
             assert!((r.eps_ad_uj_m2.unwrap() - TRUTH[i]).abs() < 1e-3 * TRUTH[i]);
         }
@@ -336,7 +337,11 @@ fn real_simulator_round_trip_within_two_percent() {
             let p = sim
                 .equilibrium(&key, e, None)
                 .expect("converged equilibrium");
-            row(i + 1, p.amplitude_fixed_um, Some(0.65))
+            row(
+                i + 1,
+                p.measure(AmplitudeMeasure::AmplitudeFixed),
+                Some(0.65),
+            )
         })
         .collect();
     let p = SimulatorProvider::new(tables, &sim, &cache, RefineSettings::default());
@@ -349,7 +354,7 @@ fn real_simulator_round_trip_within_two_percent() {
     };
     let rep = invert_rows(&rows, &p, &s, &|| {});
     for (r, &e) in rep.rows.iter().zip(&truth) {
-        assert_eq!(r.curve.as_deref(), Some("simulator"), "{r:?}");
+        assert_eq!(r.curve, Some(CurveSource::Simulator), "{r:?}");
         assert!(
             r.roots.iter().any(|x| (x - e).abs() < 0.02 * e),
             "{e}: {r:?}"
@@ -388,7 +393,7 @@ fn a_biased_table_only_brackets_the_simulator_widens_where_they_disagree() {
         &|| {},
     );
     for ((r, b), &e) in rep.rows.iter().zip(&biased.rows).zip(&truth) {
-        assert_eq!(r.curve.as_deref(), Some("simulator"), "{r:?}");
+        assert_eq!(r.curve, Some(CurveSource::Simulator), "{r:?}");
         assert!((r.eps_ad_uj_m2.unwrap() - e).abs() < 1e-3 * e, "{e}: {r:?}");
         assert!(
             b.eps_ad_uj_m2.unwrap() > e + 0.1,

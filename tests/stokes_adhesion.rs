@@ -9,6 +9,7 @@
 //! a buckled contact take 20–200 s at N = 128 (README), too long for a
 //! test: the tests start from the fast path's equilibria.
 
+use rouleau::measure::ShapeClass;
 use rouleau::model::RbcModel;
 use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
 use rouleau::sim::aggregate::{relax_aggregate, AggregateParams};
@@ -44,7 +45,7 @@ fn stokes_keeps_the_fast_paths_buckled_equilibrium() {
         ..params(3.0)
     };
     let fast = relax_aggregate(&model, &at_128).unwrap();
-    assert_eq!(fast.interfaces[0].shape, "sigmoid");
+    assert_eq!(fast.interfaces[0].zone.shape, ShapeClass::Sigmoid);
     let p = AggregateParams {
         contours: Some(contours(&fast.curves)),
         ..at_128
@@ -54,12 +55,12 @@ fn stokes_keeps_the_fast_paths_buckled_equilibrium() {
     assert!(s.converged, "{}", s.stop_reason);
     assert!(s.area_drift < 1e-6 && s.perimeter_drift < 1e-6);
     let (a, b) = (&s.interfaces[0], &fast.interfaces[0]);
-    assert_eq!(a.shape, b.shape);
+    assert_eq!(a.zone.shape, b.zone.shape);
     assert!(
-        (a.amplitude_um - b.amplitude_um).abs() < 0.1 * b.amplitude_um,
+        (a.zone.amplitude_um - b.zone.amplitude_um).abs() < 0.1 * b.zone.amplitude_um,
         "A {} vs fast {}",
-        a.amplitude_um,
-        b.amplitude_um
+        a.zone.amplitude_um,
+        b.zone.amplitude_um
     );
     assert!(
         (a.gap_um - b.gap_um).abs() < 0.02,
@@ -93,7 +94,7 @@ fn stokes_rests_at_the_fast_male_female_equilibrium() {
         ..Default::default()
     };
     let fast = relax_aggregate(&model, &p).unwrap();
-    assert_eq!(fast.interfaces[0].shape, "male-female");
+    assert_eq!(fast.interfaces[0].zone.shape, ShapeClass::MaleFemale);
     let from_fast = AggregateParams {
         contours: Some(contours(&fast.curves)),
         ..p
@@ -102,7 +103,10 @@ fn stokes_rests_at_the_fast_male_female_equilibrium() {
     let (s, run) = (&stokes.result, &stokes.run);
     assert!(s.converged, "{}", s.stop_reason);
     assert!(
-        s.stop_reason.starts_with("equilibrium: max|u|"),
+        matches!(
+            s.stop_reason,
+            rouleau::sim::stop::StopReason::Settled { .. }
+        ),
         "{}",
         s.stop_reason
     );
@@ -114,12 +118,12 @@ fn stokes_rests_at_the_fast_male_female_equilibrium() {
     );
     assert!(run.coupling_iterations > 0);
     let (a, b) = (&s.interfaces[0], &fast.interfaces[0]);
-    assert_eq!(a.shape, b.shape);
+    assert_eq!(a.zone.shape, b.zone.shape);
     assert!(
-        (a.amplitude_um - b.amplitude_um).abs() < 0.05 * b.amplitude_um,
+        (a.zone.amplitude_um - b.zone.amplitude_um).abs() < 0.05 * b.zone.amplitude_um,
         "A {} vs {}",
-        a.amplitude_um,
-        b.amplitude_um
+        a.zone.amplitude_um,
+        b.zone.amplitude_um
     );
     let rel = (s.energy_j_m - fast.energy_j_m).abs() / fast.energy_j_m.abs();
     assert!(
@@ -157,8 +161,8 @@ fn stokes_doublet_closes_to_the_lj_distance() {
         "E_adh {adh} vs {adh_fast}"
     );
     let (lc, lc_fast) = (
-        s.interfaces[0].contact_length_um,
-        fast.interfaces[0].contact_length_um,
+        s.interfaces[0].zone.contact_length_um,
+        fast.interfaces[0].zone.contact_length_um,
     );
     assert!((lc - lc_fast).abs() < 0.5, "contact {lc} vs {lc_fast} um");
     let h = &stokes.run.energy_history;

@@ -21,7 +21,7 @@ use std::path::PathBuf;
 
 /// Where A(ε_ad) comes from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum CurveSource {
+pub enum CurveArg {
     /// Simulated amplitude tables (`--tables`, default `models/tables`).
     Tables,
     /// The analytical buckling model (symmetric doublets only).
@@ -46,8 +46,8 @@ pub struct InvertArgs {
     #[arg(long)]
     pub design: Option<PathBuf>,
     /// Source of the amplitude curves.
-    #[arg(long, value_enum, default_value_t = CurveSource::Tables)]
-    pub curve: CurveSource,
+    #[arg(long, value_enum, default_value_t = CurveArg::Tables)]
+    pub curve: CurveArg,
     /// Folder of amplitude tables.
     #[arg(long, default_value = "models/tables")]
     pub tables: PathBuf,
@@ -131,17 +131,17 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
     let settings = settings(args, &model)?;
     // The tables first: a wrong --tables is reported before anything about the input.
     let tables = match args.curve {
-        CurveSource::Tables => read_table_dir(&args.tables, measure, None).with_context(|| {
+        CurveArg::Tables => read_table_dir(&args.tables, measure, None).with_context(|| {
             format!(
                 "reading amplitude tables from {} (or use --curve theory)",
                 args.tables.display()
             )
         })?,
-        CurveSource::Theory => vec![],
+        CurveArg::Theory => vec![],
     };
     let rows = read_measurements(&args.input, measure, args.design.as_deref())?;
     let report = match args.curve {
-        CurveSource::Tables => {
+        CurveArg::Tables => {
             if args.no_simulate {
                 invert_with(
                     &rows,
@@ -188,7 +188,7 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
                 report
             }
         }
-        CurveSource::Theory => {
+        CurveArg::Theory => {
             let provider = TheoryProvider {
                 kappa_j: model.cell.kappa_j,
                 r0_um: model.cell.r0_um,
@@ -211,7 +211,7 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
     let fallbacks = report
         .rows
         .iter()
-        .filter(|r| r.curve.as_deref() == Some("table_fallback"))
+        .filter(|r| r.curve == Some(rouleau::inverse::curve::CurveSource::TableFallback))
         .count();
     eprintln!(
         "{} rows: {} values, {} upper bounds, {} lower bounds, {} errors; {} groups{}",

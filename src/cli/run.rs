@@ -8,7 +8,7 @@
 //! with their own arguments, so each step can be rerun alone.
 
 use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
-use super::invert::{self, CurveSource, InvertArgs};
+use super::invert::{self, CurveArg, InvertArgs};
 use anyhow::Context;
 use clap::Args;
 use rouleau::inverse::InvertReport;
@@ -26,8 +26,8 @@ pub struct RunArgs {
     pub out: PathBuf,
     /// Source of the amplitude curves: the simulator's tables (the shipped
     /// fixtures/dextran were rendered from simulated doublets) or the analytical model.
-    #[arg(long, value_enum, default_value_t = CurveSource::Tables)]
-    pub curve: CurveSource,
+    #[arg(long, value_enum, default_value_t = CurveArg::Tables)]
+    pub curve: CurveArg,
     /// Folder of amplitude tables (with --curve tables).
     #[arg(long, default_value = "models/tables")]
     pub tables: PathBuf,

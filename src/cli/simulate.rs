@@ -10,6 +10,7 @@ use rouleau::sim::aggregate::stokes::relax_aggregate_stokes;
 use rouleau::sim::aggregate::{relax_aggregate, AggregateParams, Start};
 use rouleau::sim::simulate::{contours, simulate, Dynamics, InitialShape, SimulationParams};
 use rouleau::sim::stepper::{Progress, StokesOptions};
+use rouleau::sim::stop::StopReason;
 use serde::Serialize;
 use std::path::PathBuf;
 
@@ -214,11 +215,12 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
             );
         }
         for f in &r.interfaces {
+            let z = &f.zone;
             println!(
                 "interface {} cells {:?}: {} (flat {}), A = {:.4} um (fixed {:.4}, range {:.4}-{:.4}), sagitta {:.4} um, lambda {:.3} um, contact {:.3} um, gap {:.4} um",
-                f.index, f.cells, f.shape, f.flat, f.amplitude_um, f.amplitude_fixed_um,
-                f.amplitude_min_um, f.amplitude_max_um, f.sagitta_um, f.wavelength_um,
-                f.contact_length_um, f.gap_um
+                f.index, f.cells, z.shape, z.flat, z.amplitude_um, z.amplitude_fixed_um,
+                z.amplitude_min_um, z.amplitude_max_um, z.sagitta_um, z.wavelength_um,
+                z.contact_length_um, f.gap_um
             );
         }
         println!(
@@ -277,9 +279,10 @@ fn write_snapshots(path: &std::path::Path, snapshots: &[Snapshot]) -> anyhow::Re
 type Snapshot = (usize, f64, Vec<rouleau::sim::geometry::Curve>);
 
 /// The error line of a run that did not converge (reasons that already say so are kept as they are).
-fn not_converged(reason: &str) -> String {
+fn not_converged(reason: &StopReason) -> String {
+    let reason = reason.to_string();
     if reason.starts_with("not converged") {
-        reason.to_string()
+        reason
     } else {
         format!("not converged: {reason}")
     }

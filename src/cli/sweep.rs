@@ -9,6 +9,7 @@ use clap::{Args, ValueEnum};
 use rouleau::model::RbcModel;
 use rouleau::report::sweep_plot::plot_amplitudes;
 use rouleau::sim::aggregate::{AggregateParams, Start};
+use rouleau::sim::hysteresis::Lower;
 use rouleau::sim::sweep::{merge, run_sweep, shard, write_csv, Continuation};
 use std::path::PathBuf;
 
@@ -144,7 +145,7 @@ fn report_hysteresis(
 ) -> anyhow::Result<()> {
     let h = rouleau::sim::hysteresis::analyse(rows);
     let fmt = |v: Option<f64>| v.map_or("none".to_string(), |e| format!("{e} uJ/m2"));
-    let differ = h.pairs.iter().filter(|p| p.lower != "equal").count();
+    let differ = h.pairs.iter().filter(|p| p.lower != Lower::Equal).count();
     eprintln!(
         "hysteresis: threshold up {}, down {} (grid {} uJ/m2): {} bifurcation; branches differ in energy (> 1e-6 relative) at {} of {} points, by at most {:.1e}",
         fmt(h.threshold_up_uj_m2),

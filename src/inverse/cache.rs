@@ -174,14 +174,7 @@ mod tests {
     use super::*;
 
     fn point() -> SimPoint {
-        SimPoint {
-            eps_uj_m2: 2.0,
-            amplitude_um: 0.5,
-            amplitude_fixed_um: 0.45,
-            sagitta_um: 0.4,
-            energy_j_m: -1.0,
-            contours: vec![],
-        }
+        SimPoint::amplitude_only(2.0, 0.5, -1.0, vec![])
     }
 
     #[test]

@@ -7,6 +7,33 @@
 use super::table::AmplitudeTable;
 use crate::error::Result;
 use crate::theory::{a_eq, solve_shape, units::beta_from_eps_ad, Closure};
+use serde::Serialize;
+
+/// Where the curve a row was inverted on came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum CurveSource {
+    /// A simulated amplitude table (`models/tables/`).
+    Table,
+    /// The analytical buckling model.
+    Theory,
+    /// The simulator itself, bracketed by a table.
+    Simulator,
+    /// The table, because the simulator failed for the row (see its warning).
+    TableFallback,
+}
+
+impl CurveSource {
+    /// The name in tables.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            CurveSource::Table => "table",
+            CurveSource::Theory => "theory",
+            CurveSource::Simulator => "simulator",
+            CurveSource::TableFallback => "table_fallback",
+        }
+    }
+}
 
 /// A(ε_ad) for one cell pair, in µm, ε_ad in µJ/m².
 pub trait AmplitudeCurve: Sync {

@@ -75,16 +75,9 @@ impl DoubletSimulator for FastDoubletSimulator {
                 message: format!("doublet at eps_ad = {eps_uj_m2} uJ/m2: {}", r.stop_reason),
             });
         }
-        let (a, af, s) = r
-            .interfaces
-            .first()
-            .map(|f| (f.amplitude_um, f.amplitude_fixed_um, f.sagitta_um))
-            .unwrap_or((0.0, 0.0, 0.0));
         Ok(SimPoint {
             eps_uj_m2,
-            amplitude_um: a,
-            amplitude_fixed_um: af,
-            sagitta_um: s,
+            zone: r.interfaces.first().map(|f| f.zone),
             energy_j_m: r.energy_j_m,
             contours: contours(&r.curves),
         })

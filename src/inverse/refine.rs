@@ -22,7 +22,7 @@
 //! the dispersity, not by the table's interpolation error.
 
 use super::cache::DiskCache;
-use super::curve::AmplitudeCurve;
+use super::curve::{AmplitudeCurve, CurveSource};
 use super::run::CurveProvider;
 use super::simulated::{DoubletSimulator, SimPoint, SimulatedCurve};
 use super::table::{curve_for, AmplitudeMeasure, AmplitudeTable, PairKey};
@@ -176,8 +176,8 @@ impl<'a> SimulatorProvider<'a> {
 }
 
 impl CurveProvider for SimulatorProvider<'_> {
-    fn kind(&self) -> &'static str {
-        "simulator"
+    fn kind(&self) -> CurveSource {
+        CurveSource::Simulator
     }
     fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
         Ok(Arc::new(SimulatedCurve {

@@ -12,7 +12,7 @@
 //! only a bound reports the loosest bound over the same range: a flat
 //! contact of a stiffer (larger-τ) cell allows a larger ε_ad.
 
-use super::curve::{AmplitudeCurve, TheoryCurve};
+use super::curve::{AmplitudeCurve, CurveSource, TheoryCurve};
 use super::groups::{summarise_groups, Contribution, GroupSummary};
 use super::input::{GroupKey, Measurement};
 use super::solve::{invert_amplitude, Inversion, ResultKind, SolveSettings};
@@ -37,8 +37,8 @@ pub trait CurveProvider: Sync {
     fn fallback(&self, _key: &PairKey) -> Option<Arc<dyn AmplitudeCurve + '_>> {
         None
     }
-    /// What the value curve is (`table`, `theory`, `simulator`), for the rows.
-    fn kind(&self) -> &'static str;
+    /// What the value curve is, for the rows.
+    fn kind(&self) -> CurveSource;
 }
 
 /// Curves from precomputed tables (with interpolation in τ for symmetric pairs).
@@ -48,8 +48,8 @@ pub struct TableProvider {
 }
 
 impl CurveProvider for TableProvider {
-    fn kind(&self) -> &'static str {
-        "table"
+    fn kind(&self) -> CurveSource {
+        CurveSource::Table
     }
     fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
         curve_for(&self.tables, key)
@@ -82,8 +82,8 @@ pub struct TheoryProvider {
 }
 
 impl CurveProvider for TheoryProvider {
-    fn kind(&self) -> &'static str {
-        "theory"
+    fn kind(&self) -> CurveSource {
+        CurveSource::Theory
     }
     fn curve(&self, key: &PairKey) -> Result<Arc<dyn AmplitudeCurve + '_>> {
         if !key.is_symmetric() {
@@ -154,7 +154,7 @@ pub struct RowResult {
     pub error: Option<String>,
     /// The curve the value came from: `table`, `theory`, `simulator`, or
     /// `table_fallback` (the simulator failed and the table answered).
-    pub curve: Option<String>,
+    pub curve: Option<CurveSource>,
     /// Why a row fell back to the table, or other caveats.
     pub warning: Option<String>,
     /// The pair inverted against.
@@ -232,7 +232,7 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
     let Some(a) = m.amplitude_um.filter(|_| m.error.is_none()) else {
         return out;
     };
-    out.curve = Some(provider.kind().to_string());
+    out.curve = Some(provider.kind());
     let mut main = provider
         .curve(&key)
         .and_then(|c| invert_amplitude(c.as_ref(), a, m.flat, &s.solve));
@@ -240,7 +240,7 @@ fn invert_row(m: &Measurement, provider: &dyn CurveProvider, s: &InvertSettings)
         // The simulator's failure is reported, and the table answers (flagged).
         if let Some(table) = provider.fallback(&key) {
             out.warning = Some(format!("simulator failed, table value: {e}"));
-            out.curve = Some("table_fallback".into());
+            out.curve = Some(CurveSource::TableFallback);
             main = invert_amplitude(table.as_ref(), a, m.flat, &s.solve);
         }
     }

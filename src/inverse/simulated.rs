@@ -14,6 +14,7 @@ use super::curve::AmplitudeCurve;
 use super::table::{AmplitudeMeasure, AmplitudeTable, PairKey};
 use crate::error::Result;
 use crate::io::contours::CellContour;
+use crate::measure::ContactZone;
 use serde::{Deserialize, Serialize};
 
 /// One simulated equilibrium of a doublet.
@@ -21,23 +22,19 @@ use serde::{Deserialize, Serialize};
 pub struct SimPoint {
     /// ε_ad in µJ/m².
     pub eps_uj_m2: f64,
-    /// The paper's windowed/free amplitude (µm).
-    pub amplitude_um: f64,
-    /// Pinned-λ amplitude (µm).
-    pub amplitude_fixed_um: f64,
-    /// Sagitta (µm).
-    pub sagitta_um: f64,
     /// Total energy per unit length (J/m).
     pub energy_j_m: f64,
+    /// The contact zone, measured as on images; `None` when the cells do
+    /// not touch (no contact: amplitude 0).
+    pub zone: Option<ContactZone>,
     /// Equilibrium contours, for warm starts.
     #[serde(default)]
     pub contours: Vec<CellContour>,
 }
 
 impl SimPoint {
-    /// A point of a curve given by one amplitude (the windowed and pinned-λ
-    /// amplitudes and the sagitta all equal `amplitude_um`), e.g. from a
-    /// stand-in simulator with a known curve.
+    /// A point of a curve given by one amplitude ([`ContactZone::from_amplitude`]),
+    /// e.g. from a stand-in simulator with a known curve.
     pub fn amplitude_only(
         eps_uj_m2: f64,
         amplitude_um: f64,
@@ -46,21 +43,15 @@ impl SimPoint {
     ) -> Self {
         SimPoint {
             eps_uj_m2,
-            amplitude_um,
-            amplitude_fixed_um: amplitude_um,
-            sagitta_um: amplitude_um,
             energy_j_m,
+            zone: Some(ContactZone::from_amplitude(amplitude_um)),
             contours,
         }
     }
 
-    /// The amplitude in `measure`.
+    /// The amplitude in `measure` (0 without a contact).
     pub fn measure(&self, measure: AmplitudeMeasure) -> f64 {
-        match measure {
-            AmplitudeMeasure::Amplitude => self.amplitude_um,
-            AmplitudeMeasure::AmplitudeFixed => self.amplitude_fixed_um,
-            AmplitudeMeasure::Sagitta => self.sagitta_um,
-        }
+        self.zone.map_or(0.0, |z| z.measure(measure))
     }
 }
 

@@ -10,46 +10,12 @@
 //! a branch is asked for.
 
 use crate::error::{Error, Result};
+use crate::sim::sweep::{read_csv, Branch};
 use serde::{Deserialize, Serialize};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Which contact-zone measure an inversion compares (the same on images and
-/// simulations; DESIGN.md "Measuring a contact zone").
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
-#[serde(rename_all = "snake_case")]
-pub enum AmplitudeMeasure {
-    /// The paper's windowed/free sine amplitude.
-    Amplitude,
-    /// λ pinned at twice the cell diameter for bulges, free λ for sigmoids (default: well conditioned).
-    #[default]
-    AmplitudeFixed,
-    /// The model-free sagitta.
-    Sagitta,
-}
-
-impl AmplitudeMeasure {
-    /// The CSV column holding this measure.
-    pub fn column(&self) -> &'static str {
-        match self {
-            AmplitudeMeasure::Amplitude => "amplitude_um",
-            AmplitudeMeasure::AmplitudeFixed => "amplitude_fixed_um",
-            AmplitudeMeasure::Sagitta => "sagitta_um",
-        }
-    }
-
-    /// Parse a command-line name (`amplitude`, `amplitude-fixed`, `sagitta`).
-    pub fn parse(s: &str) -> Option<Self> {
-        match s.trim().to_ascii_lowercase().replace('-', "_").as_str() {
-            "amplitude" | "amplitude_um" => Some(AmplitudeMeasure::Amplitude),
-            "amplitude_fixed" | "amplitude_fixed_um" | "fixed" => {
-                Some(AmplitudeMeasure::AmplitudeFixed)
-            }
-            "sagitta" | "sagitta_um" => Some(AmplitudeMeasure::Sagitta),
-            _ => None,
-        }
-    }
-}
+pub use crate::measure::contact_zone::AmplitudeMeasure;
 
 /// The cell-pair parameters a table is for. τ1 ≤ τ2 by convention.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -98,79 +64,24 @@ pub struct AmplitudeTable {
     pub source: PathBuf,
 }
 
-/// Which branch of a continuation to read.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum BranchChoice {
-    /// At each ε_ad, the state of lowest total energy (the equilibrium).
-    #[default]
-    Lowest,
-    /// Only rows whose `branch` column equals this name.
-    Named,
-}
-
-#[derive(Debug, Deserialize)]
-struct TableRow {
-    tau1: f64,
-    tau2: f64,
-    #[serde(default = "one")]
-    kappa_scale: f64,
-    eps_ad_uj_m2: f64,
-    #[serde(default)]
-    branch: String,
-    #[serde(default)]
-    interface: usize,
-    #[serde(default)]
-    energy_j_m: Option<f64>,
-    #[serde(default)]
-    amplitude_um: Option<f64>,
-    #[serde(default)]
-    amplitude_fixed_um: Option<f64>,
-    #[serde(default)]
-    sagitta_um: Option<f64>,
-}
-
-fn one() -> f64 {
-    1.0
-}
-
-impl TableRow {
-    fn measure(&self, m: AmplitudeMeasure) -> Option<f64> {
-        match m {
-            AmplitudeMeasure::Amplitude => self.amplitude_um,
-            AmplitudeMeasure::AmplitudeFixed => self.amplitude_fixed_um,
-            AmplitudeMeasure::Sagitta => self.sagitta_um,
-        }
-    }
-}
-
 /// Read every (pair, interface 0) curve of `measure` in a sweep CSV.
-/// `branch`: `None` = lowest energy per ε_ad, `Some(name)` = that branch only.
+/// `branch`: `None` = lowest energy per ε_ad, `Some(b)` = that branch only.
 pub fn read_tables(
     path: &Path,
     measure: AmplitudeMeasure,
-    branch: Option<&str>,
+    branch: Option<Branch>,
 ) -> Result<Vec<AmplitudeTable>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .comment(Some(b'#'))
-        .from_reader(file);
     // (pair index, ε bits) → (energy, amplitude); pairs kept in first-seen order.
     let mut pairs: Vec<PairKey> = Vec::new();
     let mut best: BTreeMap<(usize, u64), (f64, f64)> = BTreeMap::new();
-    for (k, rec) in rdr.deserialize::<TableRow>().enumerate() {
-        let row = rec.map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            row: Some(k + 1),
-            message: e.to_string(),
-        })?;
+    for row in read_csv(path)? {
         if row.interface != 0 || branch.is_some_and(|b| b != row.branch) {
             continue;
         }
-        let Some(a) = row.measure(measure).filter(|a| a.is_finite()) else {
+        let a = row.zone.measure(measure);
+        if !a.is_finite() {
             continue;
-        };
+        }
         let key = PairKey::new(row.tau1, row.tau2, row.kappa_scale);
         let idx = pairs
             .iter()
@@ -179,7 +90,7 @@ pub fn read_tables(
                 pairs.push(key);
                 pairs.len() - 1
             });
-        let energy = row.energy_j_m.unwrap_or(f64::INFINITY);
+        let energy = row.energy_j_m;
         let slot = best
             .entry((idx, row.eps_ad_uj_m2.to_bits()))
             .or_insert((energy, a));
@@ -223,7 +134,7 @@ pub fn read_tables(
 pub fn read_table_dir(
     dir: &Path,
     measure: AmplitudeMeasure,
-    branch: Option<&str>,
+    branch: Option<Branch>,
 ) -> Result<Vec<AmplitudeTable>> {
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
         .map_err(|e| Error::io(dir, e))?
@@ -319,13 +230,14 @@ pub fn curve_for(tables: &[AmplitudeTable], key: &PairKey) -> Option<AmplitudeTa
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::sweep::{write_csv, SweepRow};
 
     /// A sweep's CSV, as `rouleau sweep` writes it, reads as one table per pair.
     #[test]
     fn a_sweep_csv_reads_as_a_table() {
         use crate::model::RbcModel;
         use crate::sim::aggregate::AggregateParams;
-        use crate::sim::sweep::{run_sweep, write_csv, Continuation};
+        use crate::sim::sweep::{run_sweep, Continuation};
         let base = AggregateParams {
             tau: vec![0.65, 0.65],
             n: 64,
@@ -350,29 +262,42 @@ mod tests {
         assert!((tables[0].key.tau1 - 0.65).abs() < 1e-12);
     }
 
-    fn write(name: &str, text: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("rouleau-table-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let p = dir.join(name);
-        std::fs::write(&p, text).unwrap();
-        p
-    }
-
     #[test]
     fn lowest_energy_branch_wins() {
-        let p = write(
-            "t.csv",
-            "# comment\ntau1,tau2,kappa_scale,eps_ad_uj_m2,branch,interface,energy_j_m,amplitude_fixed_um\n\
-             0.65,0.65,1,1,up,0,-1,0.0\n0.65,0.65,1,2,up,0,-2,0.0\n0.65,0.65,1,2,down,0,-3,0.8\n\
-             0.65,0.65,1,2,down,1,-3,9.9\n0.65,0.65,1,3,up,0,-5,1.0\n",
-        );
+        use crate::measure::ContactZone;
+        let row = |eps: f64, branch: Branch, interface: usize, energy: f64, a: f64| SweepRow {
+            tau1: 0.65,
+            tau2: 0.65,
+            kappa_scale: 1.0,
+            eps_ad_uj_m2: eps,
+            branch,
+            interface,
+            energy_j_m: energy,
+            adhesion_energy_j_m: 0.0,
+            zone: ContactZone::from_amplitude(a),
+            gap_um: 0.5,
+            converged: true,
+            n: 128,
+        };
+        let rows = [
+            row(1.0, Branch::Up, 0, -1.0, 0.0),
+            row(2.0, Branch::Up, 0, -2.0, 0.0),
+            row(2.0, Branch::Down, 0, -3.0, 0.8),
+            row(2.0, Branch::Down, 1, -3.0, 9.9),
+            row(3.0, Branch::Up, 0, -5.0, 1.0),
+        ];
+        let dir = std::env::temp_dir().join(format!("rouleau-table-{}", std::process::id()));
+        let p = dir.join("t.csv");
+        write_csv(&p, &rows).unwrap();
         let t = read_tables(&p, AmplitudeMeasure::AmplitudeFixed, None).unwrap();
         assert_eq!(t.len(), 1);
         assert_eq!(t[0].points, vec![(1.0, 0.0), (2.0, 0.8), (3.0, 1.0)]);
-        let up = read_tables(&p, AmplitudeMeasure::AmplitudeFixed, Some("up")).unwrap();
+        let up = read_tables(&p, AmplitudeMeasure::AmplitudeFixed, Some(Branch::Up)).unwrap();
         assert_eq!(up[0].points, vec![(1.0, 0.0), (2.0, 0.0), (3.0, 1.0)]);
         assert!((t[0].amplitude_at(2.5) - 0.9).abs() < 1e-12);
+        write_csv(&p, &rows[..1]).unwrap();
         assert!(read_tables(&p, AmplitudeMeasure::Sagitta, None).is_err());
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]

@@ -4,4 +4,5 @@ pub mod atomic;
 pub mod contours;
 pub mod image_read;
 pub mod pixel_size;
+pub mod record_csv;
 pub mod tiff_write;

@@ -73,7 +73,10 @@ impl FitQuality {
     }
 }
 
-/// Everything measured on one interface.
+/// Everything measured on one interface: the one record of a contact zone,
+/// carried (flattened, the same names) by the analysis tables and JSON, the
+/// simulator's interfaces and sweeps, the inverse loop's simulated points
+/// and the renderer's truth.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct ContactZone {
     /// Shape class.
@@ -106,6 +109,78 @@ pub struct ContactZone {
     pub cell_diameter_um: f64,
     /// Trust in the fit.
     pub quality: FitQuality,
+}
+
+impl ContactZone {
+    /// The amplitude in `measure` (µm).
+    pub fn measure(&self, measure: AmplitudeMeasure) -> f64 {
+        match measure {
+            AmplitudeMeasure::Amplitude => self.amplitude_um,
+            AmplitudeMeasure::AmplitudeFixed => self.amplitude_fixed_um,
+            AmplitudeMeasure::Sagitta => self.sagitta_um,
+        }
+    }
+
+    /// A zone known only by one amplitude (µm), every amplitude measure and
+    /// the sagitta equal to it, flat when it is 0: what a stand-in forward
+    /// model with a known curve A(ε_ad) produces. Nothing else is measured:
+    /// wavelength, phase, offset, lengths and residuals are 0, R² is 1.
+    pub fn from_amplitude(amplitude_um: f64) -> Self {
+        ContactZone {
+            shape: ShapeClass::MaleFemale,
+            flat: amplitude_um == 0.0,
+            amplitude_um,
+            amplitude_fixed_um: amplitude_um,
+            amplitude_min_um: amplitude_um,
+            amplitude_max_um: amplitude_um,
+            sagitta_um: amplitude_um,
+            wavelength_um: 0.0,
+            phase_rad: 0.0,
+            offset_um: 0.0,
+            rms_um: 0.0,
+            r2: 1.0,
+            contact_length_um: 0.0,
+            cell_diameter_um: 0.0,
+            quality: FitQuality::Good,
+        }
+    }
+}
+
+/// Which contact-zone measure an inversion compares (the same on images and
+/// simulations, docs/design.md "Measuring a contact zone").
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize, Default)]
+#[serde(rename_all = "snake_case")]
+pub enum AmplitudeMeasure {
+    /// The paper's windowed/free sine amplitude.
+    Amplitude,
+    /// λ pinned at twice the cell diameter for bulges, free λ for sigmoids (default: well conditioned).
+    #[default]
+    AmplitudeFixed,
+    /// The model-free sagitta.
+    Sagitta,
+}
+
+impl AmplitudeMeasure {
+    /// The table column holding this measure.
+    pub fn column(&self) -> &'static str {
+        match self {
+            AmplitudeMeasure::Amplitude => "amplitude_um",
+            AmplitudeMeasure::AmplitudeFixed => "amplitude_fixed_um",
+            AmplitudeMeasure::Sagitta => "sagitta_um",
+        }
+    }
+
+    /// Parse a command-line name (`amplitude`, `amplitude-fixed`, `sagitta`).
+    pub fn parse(s: &str) -> Option<Self> {
+        match s.trim().to_ascii_lowercase().replace('-', "_").as_str() {
+            "amplitude" | "amplitude_um" => Some(AmplitudeMeasure::Amplitude),
+            "amplitude_fixed" | "amplitude_fixed_um" | "fixed" => {
+                Some(AmplitudeMeasure::AmplitudeFixed)
+            }
+            "sagitta" | "sagitta_um" => Some(AmplitudeMeasure::Sagitta),
+            _ => None,
+        }
+    }
 }
 
 /// Why an interface could not be measured.

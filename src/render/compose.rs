@@ -394,7 +394,7 @@ fn aggregate_truth(a: &PlacedAggregate, cam: &Camera) -> AggregateTruth {
                     .map(|q| a.placement.to_px(q, p))
                     .collect(),
                 exact: fit.as_ref().ok().copied(),
-                exact_error: fit.err(),
+                exact_error: fit.err().map(|e| e.to_string()),
             }
         })
         .collect();

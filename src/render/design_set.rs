@@ -214,7 +214,7 @@ fn forward_doublet(
                     ),
                 });
             }
-            let amplitude_um = r.interfaces.first().map_or(0.0, |f| f.amplitude_um);
+            let amplitude_um = r.interfaces.first().map_or(0.0, |f| f.zone.amplitude_um);
             let contours = crate::sim::simulate::contours(&r.curves);
             let agg = ExactAggregate::from_contours(&contours, &ContactSettings::default())?;
             Ok((agg, amplitude_um))

@@ -8,31 +8,8 @@
 use super::camera::Camera;
 use super::optics::Optics;
 use super::shapes::{AggregateSpec, InterfaceClass};
-use crate::measure::{measure_contact_zone, MeasureSettings, ShapeClass};
+use crate::measure::{measure_contact_zone, ContactZone, MeasureError, MeasureSettings};
 use serde::{Deserialize, Serialize};
-
-/// The shared fit on the exact geometry.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct ExactFit {
-    /// Windowed / free fit amplitude (µm).
-    pub amplitude_um: f64,
-    /// Amplitude with λ pinned (µm): 2D for bulges, the free λ for sigmoids.
-    pub amplitude_fixed_um: f64,
-    /// Smallest amplitude over the λ window (µm).
-    pub amplitude_min_um: f64,
-    /// Largest amplitude over the λ window (µm).
-    pub amplitude_max_um: f64,
-    /// Largest distance from the chord (µm).
-    pub sagitta_um: f64,
-    /// Fitted wavelength (µm).
-    pub wavelength_um: f64,
-    /// Contact length (µm).
-    pub contact_length_um: f64,
-    /// The classifier's answer.
-    pub shape: ShapeClass,
-    /// The classifier's flat flag.
-    pub flat: bool,
-}
 
 /// Truth of one interface.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -57,7 +34,7 @@ pub struct InterfaceTruth {
     /// about every 0.25 µm (for checking an extracted centreline).
     pub points_px: Vec<[f64; 2]>,
     /// The shared fit on the exact geometry (absent if it could not be fitted).
-    pub exact: Option<ExactFit>,
+    pub exact: Option<ContactZone>,
     /// Why the exact fit failed, when it did.
     pub exact_error: Option<String>,
 }
@@ -155,23 +132,12 @@ pub fn exact_fit(
     points_um: &[[f64; 2]],
     cells_um: &[&[[f64; 2]]],
     cell_diameter_um: f64,
-) -> Result<ExactFit, String> {
-    let (z, _) = measure_contact_zone(
+) -> Result<ContactZone, MeasureError> {
+    measure_contact_zone(
         points_um,
         cells_um,
         cell_diameter_um,
         &MeasureSettings::default(),
     )
-    .map_err(|e| e.to_string())?;
-    Ok(ExactFit {
-        amplitude_um: z.amplitude_um,
-        amplitude_fixed_um: z.amplitude_fixed_um,
-        amplitude_min_um: z.amplitude_min_um,
-        amplitude_max_um: z.amplitude_max_um,
-        sagitta_um: z.sagitta_um,
-        wavelength_um: z.wavelength_um,
-        contact_length_um: z.contact_length_um,
-        shape: z.shape,
-        flat: z.flat,
-    })
+    .map(|(zone, _)| zone)
 }

@@ -60,7 +60,7 @@ pub fn rows_csv(report: &InvertReport) -> Result<String> {
             opt(r.eps_high_uj_m2),
             roots.join(";"),
             r.error.clone().unwrap_or_default(),
-            r.curve.clone().unwrap_or_default(),
+            r.curve.map(|c| c.as_str().to_string()).unwrap_or_default(),
             r.warning.clone().unwrap_or_default(),
         ])
         .map_err(io)?;

@@ -1,6 +1,6 @@
 //! The results of `rouleau analyze` as a CSV table (one row per interface)
-//! and as JSON (files → aggregates → interfaces), with the column and key
-//! names of issue 3. Pixel coordinates: x = column, y = row, pixel centres
+//! and as JSON (files → aggregates → interfaces); both carry the shared
+//! [`ContactZone`] record under its own field names. Pixel coordinates: x = column, y = row, pixel centres
 //! at integers, origin top-left. Pages are 0-based.
 //!
 //! CSV `status`: `ok` for a measured interface, with `; poor fit` or
@@ -12,42 +12,50 @@
 use crate::analysis::batch::PageReport;
 use crate::analysis::pipeline::{AggregateResult, InterfaceResult};
 use crate::error::{Error, Result};
-use crate::measure::contact_zone::FitQuality;
+use crate::io::pixel_size::PixelSizeSource;
+use crate::io::record_csv::{columns_of, Floats, RecordCsv};
+use crate::measure::contact_zone::{ContactZone, FitQuality};
 use serde::Serialize;
 use std::path::Path;
 
-/// CSV header, in order.
-pub const CSV_COLUMNS: [&str; 26] = [
-    "file",
-    "page",
-    "aggregate",
-    "cells",
-    "interface",
-    "shape",
-    "flat",
-    "amplitude_um",
-    "amplitude_fixed_um",
-    "amplitude_min_um",
-    "amplitude_max_um",
-    "sagitta_um",
-    "wavelength_um",
-    "phase_rad",
-    "offset_um",
-    "rms_um",
-    "r2",
-    "contact_length_um",
-    "cell_diameter_um",
-    "pixel_um",
-    "pixel_size_source",
-    "x0_px",
-    "y0_px",
-    "x1_px",
-    "y1_px",
-    "status",
-];
+/// One row of the CSV table: an interface with its measurement, or a page
+/// with none (`no interface`), or a file or page that failed (`error: …`).
+#[derive(Serialize)]
+struct CsvRow<'a> {
+    file: String,
+    page: Option<usize>,
+    aggregate: Option<usize>,
+    cells: Option<usize>,
+    interface: Option<usize>,
+    #[serde(flatten)]
+    zone: Option<&'a ContactZone>,
+    pixel_um: f64,
+    pixel_size_source: PixelSizeSource,
+    x0_px: Option<f64>,
+    y0_px: Option<f64>,
+    x1_px: Option<f64>,
+    y1_px: Option<f64>,
+    status: String,
+}
 
-fn num(v: f64) -> String {
-    format!("{v:.6}")
+/// The CSV header, in order.
+pub fn csv_columns() -> Vec<String> {
+    let zone = ContactZone::from_amplitude(0.0);
+    columns_of(&CsvRow {
+        file: String::new(),
+        page: Some(0),
+        aggregate: Some(0),
+        cells: Some(0),
+        interface: Some(0),
+        zone: Some(&zone),
+        pixel_um: 0.0,
+        pixel_size_source: PixelSizeSource::Default,
+        x0_px: Some(0.0),
+        y0_px: Some(0.0),
+        x1_px: Some(0.0),
+        y1_px: Some(0.0),
+        status: String::new(),
+    })
 }
 
 /// The status text of one interface row.
@@ -64,164 +72,131 @@ pub fn interface_status(agg: &AggregateResult, i: &InterfaceResult) -> String {
     s
 }
 
-/// The CSV table of `reports`.
+/// The CSV table of `reports` (floats with 6 decimals).
 pub fn to_csv(reports: &[PageReport]) -> Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    let bad = |e: csv::Error| Error::output("results.csv", e);
-    w.write_record(CSV_COLUMNS).map_err(bad)?;
+    let bad = |e: String| Error::output("results.csv", e);
+    let mut table = RecordCsv::new(csv_columns(), Floats::Fixed(6)).map_err(bad)?;
     for r in reports {
-        let file = r.file.display().to_string();
-        let page = r.page.map(|p| p.to_string()).unwrap_or_default();
-        let pixel = [num(r.pixel_um), r.pixel_size_source.as_str().to_string()];
-        let blank_row = |status: String, cells: String| {
-            let mut row = vec![file.clone(), page.clone(), String::new(), cells];
-            row.resize(19, String::new());
-            row.extend(pixel.iter().cloned());
-            row.extend(std::iter::repeat_n(String::new(), 4));
-            row.push(status);
-            row
+        let blank = |status: String, cells: Option<usize>| CsvRow {
+            file: r.file.display().to_string(),
+            page: r.page,
+            aggregate: None,
+            cells,
+            interface: None,
+            zone: None,
+            pixel_um: r.pixel_um,
+            pixel_size_source: r.pixel_size_source,
+            x0_px: None,
+            y0_px: None,
+            x1_px: None,
+            y1_px: None,
+            status,
         };
         match &r.outcome {
-            Err(e) => w
-                .write_record(blank_row(format!("error: {e}"), String::new()))
-                .map_err(bad)?,
-            Ok(aggs) => {
-                let mut any = false;
-                for (a, agg) in aggs.iter().enumerate() {
-                    for i in &agg.interfaces {
-                        any = true;
-                        let z = &i.zone;
-                        let row = vec![
-                            file.clone(),
-                            page.clone(),
-                            a.to_string(),
-                            agg.cells.to_string(),
-                            i.index.to_string(),
-                            z.shape.as_str().to_string(),
-                            z.flat.to_string(),
-                            num(z.amplitude_um),
-                            num(z.amplitude_fixed_um),
-                            num(z.amplitude_min_um),
-                            num(z.amplitude_max_um),
-                            num(z.sagitta_um),
-                            num(z.wavelength_um),
-                            num(z.phase_rad),
-                            num(z.offset_um),
-                            num(z.rms_um),
-                            num(z.r2),
-                            num(z.contact_length_um),
-                            num(z.cell_diameter_um),
-                            pixel[0].clone(),
-                            pixel[1].clone(),
-                            num(i.junctions_px[0][0]),
-                            num(i.junctions_px[0][1]),
-                            num(i.junctions_px[1][0]),
-                            num(i.junctions_px[1][1]),
-                            interface_status(agg, i),
-                        ];
-                        w.write_record(row).map_err(bad)?;
-                    }
-                }
-                if !any {
-                    let cells: usize = aggs.iter().map(|a| a.cells).sum();
-                    w.write_record(blank_row("no interface".into(), cells.to_string()))
-                        .map_err(bad)?;
-                }
+            Err(e) => table.push(&blank(format!("error: {e}"), None)),
+            Ok(aggs) if aggs.iter().all(|a| a.interfaces.is_empty()) => {
+                let cells = aggs.iter().map(|a| a.cells).sum();
+                table.push(&blank("no interface".into(), Some(cells)))
             }
+            Ok(aggs) => aggs
+                .iter()
+                .enumerate()
+                .flat_map(|(a, agg)| agg.interfaces.iter().map(move |i| (a, agg, i)))
+                .try_for_each(|(a, agg, i)| {
+                    let [[x0, y0], [x1, y1]] = i.junctions_px;
+                    table.push(&CsvRow {
+                        aggregate: Some(a),
+                        cells: Some(agg.cells),
+                        interface: Some(i.index),
+                        zone: Some(&i.zone),
+                        x0_px: Some(x0),
+                        y0_px: Some(y0),
+                        x1_px: Some(x1),
+                        y1_px: Some(y1),
+                        ..blank(interface_status(agg, i), None)
+                    })
+                }),
         }
+        .map_err(bad)?;
     }
-    let bytes = w
-        .into_inner()
-        .map_err(|e| Error::output("results.csv", e))?;
-    String::from_utf8(bytes).map_err(|e| Error::output("results.csv", e))
+    String::from_utf8(table.finish().map_err(bad)?).map_err(|e| Error::output("results.csv", e))
+}
+
+/// Whether a page was analysed.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum PageStatus {
+    /// Analysed (whether or not it held interfaces).
+    Ok,
+    /// The file or page could not be read or analysed.
+    Error,
 }
 
 /// JSON document: `{"files": [...]}`.
 #[derive(Debug, Serialize)]
-pub struct JsonResults {
+pub struct JsonResults<'a> {
     /// One entry per page report.
-    pub files: Vec<JsonFile>,
+    pub files: Vec<JsonFile<'a>>,
 }
 
 /// One analysed page (or unreadable file).
 #[derive(Debug, Serialize)]
-pub struct JsonFile {
+pub struct JsonFile<'a> {
     /// The file.
     pub file: String,
     /// The page (0-based), null for an unreadable file.
     pub page: Option<usize>,
-    /// `ok` or `error`.
-    pub status: &'static str,
+    /// Whether the page was analysed.
+    pub status: PageStatus,
     /// The reason of an error.
-    pub error: Option<String>,
+    pub error: Option<&'a str>,
     /// Pixel size (µm).
     pub pixel_um: f64,
-    /// `tiff`, `imagej`, `flag` or `default`.
-    pub pixel_size_source: &'static str,
+    /// Where the pixel size came from.
+    pub pixel_size_source: PixelSizeSource,
     /// Aggregates found.
-    pub aggregates: Vec<JsonAggregate>,
+    pub aggregates: Vec<JsonAggregate<'a>>,
 }
 
 /// One aggregate.
 #[derive(Debug, Serialize)]
-pub struct JsonAggregate {
+pub struct JsonAggregate<'a> {
     /// Number of cells.
     pub cells: usize,
     /// Whether it reaches the image edge.
     pub touches_border: bool,
     /// Interfaces, ordered from one tip.
-    pub interfaces: Vec<JsonInterface>,
+    pub interfaces: Vec<JsonInterface<'a>>,
 }
 
 /// One interface.
 #[derive(Debug, Serialize)]
-pub struct JsonInterface {
+pub struct JsonInterface<'a> {
     /// Position in the aggregate, 0 at a tip.
     pub index: usize,
     /// The two junctions, [x, y] pixels.
     pub junctions_px: [[f64; 2]; 2],
-    /// Amplitude (µm).
-    pub amplitude_um: f64,
-    /// Amplitude with λ pinned (µm).
-    pub amplitude_fixed_um: f64,
-    /// Smallest amplitude over the λ window (µm).
-    pub amplitude_min_um: f64,
-    /// Largest amplitude over the λ window (µm).
-    pub amplitude_max_um: f64,
-    /// Largest distance from the chord (µm).
-    pub sagitta_um: f64,
-    /// Wavelength (µm).
-    pub wavelength_um: f64,
-    /// Phase (rad).
-    pub phase_rad: f64,
-    /// Offset (µm).
-    pub offset_um: f64,
-    /// RMS residual (µm).
-    pub rms_um: f64,
-    /// R².
-    pub r2: f64,
-    /// Arclength (µm).
-    pub contact_length_um: f64,
-    /// Cell diameter (µm).
-    pub cell_diameter_um: f64,
-    /// Shape class.
-    pub shape: &'static str,
-    /// Flat flag.
-    pub flat: bool,
+    /// The measurement.
+    #[serde(flatten)]
+    pub zone: &'a ContactZone,
 }
 
 /// The JSON form of `reports`.
-pub fn to_json_value(reports: &[PageReport]) -> JsonResults {
+pub fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
     JsonResults {
         files: reports
             .iter()
             .map(|r| JsonFile {
                 file: r.file.display().to_string(),
                 page: r.page,
-                status: if r.failed() { "error" } else { "ok" },
-                error: r.outcome.as_ref().err().cloned(),
+                status: if r.failed() {
+                    PageStatus::Error
+                } else {
+                    PageStatus::Ok
+                },
+                error: r.outcome.as_ref().err().map(String::as_str),
                 pixel_um: r.pixel_um,
-                pixel_size_source: r.pixel_size_source.as_str(),
+                pixel_size_source: r.pixel_size_source,
                 aggregates: r
                     .outcome
                     .as_ref()
@@ -232,33 +207,17 @@ pub fn to_json_value(reports: &[PageReport]) -> JsonResults {
     }
 }
 
-fn json_aggregate(a: &AggregateResult) -> JsonAggregate {
+fn json_aggregate(a: &AggregateResult) -> JsonAggregate<'_> {
     JsonAggregate {
         cells: a.cells,
         touches_border: a.touches_border,
         interfaces: a
             .interfaces
             .iter()
-            .map(|i| {
-                let z = &i.zone;
-                JsonInterface {
-                    index: i.index,
-                    junctions_px: i.junctions_px,
-                    amplitude_um: z.amplitude_um,
-                    amplitude_fixed_um: z.amplitude_fixed_um,
-                    amplitude_min_um: z.amplitude_min_um,
-                    amplitude_max_um: z.amplitude_max_um,
-                    sagitta_um: z.sagitta_um,
-                    wavelength_um: z.wavelength_um,
-                    phase_rad: z.phase_rad,
-                    offset_um: z.offset_um,
-                    rms_um: z.rms_um,
-                    r2: z.r2,
-                    contact_length_um: z.contact_length_um,
-                    cell_diameter_um: z.cell_diameter_um,
-                    shape: z.shape.as_str(),
-                    flat: z.flat,
-                }
+            .map(|i| JsonInterface {
+                index: i.index,
+                junctions_px: i.junctions_px,
+                zone: &i.zone,
             })
             .collect(),
     }

@@ -11,9 +11,9 @@ pub fn plot_amplitudes(rows: &[SweepRow], stem: &Path, title: &str) -> Result<[P
     // One series per (τ pair, branch, interface); τ enters the label only
     // when several pairs are plotted together (merged tables).
     let pair = |r: &SweepRow| format!("tau {:.2}/{:.2}", r.tau1, r.tau2);
-    let mut keys: Vec<(String, String, usize)> = rows
+    let mut keys: Vec<(String, &str, usize)> = rows
         .iter()
-        .map(|r| (pair(r), r.branch.clone(), r.interface))
+        .map(|r| (pair(r), r.branch.as_str(), r.interface))
         .collect();
     keys.sort();
     keys.dedup();
@@ -26,11 +26,11 @@ pub fn plot_amplitudes(rows: &[SweepRow], stem: &Path, title: &str) -> Result<[P
                 .iter()
                 .filter(|r| {
                     &pair(r) == t
-                        && &r.branch == b
+                        && r.branch.as_str() == *b
                         && r.interface == *f
-                        && r.amplitude_um.is_finite()
+                        && r.zone.amplitude_um.is_finite()
                 })
-                .map(|r| (r.eps_ad_uj_m2, r.amplitude_um))
+                .map(|r| (r.eps_ad_uj_m2, r.zone.amplitude_um))
                 .collect();
             let label = if many_pairs {
                 format!("{t}, {b}, interface {f}")

@@ -11,35 +11,20 @@
 //! is the mean of the two cells' extents along the interface chord.
 
 use super::geometry::Curve;
-use crate::measure::contact_zone::{measure_contact_zone, MeasureSettings};
+use crate::measure::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
 use crate::measure::contour_contacts::{find_contacts, ContactSettings};
 use serde::{Deserialize, Serialize};
 
-/// One measured interface (the same names as `rouleau analyze`).
+/// One measured interface of a simulated aggregate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct InterfaceSummary {
     /// Position along the aggregate, 0 at a tip.
     pub index: usize,
     /// The two cells, the one nearer the start tip first.
     pub cells: [usize; 2],
-    /// The paper's windowed (bulge) or free (sigmoid) sine amplitude (µm).
-    pub amplitude_um: f64,
-    /// Amplitude with λ pinned at twice the cell diameter (bulges) (µm).
-    pub amplitude_fixed_um: f64,
-    /// Smallest amplitude over the wavelength window (µm).
-    pub amplitude_min_um: f64,
-    /// Largest amplitude over the wavelength window (µm).
-    pub amplitude_max_um: f64,
-    /// Largest distance of the interface from its chord (µm).
-    pub sagitta_um: f64,
-    /// Fitted wavelength (µm).
-    pub wavelength_um: f64,
-    /// Shape class (`sigmoid`, `male-female`, `parachute`).
-    pub shape: String,
-    /// Whether the interface is flat.
-    pub flat: bool,
-    /// Arclength of the interface (µm).
-    pub contact_length_um: f64,
+    /// The measurement, as on images.
+    #[serde(flatten)]
+    pub zone: ContactZone,
     /// Mean membrane–membrane distance along the interface (µm).
     pub gap_um: f64,
 }
@@ -88,15 +73,7 @@ pub fn measure_interfaces(
             Some(InterfaceSummary {
                 index: c.index,
                 cells: c.cells,
-                amplitude_um: z.amplitude_um,
-                amplitude_fixed_um: z.amplitude_fixed_um,
-                amplitude_min_um: z.amplitude_min_um,
-                amplitude_max_um: z.amplitude_max_um,
-                sagitta_um: z.sagitta_um,
-                wavelength_um: z.wavelength_um,
-                shape: z.shape.as_str().to_string(),
-                flat: z.flat,
-                contact_length_um: z.contact_length_um,
+                zone: z,
                 gap_um: c.gap_mean_um,
             })
         })

@@ -1,5 +1,5 @@
 //! Hysteresis of the flat → buckled transition from an up/down sweep
-//! (issue: "Hysteresis, honestly"; paper, "Simulation and theory", which
+//! (paper, "Simulation and theory", which
 //! claims a forward bifurcation).
 //!
 //! The up branch starts flat-ish (the paper's start) at the lowest ε_ad and
@@ -14,8 +14,45 @@
 //! τ never have a flat contact (the stiffer cell indents the softer one at
 //! any ε_ad > 0): the bifurcation is imperfect and reported as such.
 
-use super::sweep::SweepRow;
+use super::sweep::{Branch, SweepRow};
 use serde::Serialize;
+
+/// Which branch is lower in energy at one ε_ad.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Lower {
+    /// The up branch.
+    Up,
+    /// The down branch.
+    Down,
+    /// Relative energy difference below 1e-6.
+    Equal,
+}
+
+/// The kind of the flat → buckled transition.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Bifurcation {
+    /// The same threshold on both branches (supercritical).
+    Forward,
+    /// The down branch stays buckled below the up branch's threshold (subcritical).
+    Backward,
+    /// Curved at the lowest ε_ad > 0 already: no flat state to lose.
+    Imperfect,
+    /// The sweep does not tell.
+    Undetermined,
+}
+
+impl std::fmt::Display for Bifurcation {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Bifurcation::Forward => "forward",
+            Bifurcation::Backward => "backward",
+            Bifurcation::Imperfect => "imperfect",
+            Bifurcation::Undetermined => "undetermined",
+        })
+    }
+}
 
 /// One ε_ad where both branches have a state.
 #[derive(Debug, Clone, Serialize)]
@@ -30,8 +67,8 @@ pub struct BranchPair {
     pub amplitude_up_um: f64,
     /// Amplitude on the down branch (µm).
     pub amplitude_down_um: f64,
-    /// `up`, `down` or `equal` (relative difference below 1e-6).
-    pub lower: String,
+    /// Which branch is lower.
+    pub lower: Lower,
 }
 
 /// The hysteresis verdict of a sweep.
@@ -45,17 +82,16 @@ pub struct Hysteresis {
     pub resolution_uj_m2: f64,
     /// Largest |E_up − E_down| / |E| over the pairs.
     pub max_relative_energy_difference: f64,
-    /// `forward`, `backward`, `imperfect` (the contact is curved already at
-    /// the lowest ε_ad > 0, as for cells of different τ: no flat state to
-    /// lose) or `undetermined`.
-    pub bifurcation: String,
+    /// The kind of transition (imperfect: the contact is curved already at
+    /// the lowest ε_ad > 0, as for cells of different τ).
+    pub bifurcation: Bifurcation,
     /// Every ε_ad with both branches.
     pub pairs: Vec<BranchPair>,
 }
 
 /// Analyse interface 0 of an up/down sweep's rows.
 pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
-    let branch = |b: &str| -> Vec<&SweepRow> {
+    let branch = |b: Branch| -> Vec<&SweepRow> {
         let mut v: Vec<&SweepRow> = rows
             .iter()
             // ε_ad = 0: no interaction, no contact to classify.
@@ -64,16 +100,16 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
         v.sort_by(|a, b| a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2));
         v
     };
-    let (up, down) = (branch("up"), branch("down"));
+    let (up, down) = (branch(Branch::Up), branch(Branch::Down));
     // The down branch is followed from above: its threshold is the lowest ε
     // of the buckled run that reaches down from its top.
     let down_threshold = down
         .iter()
         .rev()
-        .take_while(|r| !r.flat)
+        .take_while(|r| !r.zone.flat)
         .last()
         .map(|r| r.eps_ad_uj_m2);
-    let up_threshold = up.iter().find(|r| !r.flat).map(|r| r.eps_ad_uj_m2);
+    let up_threshold = up.iter().find(|r| !r.zone.flat).map(|r| r.eps_ad_uj_m2);
     let steps: Vec<f64> = up
         .windows(2)
         .map(|w| w[1].eps_ad_uj_m2 - w[0].eps_ad_uj_m2)
@@ -87,28 +123,28 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
                 .find(|d| (d.eps_ad_uj_m2 - u.eps_ad_uj_m2).abs() < 1e-9)?;
             let rel = (u.energy_j_m - d.energy_j_m) / u.energy_j_m.abs().max(1e-300);
             let lower = if rel.abs() < 1e-6 {
-                "equal"
+                Lower::Equal
             } else if u.energy_j_m < d.energy_j_m {
-                "up"
+                Lower::Up
             } else {
-                "down"
+                Lower::Down
             };
             Some(BranchPair {
                 eps_ad_uj_m2: u.eps_ad_uj_m2,
                 energy_up_j_m: u.energy_j_m,
                 energy_down_j_m: d.energy_j_m,
-                amplitude_up_um: u.amplitude_um,
-                amplitude_down_um: d.amplitude_um,
-                lower: lower.to_string(),
+                amplitude_up_um: u.zone.amplitude_um,
+                amplitude_down_um: d.zone.amplitude_um,
+                lower,
             })
         })
         .collect();
-    let curved_from_start = up.first().is_some_and(|r| !r.flat);
+    let curved_from_start = up.first().is_some_and(|r| !r.zone.flat);
     let bifurcation = match (up_threshold, down_threshold) {
-        _ if curved_from_start => "imperfect",
-        (Some(u), Some(d)) if d < u - 0.5 * resolution => "backward",
-        (Some(u), Some(d)) if (u - d).abs() <= 0.5 * resolution => "forward",
-        _ => "undetermined",
+        _ if curved_from_start => Bifurcation::Imperfect,
+        (Some(u), Some(d)) if d < u - 0.5 * resolution => Bifurcation::Backward,
+        (Some(u), Some(d)) if (u - d).abs() <= 0.5 * resolution => Bifurcation::Forward,
+        _ => Bifurcation::Undetermined,
     };
     let max_rel = pairs
         .iter()
@@ -119,7 +155,7 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
         threshold_up_uj_m2: up_threshold,
         threshold_down_uj_m2: down_threshold,
         resolution_uj_m2: resolution,
-        bifurcation: bifurcation.to_string(),
+        bifurcation,
         pairs,
     }
 }
@@ -127,26 +163,21 @@ pub fn analyse(rows: &[SweepRow]) -> Hysteresis {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::measure::ContactZone;
 
-    fn row(branch: &str, eps: f64, flat: bool, e: f64) -> SweepRow {
+    fn row(branch: Branch, eps: f64, flat: bool, e: f64) -> SweepRow {
+        let mut zone = ContactZone::from_amplitude(if flat { 0.0 } else { 0.8 });
+        zone.flat = flat;
         SweepRow {
             tau1: 0.65,
             tau2: 0.65,
             kappa_scale: 1.0,
             eps_ad_uj_m2: eps,
-            branch: branch.into(),
+            branch,
             interface: 0,
             energy_j_m: e,
             adhesion_energy_j_m: 0.0,
-            amplitude_um: if flat { 0.0 } else { 0.8 },
-            amplitude_fixed_um: 0.0,
-            amplitude_min_um: 0.0,
-            amplitude_max_um: 0.0,
-            sagitta_um: 0.0,
-            wavelength_um: 0.0,
-            shape: "sigmoid".into(),
-            flat,
-            contact_length_um: 0.0,
+            zone,
             gap_um: 0.0,
             converged: true,
             n: 128,
@@ -158,23 +189,28 @@ mod tests {
         let eps = [1.0, 1.5, 2.0, 2.5];
         let mut rows = Vec::new();
         for &e in &eps {
-            rows.push(row("up", e, e < 2.0, -e));
-            rows.push(row("down", e, e < 2.0, -e));
+            rows.push(row(Branch::Up, e, e < 2.0, -e));
+            rows.push(row(Branch::Down, e, e < 2.0, -e));
         }
         let h = analyse(&rows);
-        assert_eq!(h.bifurcation, "forward");
+        assert_eq!(h.bifurcation, Bifurcation::Forward);
         assert_eq!(h.threshold_up_uj_m2, Some(2.0));
         assert_eq!(h.threshold_down_uj_m2, Some(2.0));
-        assert!(h.pairs.iter().all(|p| p.lower == "equal"));
+        assert!(h.pairs.iter().all(|p| p.lower == Lower::Equal));
         // Down branch stays buckled (and lower) down to 1.0: a window.
         let mut rows = Vec::new();
         for &e in &eps {
-            rows.push(row("up", e, e < 2.0, -e));
-            rows.push(row("down", e, false, -e - if e < 2.0 { 0.1 } else { 0.0 }));
+            rows.push(row(Branch::Up, e, e < 2.0, -e));
+            rows.push(row(
+                Branch::Down,
+                e,
+                false,
+                -e - if e < 2.0 { 0.1 } else { 0.0 },
+            ));
         }
         let h = analyse(&rows);
-        assert_eq!(h.bifurcation, "backward");
+        assert_eq!(h.bifurcation, Bifurcation::Backward);
         assert_eq!(h.threshold_down_uj_m2, Some(1.0));
-        assert_eq!(h.pairs[0].lower, "down");
+        assert_eq!(h.pairs[0].lower, Lower::Down);
     }
 }

@@ -16,5 +16,6 @@ pub mod shapes;
 pub mod simulate;
 pub mod stepper;
 pub mod stokes;
+pub mod stop;
 pub mod sweep;
 pub mod tension;

@@ -13,6 +13,7 @@ use super::stepper::{relax_stokes, Progress, StokesOptions};
 use crate::error::{Error, Result};
 use crate::io::contours::CellContour;
 use crate::model::RbcModel;
+use crate::sim::stop::StopReason;
 use rayon::prelude::*;
 use serde::Serialize;
 use std::f64::consts::PI;
@@ -112,7 +113,7 @@ pub struct SimulationSummary {
     /// Reached the equilibrium criterion.
     pub converged: bool,
     /// What stopped the run.
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     /// Wall-clock seconds of the relaxation.
     pub wall_s: f64,
 }
@@ -313,10 +314,13 @@ pub fn simulate(
     Ok(out)
 }
 
-fn fast_reason(cells: &[FastCell]) -> String {
+fn fast_reason(cells: &[FastCell]) -> StopReason {
     match cells.iter().enumerate().find(|(_, c)| !c.converged) {
-        None => "equilibrium: constrained Newton converged to a minimum (reduced gradient and constraint residual below tolerance, reduced Hessian positive definite)".into(),
-        Some((i, c)) => format!("not converged: cell {i}: {}", c.stop_reason),
+        None => StopReason::NewtonMinimum,
+        Some((i, c)) => StopReason::CellNotConverged {
+            cell: i,
+            reason: Box::new(c.stop_reason.clone()),
+        },
     }
 }
 

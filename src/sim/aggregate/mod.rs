@@ -36,6 +36,7 @@ use crate::io::contours::CellContour;
 use crate::measure::contact_zone::MeasureSettings;
 use crate::measure::contour_contacts::ContactSettings;
 use crate::model::RbcModel;
+use crate::sim::stop::{RoundInfo, StopReason};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
@@ -166,7 +167,7 @@ pub struct AggregateResult {
     /// Converged to a minimum.
     pub converged: bool,
     /// Why the solver stopped.
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     /// The measured interfaces, ordered from one tip.
     pub interfaces: Vec<InterfaceSummary>,
     /// Final shapes (m).
@@ -436,10 +437,12 @@ fn relax_two_level(model: &RbcModel, p: &AggregateParams) -> Result<AggregateRes
         ..p.clone()
     };
     let mut r = relax_aggregate(model, &fine_params)?;
-    r.stop_reason = format!(
-        "{} at N = {}, started from the N = {} equilibrium ({} iterations there)",
-        r.stop_reason, p.n, coarse_params.n, coarse.iterations
-    );
+    r.stop_reason = StopReason::FromCoarse {
+        reason: Box::new(r.stop_reason),
+        n: p.n,
+        coarse_n: coarse_params.n,
+        coarse_iterations: coarse.iterations,
+    };
     r.iterations += coarse.iterations;
     Ok(r)
 }
@@ -457,7 +460,7 @@ fn relax_rounds(
     ell: f64,
     kref: f64,
     p: &AggregateParams,
-) -> Result<(super::equilibrium::CoupledResult, bool, String)> {
+) -> Result<(super::equilibrium::CoupledResult, bool, StopReason)> {
     let term = std::sync::Arc::new(term);
     let mut last = f64::INFINITY;
     let mut total_it = 0;
@@ -468,29 +471,20 @@ fn relax_rounds(
         r.solver.iterations = total_it;
         let e = r.total_energy;
         let de = ((e - last) / e).abs();
-        let mut info = format!(
-            "{total_it} iterations, reduced gradient {:.2e}, constraint residual {:.2e}",
-            r.solver.reduced_gradient, r.solver.constraint_violation
-        );
-        if round > 0 {
-            info.push_str(&format!(", energy change over the last round {de:.1e}"));
-        }
+        let info = RoundInfo {
+            iterations: total_it,
+            reduced_gradient: r.solver.reduced_gradient,
+            constraint_residual: r.solver.constraint_violation,
+            energy_change: (round > 0).then_some(de),
+        };
         if r.solver.converged {
-            return Ok((
-                r,
-                true,
-                format!("equilibrium: constrained Newton converged ({info})"),
-            ));
+            return Ok((r, true, StopReason::AggregateConverged(info)));
         }
         if de < p.energy_tol && r.solver.constraint_violation < 1e-5 {
-            return Ok((r, true, format!("equilibrium: energy stationary ({info})")));
+            return Ok((r, true, StopReason::AggregateStationary(info)));
         }
         if round + 1 == p.max_rounds.max(1) {
-            return Ok((
-                r,
-                false,
-                format!("not converged after {total_it} iterations ({info})"),
-            ));
+            return Ok((r, false, StopReason::RoundsExhausted(info)));
         }
         last = e;
         for (c, curve) in cells.iter_mut().zip(&r.curves) {
@@ -518,7 +512,7 @@ impl PositionTerm for SharedTerm {
     }
 }
 
-type Relaxed = (Vec<Curve>, Vec<f64>, f64, usize, bool, String);
+type Relaxed = (Vec<Curve>, Vec<f64>, f64, usize, bool, StopReason);
 
 /// No interaction: every cell relaxes on its own, centroid kept.
 fn relax_apart(init: &[Curve], tg: &[(f64, f64, f64)], p: &AggregateParams) -> Result<Relaxed> {
@@ -547,13 +541,9 @@ fn relax_apart(init: &[Curve], tg: &[(f64, f64, f64)], p: &AggregateParams) -> R
     let it = cells.iter().map(|c| c.iterations).sum();
     let conv = cells.iter().all(|c| c.converged);
     let reason = if conv {
-        "no interaction (eps_ad = 0 or one cell): each cell relaxed on its own and stays where placed".to_string()
+        StopReason::NoInteraction
     } else {
-        cells
-            .iter()
-            .map(|c| c.stop_reason.clone())
-            .collect::<Vec<_>>()
-            .join("; ")
+        StopReason::Cells(cells.iter().map(|c| c.stop_reason.clone()).collect())
     };
     Ok((curves, bending, 0.0, it, conv, reason))
 }

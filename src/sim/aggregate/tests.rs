@@ -52,11 +52,11 @@ fn no_adhesion_no_aggregation() {
 fn tau_065_is_flat_below_and_buckled_above_threshold() {
     let m = RbcModel::default();
     let low = relax_aggregate(&m, &params(&[0.65], 1.0)).unwrap();
-    assert!(low.interfaces[0].flat && low.interfaces[0].amplitude_um < 0.05);
+    assert!(low.interfaces[0].zone.flat && low.interfaces[0].zone.amplitude_um < 0.05);
     let high = relax_aggregate(&m, &params(&[0.65], 3.0)).unwrap();
     let f = &high.interfaces[0];
     assert!(
-        !f.flat && f.amplitude_um > 0.5 && f.amplitude_um < 1.5,
+        !f.zone.flat && f.zone.amplitude_um > 0.5 && f.zone.amplitude_um < 1.5,
         "{f:?}"
     );
     assert!(high.converged, "{}", high.stop_reason);
@@ -75,7 +75,7 @@ fn threshold_order() {
     let m = RbcModel::default();
     let a = relax_aggregate(&m, &params(&[0.60], 1.5)).unwrap();
     let b = relax_aggregate(&m, &params(&[0.65], 1.5)).unwrap();
-    assert!(!a.interfaces[0].flat && b.interfaces[0].flat);
+    assert!(!a.interfaces[0].zone.flat && b.interfaces[0].zone.flat);
 }
 
 /// The two-level start (N/2 first) and the direct solve from the paper's
@@ -94,16 +94,30 @@ fn two_level_start_reaches_the_direct_equilibrium() {
     )
     .unwrap();
     assert!(two.converged && direct.converged);
-    assert!(two.stop_reason.contains("N = 64"), "{}", two.stop_reason);
+    assert!(
+        matches!(
+            two.stop_reason,
+            crate::sim::stop::StopReason::FromCoarse {
+                n: 128,
+                coarse_n: 64,
+                ..
+            }
+        ),
+        "{}",
+        two.stop_reason
+    );
     let de = ((two.energy_j_m - direct.energy_j_m) / direct.energy_j_m).abs();
     assert!(de < 1e-5, "energy {de:e}");
     let (a2, a1) = (
-        two.interfaces[0].amplitude_um,
-        direct.interfaces[0].amplitude_um,
+        two.interfaces[0].zone.amplitude_um,
+        direct.interfaces[0].zone.amplitude_um,
     );
     assert!(a1 > 0.5, "buckled: {a1}");
     assert!((a2 - a1).abs() < 0.02 * a1, "amplitude {a2} vs {a1}");
-    assert_eq!(two.interfaces[0].shape, direct.interfaces[0].shape);
+    assert_eq!(
+        two.interfaces[0].zone.shape,
+        direct.interfaces[0].zone.shape
+    );
 }
 
 /// The buckled doublet (τ 0.65/0.65, 3 µJ/m²) at N = 128 and N = 256: the
@@ -125,12 +139,17 @@ fn buckled_doublet_is_converged_in_n_and_independent_of_threads() {
     let (a, b) = (at(128), at(256));
     assert!(a.converged && b.converged);
     let (ia, ib) = (&a.interfaces[0], &b.interfaces[0]);
-    assert_eq!(ia.shape, "sigmoid");
-    assert_eq!(ia.shape, ib.shape);
+    assert_eq!(ia.zone.shape, crate::measure::ShapeClass::Sigmoid);
+    assert_eq!(ia.zone.shape, ib.zone.shape);
     let de = (a.energy_j_m - b.energy_j_m).abs() / b.energy_j_m.abs();
     assert!(de < 5e-3, "E {} vs {}", a.energy_j_m, b.energy_j_m);
-    let da = (ia.amplitude_um - ib.amplitude_um).abs() / ib.amplitude_um;
-    assert!(da < 0.02, "A {} vs {}", ia.amplitude_um, ib.amplitude_um);
+    let da = (ia.zone.amplitude_um - ib.zone.amplitude_um).abs() / ib.zone.amplitude_um;
+    assert!(
+        da < 0.02,
+        "A {} vs {}",
+        ia.zone.amplitude_um,
+        ib.zone.amplitude_um
+    );
     let on = |threads: usize| {
         rayon::ThreadPoolBuilder::new()
             .num_threads(threads)

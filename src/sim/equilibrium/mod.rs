@@ -47,7 +47,7 @@ pub struct FastCell {
     /// Converged to a minimum within the tolerances.
     pub converged: bool,
     /// Why the solver stopped.
-    pub stop_reason: String,
+    pub stop_reason: crate::sim::stop::StopReason,
 }
 
 impl FastCell {

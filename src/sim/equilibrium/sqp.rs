@@ -35,6 +35,7 @@
 use super::block::BlockAlgebra;
 pub use super::block::BlockStructure;
 use super::dense::DenseAlgebra;
+use crate::sim::stop::StopReason;
 use nalgebra::{DMatrix, DVector};
 
 /// A smooth objective with equality constraints c(x) = 0.
@@ -144,7 +145,7 @@ pub struct SqpResult {
     /// Final constraint-violation max-norm.
     pub constraint_violation: f64,
     /// Why it stopped.
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
 }
 
 /// Largest |diagonal entry| of `m` (at least 1e-300): the damping's scale.
@@ -235,16 +236,16 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         (lambda, rg) = (setup.lambda, setup.rg);
         cv = max_abs(&c);
         if !(value.is_finite() && rg.is_finite() && cv.is_finite()) {
-            let why = "non-finite energy or gradient";
+            let why = StopReason::NonFinite;
             return finish(x, lambda, value, it, false, rg, cv, why);
         }
         if !alg.range_ok() {
-            let why = "constraints are degenerate";
+            let why = StopReason::DegenerateConstraints;
             return finish(x, lambda, value, it, false, rg, cv, why);
         }
         let stationary = rg < opts.grad_tol && cv < opts.constraint_tol;
         if stationary && alg.is_minimum() {
-            return finish(x, lambda, value, it, true, rg, cv, "converged");
+            return finish(x, lambda, value, it, true, rg, cv, StopReason::Converged);
         }
         let step = Step {
             p,
@@ -267,9 +268,9 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
             Some(xn) => x = xn,
             None => {
                 let why = if damping.exhausted {
-                    "no acceptable step (damping limit): stationary to rounding"
+                    StopReason::DampingLimit
                 } else {
-                    "no descent direction"
+                    StopReason::NoDescent
                 };
                 let ok = cv < opts.constraint_tol.max(1e-10) && rg < 1e3 * opts.grad_tol;
                 return finish(x, lambda, value, it, ok, rg, cv, why);
@@ -284,7 +285,7 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         false,
         rg,
         cv,
-        "iteration limit",
+        StopReason::IterationLimit,
     )
 }
 
@@ -449,7 +450,7 @@ fn finish(
     converged: bool,
     reduced_gradient: f64,
     constraint_violation: f64,
-    why: &str,
+    why: StopReason,
 ) -> SqpResult {
     SqpResult {
         x,
@@ -459,7 +460,7 @@ fn finish(
         converged,
         reduced_gradient,
         constraint_violation,
-        stop_reason: why.to_string(),
+        stop_reason: why,
     }
 }
 

@@ -58,6 +58,7 @@ use super::geometry::{Curve, Spectral};
 use super::stokes::single_layer_matrix;
 use super::tension::{divergence_matrix, ds_matrix, tension_matrix};
 use crate::error::{Error, Result};
+use crate::sim::stop::StopReason;
 pub use coupling::Stiffness;
 use nalgebra::{DMatrix, DVector};
 use rustfft::num_complex::Complex;
@@ -157,7 +158,7 @@ pub struct StokesRun {
     /// Reached the equilibrium criterion.
     pub converged: bool,
     /// Why the run stopped.
-    pub stop_reason: String,
+    pub stop_reason: StopReason,
     /// (time s, total bending energy J/m) after each accepted step, starting at t = 0.
     pub energy_history: Vec<(f64, f64)>,
     /// Snapshots (step, time s, shapes) every `snapshot_every` steps.
@@ -271,7 +272,10 @@ pub fn relax_stokes_with_force(
         max_step_correction: 0.0,
         coupling_iterations: 0,
         converged: false,
-        stop_reason: String::new(),
+        // Until the loop below says why it stopped.
+        stop_reason: StopReason::StepLimit {
+            max_steps: opts.max_steps,
+        },
         energy_history: vec![(0.0, e_old * sc.kappa / sc.length)],
         snapshots: Vec::new(),
     };
@@ -279,19 +283,20 @@ pub fn relax_stokes_with_force(
     let mut attempts = 0;
     loop {
         if run.steps >= opts.max_steps {
-            run.stop_reason = format!("not converged: step limit {} reached", opts.max_steps);
+            run.stop_reason = StopReason::StepLimit {
+                max_steps: opts.max_steps,
+            };
             break;
         }
         if t >= opts.max_time {
-            run.stop_reason = format!(
-                "not converged: time limit {} reached",
-                opts.max_time * sc.time()
-            );
+            run.stop_reason = StopReason::TimeLimit {
+                seconds: opts.max_time * sc.time(),
+            };
             break;
         }
         attempts += 1;
         if attempts > 4 * opts.max_steps + 100 {
-            run.stop_reason = "not converged: too many rejected steps".into();
+            run.stop_reason = StopReason::TooManyRejected;
             break;
         }
         let Some(solved) = coupled_step(&curves, &kap, dt, &sources, run.steps, extra)? else {
@@ -380,20 +385,22 @@ pub fn relax_stokes_with_force(
             let scale = e_scale.abs() * sc.kappa / sc.length;
             if change < opts.stationary_tol * scale {
                 run.converged = true;
-                run.stop_reason = format!(
-                    "equilibrium: energy stationary, changed by {:.1e} of the bending energy over the last {} steps (max|u| = {vmax:.2e}, units κ/(µR0²))",
-                    change / scale,
-                    opts.stationary_window
-                );
+                run.stop_reason = StopReason::EnergyStationary {
+                    change: change / scale,
+                    window: opts.stationary_window,
+                    max_velocity: vmax,
+                };
                 break;
             }
         }
         if vmax < opts.velocity_tol && rate.abs() < opts.energy_rate_tol {
             run.converged = true;
-            run.stop_reason = format!(
-                "equilibrium: max|u| = {vmax:.2e} < {:.0e} and energy decay rate {rate:.1e} below {:.0e} (units κ/(µR0²), µR0³/κ)",
-                opts.velocity_tol, opts.energy_rate_tol
-            );
+            run.stop_reason = StopReason::Settled {
+                max_velocity: vmax,
+                velocity_tol: opts.velocity_tol,
+                rate,
+                rate_tol: opts.energy_rate_tol,
+            };
             break;
         }
         dt = (dt * (0.9 * (opts.step_tol / err.max(1e-300)).sqrt()).clamp(0.5, 2.0))

@@ -137,7 +137,10 @@ fn step_limit_is_reported_as_not_converged() {
     let run = relax_stokes(&[c], &[KAPPA], MU, &opts, None).unwrap();
     assert!(!run.converged);
     assert!(
-        run.stop_reason.starts_with("not converged: step limit"),
+        matches!(
+            run.stop_reason,
+            crate::sim::stop::StopReason::StepLimit { .. }
+        ),
         "{}",
         run.stop_reason
     );

@@ -14,6 +14,8 @@ use super::aggregate::{relax_aggregate, AggregateParams, AggregateResult, Start}
 use super::simulate::contours;
 use crate::error::{Error, Result};
 use crate::io::atomic::write_atomic;
+use crate::io::record_csv::{columns_of, Floats, RecordCsv};
+use crate::measure::ContactZone;
 use crate::model::RbcModel;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
@@ -32,7 +34,36 @@ pub enum Continuation {
     Both,
 }
 
-/// One CSV row.
+/// The branch a sweep point belongs to.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Branch {
+    /// Every point from the paper's start.
+    Independent,
+    /// Upwards in ε_ad, each from the previous equilibrium.
+    Up,
+    /// Downwards in ε_ad, from a buckled start.
+    Down,
+}
+
+impl Branch {
+    /// The name in tables and plots.
+    pub fn as_str(&self) -> &'static str {
+        match self {
+            Branch::Independent => "independent",
+            Branch::Up => "up",
+            Branch::Down => "down",
+        }
+    }
+}
+
+impl std::fmt::Display for Branch {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+/// One CSV row: one interface of one equilibrium of one branch.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
     /// τ of the first cell.
@@ -43,32 +74,17 @@ pub struct SweepRow {
     pub kappa_scale: f64,
     /// ε_ad (µJ/m²).
     pub eps_ad_uj_m2: f64,
-    /// Branch (`independent`, `up`, `down`).
-    pub branch: String,
+    /// Branch.
+    pub branch: Branch,
     /// Interface index from one tip.
     pub interface: usize,
     /// Total energy (J/m).
     pub energy_j_m: f64,
     /// Adhesion energy (J/m).
     pub adhesion_energy_j_m: f64,
-    /// Windowed/free sine amplitude (µm).
-    pub amplitude_um: f64,
-    /// Pinned-λ amplitude (µm).
-    pub amplitude_fixed_um: f64,
-    /// Smallest windowed amplitude (µm).
-    pub amplitude_min_um: f64,
-    /// Largest windowed amplitude (µm).
-    pub amplitude_max_um: f64,
-    /// Sagitta (µm).
-    pub sagitta_um: f64,
-    /// Wavelength (µm).
-    pub wavelength_um: f64,
-    /// Shape class.
-    pub shape: String,
-    /// Flat flag.
-    pub flat: bool,
-    /// Contact length (µm).
-    pub contact_length_um: f64,
+    /// The interface's measurement.
+    #[serde(flatten)]
+    pub zone: ContactZone,
     /// Mean gap (µm).
     pub gap_um: f64,
     /// Solver converged.
@@ -78,7 +94,7 @@ pub struct SweepRow {
 }
 
 /// Rows of one relaxed aggregate.
-pub fn rows_of(base: &AggregateParams, r: &AggregateResult, branch: &str) -> Vec<SweepRow> {
+pub fn rows_of(base: &AggregateParams, r: &AggregateResult, branch: Branch) -> Vec<SweepRow> {
     let tau = |i: usize| *base.tau.get(i).or(base.tau.first()).unwrap_or(&f64::NAN);
     r.interfaces
         .iter()
@@ -87,19 +103,11 @@ pub fn rows_of(base: &AggregateParams, r: &AggregateResult, branch: &str) -> Vec
             tau2: tau(1),
             kappa_scale: *base.kappa_scale.first().unwrap_or(&1.0),
             eps_ad_uj_m2: r.eps_ad_uj_m2,
-            branch: branch.to_string(),
+            branch,
             interface: f.index,
             energy_j_m: r.energy_j_m,
             adhesion_energy_j_m: r.adhesion_energy_j_m,
-            amplitude_um: f.amplitude_um,
-            amplitude_fixed_um: f.amplitude_fixed_um,
-            amplitude_min_um: f.amplitude_min_um,
-            amplitude_max_um: f.amplitude_max_um,
-            sagitta_um: f.sagitta_um,
-            wavelength_um: f.wavelength_um,
-            shape: f.shape.clone(),
-            flat: f.flat,
-            contact_length_um: f.contact_length_um,
+            zone: f.zone,
             gap_um: f.gap_um,
             converged: r.converged,
             n: r.n,
@@ -129,27 +137,29 @@ pub fn run_sweep(
 ) -> Result<Vec<SweepRow>> {
     let mut sorted = eps.to_vec();
     sorted.sort_by(f64::total_cmp);
-    let branches: Vec<&str> = match mode {
-        Continuation::Independent => vec!["independent"],
-        Continuation::Up => vec!["up"],
-        Continuation::Down => vec!["down"],
-        Continuation::Both => vec!["up", "down"],
+    let branches: Vec<Branch> = match mode {
+        Continuation::Independent => vec![Branch::Independent],
+        Continuation::Up => vec![Branch::Up],
+        Continuation::Down => vec![Branch::Down],
+        Continuation::Both => vec![Branch::Up, Branch::Down],
     };
     let per: Vec<Vec<SweepRow>> = branches
         .par_iter()
-        .map(|b| match *b {
-            "independent" => independent(model, base, &sorted, tick),
-            "up" => continuation(model, base, &sorted, "up", tick),
-            _ => {
+        .map(|b| match b {
+            Branch::Independent => independent(model, base, &sorted, tick),
+            Branch::Up => continuation(model, base, &sorted, Branch::Up, tick),
+            Branch::Down => {
                 let down: Vec<f64> = sorted.iter().rev().copied().collect();
-                continuation(model, base, &down, "down", tick)
+                continuation(model, base, &down, Branch::Down, tick)
             }
         })
         .collect::<Result<_>>()?;
     let mut rows: Vec<SweepRow> = per.into_iter().flatten().collect();
+    // Branches in the order of their names, as the tables have always been.
     rows.sort_by(|a, b| {
         a.branch
-            .cmp(&b.branch)
+            .as_str()
+            .cmp(b.branch.as_str())
             .then(a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2))
             .then(a.interface.cmp(&b.interface))
     });
@@ -171,7 +181,7 @@ fn independent(
             };
             let r = relax_aggregate(model, &p)?;
             tick();
-            Ok(rows_of(base, &r, "independent"))
+            Ok(rows_of(base, &r, Branch::Independent))
         })
         .collect::<Result<_>>()?;
     Ok(rows.into_iter().flatten().collect())
@@ -181,7 +191,7 @@ fn continuation(
     model: &RbcModel,
     base: &AggregateParams,
     eps: &[f64],
-    branch: &str,
+    branch: Branch,
     tick: &(dyn Fn() + Sync),
 ) -> Result<Vec<SweepRow>> {
     let mut out = Vec::new();
@@ -189,7 +199,7 @@ fn continuation(
     for &e in eps {
         let p = AggregateParams {
             eps_ad_uj_m2: e,
-            start: if branch == "down" {
+            start: if branch == Branch::Down {
                 Start::Buckled
             } else {
                 base.start
@@ -215,20 +225,15 @@ fn continuation(
 
 /// Write rows as CSV (atomically).
 pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
-    let mut w = csv::Writer::from_writer(Vec::new());
+    let bad = |e: String| Error::output(path, e);
+    let Some(first) = rows.first() else {
+        return write_atomic(path, b"");
+    };
+    let mut table = RecordCsv::new(columns_of(first), Floats::Shortest).map_err(bad)?;
     for r in rows {
-        w.serialize(r).map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            row: None,
-            message: e.to_string(),
-        })?;
+        table.push(r).map_err(bad)?;
     }
-    let bytes = w.into_inner().map_err(|e| Error::Input {
-        path: path.to_path_buf(),
-        row: None,
-        message: e.to_string(),
-    })?;
-    write_atomic(path, &bytes)
+    write_atomic(path, &table.finish().map_err(bad)?)
 }
 
 /// Read a sweep CSV.
@@ -257,7 +262,7 @@ pub fn merge(paths: &[PathBuf]) -> Result<Vec<SweepRow>> {
         a.tau1
             .total_cmp(&b.tau1)
             .then(a.tau2.total_cmp(&b.tau2))
-            .then(a.branch.cmp(&b.branch))
+            .then(a.branch.as_str().cmp(b.branch.as_str()))
             .then(a.eps_ad_uj_m2.total_cmp(&b.eps_ad_uj_m2))
             .then(a.interface.cmp(&b.interface))
     });
