@@ -84,6 +84,15 @@ pub enum Error {
         /// What went wrong.
         message: String,
     },
+
+    /// A cluster job folder or a scheduler command (sbatch, squeue) failed.
+    #[error("{what}: {message}")]
+    Cluster {
+        /// The folder or command involved.
+        what: String,
+        /// What went wrong (with the scheduler's own words, when it spoke).
+        message: String,
+    },
 }
 
 /// The library's result type.
@@ -104,6 +113,14 @@ impl Error {
             name: name.to_string(),
             value: value.to_string(),
             reason: reason.into(),
+        }
+    }
+
+    /// A cluster folder or scheduler failure.
+    pub fn cluster(what: impl std::fmt::Display, message: impl std::fmt::Display) -> Self {
+        Error::Cluster {
+            what: what.to_string(),
+            message: message.to_string(),
         }
     }
 

@@ -10,6 +10,7 @@
 //! - [`sim`]: the 2D vesicle simulator (spectral geometry, fast equilibrium path, Stokes relaxation; Lennard-Jones conversions);
 //! - [`render`]: synthetic confocal images of doublets and rouleaux with known truth;
 //! - [`report`]: plots and tables written for people and other tools;
+//! - [`cluster`]: sharded jobs as Slurm job arrays (scripts, manifest, reruns);
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
 // `!(x > 0.0)` is deliberate: it rejects NaN as well as non-positive values.
@@ -18,6 +19,7 @@
 #![allow(clippy::needless_range_loop)]
 
 pub mod analysis;
+pub mod cluster;
 pub mod error;
 pub mod inverse;
 pub mod io;
