@@ -10,6 +10,7 @@ mod render;
 mod run;
 mod simulate;
 mod sweep;
+mod sweep_slurm;
 mod theory;
 mod values;
 

@@ -1,7 +1,8 @@
 //! `rouleau sweep`: aggregate equilibria over a range of ε_ad (paper Fig. 4b),
 //! independent points in parallel or continuations up/down in ε_ad, to a
 //! CSV (one row per ε_ad per interface per branch) and an amplitude plot;
-//! `--shard i/k` for job arrays, `--merge` to join shards.
+//! `--shard i/k` for job arrays, `--merge` to join shards, `--slurm DIR` to
+//! write (and `--submit`) a Slurm job array of shards plus their merge.
 
 use super::values::parse_list;
 use anyhow::{bail, Context};
@@ -66,10 +67,51 @@ pub struct SweepArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// Write a Slurm job array of this sweep into DIR instead of running it:
+    /// DIR/array.sbatch (one task per shard), DIR/merge.sbatch (after the
+    /// array, merges into --out), DIR/manifest.json. A rerun of the same
+    /// command resubmits only missing or failed shards. See docs/cluster.md.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["shard", "merge"], help_heading = "Slurm")]
+    pub slurm: Option<PathBuf>,
+    /// Number of array tasks (default: one per ε_ad value, at most 1000).
+    #[arg(long, value_name = "K", requires = "slurm", help_heading = "Slurm")]
+    pub shards: Option<usize>,
+    /// Submit with sbatch and print the job ids (default: print how to submit).
+    #[arg(long, requires = "slurm", help_heading = "Slurm")]
+    pub submit: bool,
+    /// Slurm partition of the jobs (default: the cluster's).
+    #[arg(long, value_name = "P", requires = "slurm", help_heading = "Slurm")]
+    pub partition: Option<String>,
+    /// Time limit of each task and of the merge (default: the partition's).
+    #[arg(
+        long,
+        value_name = "HH:MM:SS",
+        requires = "slurm",
+        help_heading = "Slurm"
+    )]
+    pub time: Option<String>,
+    /// CPUs of each task; the shard runs that many threads (SLURM_CPUS_PER_TASK).
+    #[arg(long, value_name = "C", default_value_t = 1, help_heading = "Slurm")]
+    pub cpus_per_task: u32,
+    /// Another sbatch option for both scripts, e.g. --sbatch-arg=--account=lab (repeatable).
+    #[arg(
+        long,
+        value_name = "ARG",
+        allow_hyphen_values = true,
+        requires = "slurm",
+        help_heading = "Slurm"
+    )]
+    pub sbatch_arg: Vec<String>,
+    /// Reuse DIR even if it holds another sweep: delete its shards and start over.
+    #[arg(long, requires = "slurm", help_heading = "Slurm")]
+    pub force: bool,
 }
 
 /// Run `rouleau sweep`.
 pub fn run(args: SweepArgs) -> anyhow::Result<()> {
+    if let Some(dir) = &args.slurm {
+        return super::sweep_slurm::run(&args, dir);
+    }
     if !args.merge.is_empty() {
         let rows = merge(&args.merge)?;
         write_csv(&args.out, &rows)?;
