@@ -5,8 +5,15 @@
 //! Without Slurm installed (no `slurmctld`) the test says SKIP and passes,
 //! unless `ROULEAU_REQUIRE_SLURM=1` (as CI sets it), when it fails.
 
+use std::io::Write;
 use std::path::Path;
 use std::process::Command;
+
+/// Say `text` on stderr past the test harness's capture, so a skip or the
+/// rounds' timings show in a plain `cargo test` log.
+fn say(text: &str) {
+    let _ = writeln!(std::io::stderr(), "{text}");
+}
 
 fn installed(program: &str) -> bool {
     let path = std::env::var_os("PATH").unwrap_or_default();
@@ -28,11 +35,11 @@ fn sweep_on_a_private_slurm() {
             "ROULEAU_REQUIRE_SLURM=1 but {} not installed (apt-get install slurm-wlm munge)",
             missing.join(", ")
         );
-        eprintln!(
+        say(&format!(
             "SKIP sweep_on_a_private_slurm: {} not installed (apt-get install slurm-wlm munge; \
              set ROULEAU_REQUIRE_SLURM=1 to make this a failure)",
             missing.join(", ")
-        );
+        ));
         return;
     }
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/cluster/slurm_local.sh");
@@ -59,5 +66,7 @@ fn sweep_on_a_private_slurm() {
     ] {
         assert!(stderr.contains(round), "no `{round}` in:\n{stderr}");
     }
-    eprintln!("{stderr}");
+    for line in stderr.lines().filter(|l| l.starts_with("slurm_local: ")) {
+        say(line);
+    }
 }

@@ -91,7 +91,13 @@ pub struct SweepArgs {
     )]
     pub time: Option<String>,
     /// CPUs of each task; the shard runs that many threads (SLURM_CPUS_PER_TASK).
-    #[arg(long, value_name = "C", default_value_t = 1, help_heading = "Slurm")]
+    #[arg(
+        long,
+        value_name = "C",
+        default_value_t = 1,
+        requires = "slurm",
+        help_heading = "Slurm"
+    )]
     pub cpus_per_task: u32,
     /// Another sbatch option for both scripts, e.g. --sbatch-arg=--account=lab (repeatable).
     #[arg(

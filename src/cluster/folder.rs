@@ -233,6 +233,15 @@ impl Plan {
                 );
             }
         }
+        if let Some(last) = self.manifest.submissions.last() {
+            let id = |j: Option<u64>| j.map_or("none".to_string(), |j| j.to_string());
+            s += &format!(
+                "  last submission: array job {} (shards {}), merge job {}; missing shards may still be queued or running (squeue)\n",
+                id(last.array_job),
+                if last.shards.is_empty() { "none".to_string() } else { index_list(&last.shards) },
+                id(last.merge_job)
+            );
+        }
         if let Some(why) = &self.merge_failed {
             s += &format!(
                 "  last merge failed: {why} (log: {}/merge.*.out)\n",
@@ -491,6 +500,9 @@ mod tests {
             err.contains("101, 102") && err.contains("scancel 101 102"),
             "{err}"
         );
+        assert!(plan
+            .describe()
+            .contains("last submission: array job 101 (shards 0-2), merge job 102;"));
         let sub = plan.submit_with(&sbatch, &empty_queue).unwrap();
         assert_eq!((sub.array_job, sub.merge_job), (Some(103), Some(104)));
         let calls = std::fs::read_to_string(&log).unwrap();

@@ -42,7 +42,7 @@ pub struct ShardedJob {
 impl ShardedJob {
     /// Check what the scripts rely on: absolute paths, text that a shell
     /// script and sbatch can carry, at least one shard.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let bad = |what: &str, why: &str| Error::invalid("sharded job", what, why.to_string());
         if self.name.is_empty() || self.name.chars().any(|c| c.is_whitespace() || c == '#') {
             return Err(bad(

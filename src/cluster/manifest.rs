@@ -10,16 +10,16 @@ use serde::{Deserialize, Serialize};
 use std::path::{Path, PathBuf};
 
 /// Format of `manifest.json`; bump when a field changes meaning.
-pub const MANIFEST_FORMAT: u32 = 1;
+pub(crate) const MANIFEST_FORMAT: u32 = 1;
 
 /// The version of the tool writing the manifest.
-pub const TOOL_VERSION: &str = env!("CARGO_PKG_VERSION");
+pub(crate) const TOOL_VERSION: &str = env!("CARGO_PKG_VERSION");
 
 /// The record of one job folder.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Manifest {
-    /// See [`MANIFEST_FORMAT`].
+    /// Format of this file (1); bumped when a field changes meaning.
     pub format: u32,
     /// Tool version that wrote the scripts (shards of two versions may differ).
     pub tool_version: String,
@@ -58,7 +58,7 @@ pub struct Submission {
 
 impl Manifest {
     /// The manifest of `job` with no submissions yet.
-    pub fn of(job: &ShardedJob) -> Self {
+    pub(crate) fn of(job: &ShardedJob) -> Self {
         Manifest {
             format: MANIFEST_FORMAT,
             tool_version: TOOL_VERSION.to_string(),
@@ -90,7 +90,7 @@ impl Manifest {
     }
 
     /// Write to `path` atomically.
-    pub fn write(&self, path: &Path) -> Result<()> {
+    pub(crate) fn write(&self, path: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self).map_err(|e| Error::output(path, e))?;
         write_text_atomic(path, &(text + "\n"))
     }
@@ -100,7 +100,7 @@ impl Manifest {
     /// when a rerun may reuse the shards. Paths of the program, the working
     /// directory and the merge output are not compared: they do not change
     /// what a shard contains.
-    pub fn differences(&self, new: &Manifest) -> Vec<String> {
+    pub(crate) fn differences(&self, new: &Manifest) -> Vec<String> {
         let mut out = Vec::new();
         if self.format != new.format {
             out.push(format!("manifest format {} → {}", self.format, new.format));
@@ -130,7 +130,7 @@ impl Manifest {
     }
 
     /// Job ids of every submission (arrays and merges).
-    pub fn job_ids(&self) -> Vec<u64> {
+    pub(crate) fn job_ids(&self) -> Vec<u64> {
         self.submissions
             .iter()
             .flat_map(|s| s.array_job.into_iter().chain(s.merge_job))

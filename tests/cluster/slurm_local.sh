@@ -44,22 +44,28 @@ sl=$base/slurm
 work="$base/work dir"
 mkdir -p "$sl/state" "$sl/spool" "$sl/log"
 
-stop_pidfile() { # stop the daemon whose pid is in $1, waiting up to 5 s
-    local f=$1 pid
-    [ -s "$f" ] || return 0
-    pid=$(cat "$f")
-    kill "$pid" 2>/dev/null || return 0
-    for _ in $(seq 50); do kill -0 "$pid" 2>/dev/null || return 0; sleep 0.1; done
-    kill -9 "$pid" 2>/dev/null || true
+# Stop the daemons whose pid files are given: SIGTERM to all, then wait up
+# to 10 s for each before SIGKILL.
+stop_pidfiles() {
+    local f pid pids=()
+    for f in "$@"; do
+        # Read once: a daemon removes its pid file as it exits.
+        pid=$(cat "$f" 2>/dev/null) || continue
+        [ -n "$pid" ] && kill "$pid" 2>/dev/null && pids+=("$pid")
+    done
+    for pid in "${pids[@]}"; do
+        for _ in $(seq 100); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+        kill -9 "$pid" 2>/dev/null || true
+    done
 }
 cleanup() {
     local rc=$? t=$SECONDS
-    if [ -s "$sl/slurmctld.pid" ]; then
+    set +e # stop everything, whatever fails on the way
+    if [ -s "$sl/slurmctld.pid" ] && [ -n "$(squeue --noheader 2>/dev/null)" ]; then
         scancel --quiet --user="$(id -un)" 2>/dev/null || true
     fi
-    stop_pidfile "$sl/slurmd.pid"
-    stop_pidfile "$sl/slurmctld.pid"
-    stop_pidfile "$sl/munged.pid"
+    stop_pidfiles "$sl/slurmd.pid" "$sl/slurmctld.pid"
+    stop_pidfiles "$sl/munged.pid"
     echo "slurm_local: daemons stopped in $((SECONDS - t)) s" >&2
     if [ "${ROULEAU_SLURM_KEEP:-0}" = 1 ]; then
         echo "slurm_local: kept $base" >&2
