@@ -61,7 +61,8 @@ fn sweep_on_a_private_slurm() {
         "1. 3-shard sweep merged",
         "2. rerun with every shard done",
         "3. killed task resubmitted alone",
-        "4. other arguments refused",
+        "4. failed task marked",
+        "5. other arguments refused",
         "all passed",
     ] {
         assert!(stderr.contains(round), "no `{round}` in:\n{stderr}");

@@ -8,7 +8,10 @@
 #   3. submits a fresh run held, kills one of its tasks (scancel), releases
 #      the rest, checks that a rerun is refused while jobs are queued and that
 #      the rerun afterwards resubmits that shard alone, then the merge matches;
-#   4. checks that other arguments into the same folder are refused.
+#   4. blocks one shard's output so that its task fails: the task leaves its
+#      failure marker, Slurm cancels the merge, and the rerun resubmits that
+#      shard alone;
+#   5. checks that other arguments into the same folder are refused.
 # Everything it started is stopped on every exit path (trap).
 #
 # Usage: tests/cluster/slurm_local.sh [ROULEAU_BINARY]
@@ -123,6 +126,8 @@ SlurmdParameters=config_overrides
 JobAcctGatherType=jobacct_gather/none
 AccountingStorageType=accounting_storage/none
 MpiDefault=none
+# Schedule at once on every event (defaults: up to 3 s delay, 60 s loop).
+SchedulerParameters=batch_sched_delay=0,sched_interval=1
 NodeName=$host NodeAddr=127.0.0.1 CPUs=2 State=UNKNOWN
 PartitionName=test Nodes=$host Default=YES MaxTime=INFINITE State=UP
 EOF
@@ -208,12 +213,36 @@ ls job2/logs/shard-*."$array2".out >/dev/null 2>&1 || fail "no log of the resubm
 cmp job2/merged.csv local.csv || fail "merge after the resubmission differs"
 echo "slurm_local: 3. killed task resubmitted alone, merge identical ($((SECONDS - t)) s)" >&2
 
-# --- 4. other arguments into the same folder --------------------------------
+# --- 4. one task failing -----------------------------------------------------
+# A directory where shard 2's file goes makes its atomic rename fail.
+t=$SECONDS
+rm job2/merged.csv job2/shards/shard-2.csv
+mkdir job2/shards/shard-2.csv
+out=$("$rouleau" "${args[@]}" --slurm job2 --shards 3 --submit --out job2/merged.csv) || fail "submit (blocked)"
+grep -q "^submitted array job [0-9]*: shards 2 " <<<"$out" || fail "expected shard 2 alone: $out"
+array=$(job_id array "$out"); merge=$(job_id merge "$out")
+wait_jobs "$array" "$merge"
+grep -q "^exit [1-9][0-9]*, job ${array}_2, node $host, at " job2/status/shard-2.failed \
+    || fail "no failure marker for shard 2: $(cat job2/status/shard-2.failed 2>&1)"
+[ ! -e job2/merged.csv ] || fail "merged although shard 2 failed"
+rmdir job2/shards/shard-2.csv
+out=$("$rouleau" "${args[@]}" --slurm job2 --shards 3 --submit --out job2/merged.csv 2>err.txt) \
+    || fail "rerun after the failure: $(cat err.txt)"
+echo "$out"
+grep -q "2 done, 1 failed, 0 missing" err.txt || fail "status: $(cat err.txt)"
+grep -q "shard 2 failed: exit" err.txt || fail "failure not reported: $(cat err.txt)"
+grep -q "^submitted array job [0-9]*: shards 2 " <<<"$out" || fail "rerun did not resubmit shard 2 alone"
+wait_jobs "$(job_id array "$out")" "$(job_id merge "$out")"
+[ ! -e job2/status/shard-2.failed ] || fail "stale failure marker after the rerun"
+cmp job2/merged.csv local.csv || fail "merge after the failed shard's rerun differs"
+echo "slurm_local: 4. failed task marked, merge cancelled, rerun of it alone merged identical ($((SECONDS - t)) s)" >&2
+
+# --- 5. other arguments into the same folder --------------------------------
 if "$rouleau" sweep --tau 0.62,0.65 --eps-uj-m2 2:3.5:0.5 --n 32 --slurm job2 --shards 3 \
     --out job2/merged.csv 2>err.txt; then
     fail "other arguments into job2 were accepted"
 fi
 grep -q "holds a different job" err.txt || fail "unexpected error: $(cat err.txt)"
-echo "slurm_local: 4. other arguments refused: $(head -n 1 err.txt)" >&2
+echo "slurm_local: 5. other arguments refused: $(head -n 1 err.txt)" >&2
 
 echo "slurm_local: all passed in $((SECONDS - started)) s" >&2
