@@ -3,8 +3,8 @@
 //! `afterok`), and the `sbatch --parsable` / `squeue` calls that submit and
 //! watch them. No Slurm library is linked: the scripts are what a user
 //! would write by hand (see the sbatch and squeue manual pages), so they can
-//! be read, edited and submitted without rouleau, on any Slurm version that
-//! has job arrays (≥ 2.6).
+//! be read, edited and submitted without rouleau (tested on Slurm 22.05:
+//! `tests/cluster/slurm_local.sh`).
 //!
 //! A task runs its shard with `RAYON_NUM_THREADS` set to
 //! `SLURM_CPUS_PER_TASK`; a failing or terminated task leaves
