@@ -25,10 +25,12 @@ pub mod inverse;
 pub mod io;
 pub mod measure;
 pub mod model;
+pub mod progress;
 pub mod raster;
 pub mod render;
 pub mod report;
 pub mod sim;
 pub mod theory;
+pub mod workflow;
 
 pub use error::{Error, Result};

@@ -27,7 +27,9 @@ use super::skeleton_graph::SkeletonGraph;
 use super::stretch::{Stretch, SubsampleRange};
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
-use crate::measure::contact_zone::{measure_contact_zone, ContactZone, MeasureSettings};
+use crate::measure::contact_zone::{
+    measure_contact_zone, ContactZone, FitQuality, MeasureSettings,
+};
 use crate::measure::frame::Frame;
 use crate::raster::{Gray, Mask};
 use serde::{Deserialize, Serialize};
@@ -117,6 +119,24 @@ pub struct AggregateResult {
     pub interfaces: Vec<InterfaceResult>,
     /// Interfaces found but too short to fit.
     pub unmeasured: usize,
+}
+
+impl AggregateResult {
+    /// The status of one of its interfaces in the results table: `ok`, with
+    /// `; poor fit` or `; short fit` from the fit quality and `; touches
+    /// border` when the aggregate reaches the image edge.
+    pub fn interface_status(&self, i: &InterfaceResult) -> String {
+        let mut s = String::from("ok");
+        match i.zone.quality {
+            FitQuality::Good => {}
+            FitQuality::Poor => s.push_str("; poor fit"),
+            FitQuality::Short => s.push_str("; short fit"),
+        }
+        if self.touches_border {
+            s.push_str("; touches border");
+        }
+        s
+    }
 }
 
 /// Everything found on one page.

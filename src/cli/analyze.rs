@@ -1,19 +1,17 @@
 //! `rouleau analyze`: confocal images and stacks → contact zones, sine
-//! amplitudes and shape classes (issue 3). Thin: parses arguments, drives
-//! `rouleau::analysis::batch`, writes the outputs with `rouleau::report`.
+//! amplitudes and shape classes. Thin: parses arguments into
+//! `rouleau::workflow::analyze`'s job and prints what it gives.
 
+use super::progress::Bars;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
-use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use rouleau::analysis::batch::{
-    analyze_files, collect_files, BatchSettings, BatchSummary, PageSelect,
-};
+use rouleau::analysis::batch::{BatchSettings, PageSelect};
 use rouleau::analysis::threshold::Threshold;
 use rouleau::analysis::AnalyzeSettings;
 use rouleau::measure::FitFrame;
 use rouleau::model::RbcModel;
-use rouleau::report::{design_plots, design_summary, overlay, results_table};
-use std::io::IsTerminal;
+use rouleau::report::results_table;
+use rouleau::workflow::analyze::{analyze, AnalyzeJob, AnalyzeOutcome};
 use std::path::PathBuf;
 
 /// Fit frame on the command line.
@@ -85,13 +83,12 @@ pub struct AnalyzeArgs {
     pub quiet: bool,
 }
 
-/// Run `rouleau analyze`; fails (non-zero exit) when any file failed.
-pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
+/// The batch settings the arguments describe.
+pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<BatchSettings> {
     if let Some(p) = args.pixel_um {
         anyhow::ensure!(p.is_finite() && p > 0.0, "--pixel-um must be > 0, got {p}");
     }
     anyhow::ensure!(args.prune_um >= 0.0, "--prune-um must be >= 0");
-    let model = RbcModel::load_or_default(args.model.as_deref())?;
     let mut analyze = AnalyzeSettings {
         blur_sigma_px: args.blur_sigma_px,
         prune_um: args.prune_um,
@@ -105,75 +102,54 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         FrameArg::Chord => FitFrame::Chord,
         FrameArg::Pca => FitFrame::Pca,
     };
-    let settings = BatchSettings {
+    Ok(BatchSettings {
         page: args.page,
         pixel_um_flag: args.pixel_um,
         default_pixel_um: model.imaging.pixel_um,
         analyze,
+    })
+}
+
+/// Run `rouleau analyze`; fails (non-zero exit) when any file failed.
+pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let job = AnalyzeJob {
+        paths: args.paths.clone(),
+        batch: batch_settings(&args, &model)?,
+        tables: args.out.clone(),
+        overlay_dir: args.overlay.clone(),
+        design: args.design.clone(),
+        summary_dir: args.summary_dir.clone(),
     };
-    let files = collect_files(&args.paths)?;
-    anyhow::ensure!(!files.is_empty(), "no image files found");
-    let bar = if args.quiet || !std::io::stderr().is_terminal() || files.len() < 2 {
-        ProgressBar::hidden()
-    } else {
-        let b =
-            ProgressBar::with_draw_target(Some(files.len() as u64), ProgressDrawTarget::stderr());
-        b.set_style(
-            ProgressStyle::with_template("{bar:40} {pos}/{len} files {elapsed}")
-                .unwrap_or_else(|_| ProgressStyle::default_bar()),
-        );
-        b
-    };
-    let overlay_dir = args.overlay.clone();
-    let overlay_errors = std::sync::Mutex::new(Vec::new());
-    let on_page = |file: &std::path::Path, page: usize, gray: &_, analysis: &_, pixel_um: f64| {
-        if let Some(dir) = &overlay_dir {
-            if let Err(e) = overlay::write_overlay(dir, file, page, gray, analysis, pixel_um) {
-                overlay_errors
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .push(e.to_string());
-            }
-        }
-    };
-    let run = || analyze_files(&files, &settings, &on_page, &|| bar.inc(1));
-    let reports = match args.threads {
+    let bars = Bars::new(args.quiet);
+    let outcome = in_pool(args.threads, || analyze(&job, &bars))??;
+    if args.json {
+        println!("{}", results_table::to_json(&outcome.reports)?);
+    }
+    report(&outcome)
+}
+
+/// Run `f` on `threads` worker threads (default: all cores).
+pub fn in_pool<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) -> anyhow::Result<R> {
+    Ok(match threads {
         Some(n) => rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build()
             .context("thread pool")?
-            .install(run),
-        None => run(),
-    };
-    bar.finish_and_clear();
-    for out in &args.out {
-        results_table::write_results(out, &reports)?;
-    }
-    if args.json {
-        println!("{}", results_table::to_json(&reports)?);
-    }
-    if let Some(design_path) = &args.design {
-        let design = design_summary::read_design(design_path)?;
-        let groups = design_summary::summarize(&design, &reports);
-        let dir = args.summary_dir.clone().unwrap_or_else(|| {
-            args.out
-                .first()
-                .and_then(|o| o.parent())
-                .filter(|p| !p.as_os_str().is_empty())
-                .map(PathBuf::from)
-                .unwrap_or_else(|| PathBuf::from("."))
-        });
-        let csv = design_summary::summary_csv(&design, &groups)?;
-        rouleau::io::atomic::write_text_atomic(&dir.join("summary.csv"), &csv)?;
-        design_plots::write_design_plots(&dir, &groups)?;
-    }
-    let summary = BatchSummary::of(&reports);
-    eprintln!("{summary}");
-    for e in overlay_errors.into_inner().unwrap_or_default() {
+            .install(f),
+        None => f(),
+    })
+}
+
+/// Print the one-line summary, overlay problems and failed files; an
+/// error (non-zero exit) when any file failed.
+pub fn report(outcome: &AnalyzeOutcome) -> anyhow::Result<()> {
+    eprintln!("{}", outcome.summary);
+    for e in &outcome.overlay_errors {
         eprintln!("overlay: {e}");
     }
-    if summary.failed_files > 0 {
-        for r in reports.iter().filter(|r| r.failed()) {
+    if outcome.summary.failed_files > 0 {
+        for r in outcome.failures() {
             let page = r.page.map(|p| format!(" (page {p})")).unwrap_or_default();
             eprintln!(
                 "failed: {}{page}: {}",
@@ -181,7 +157,11 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
                 r.outcome.as_ref().err().map(String::as_str).unwrap_or("")
             );
         }
-        anyhow::bail!("{} of {} files failed", summary.failed_files, summary.files);
+        anyhow::bail!(
+            "{} of {} files failed",
+            outcome.summary.failed_files,
+            outcome.summary.files
+        );
     }
     Ok(())
 }

@@ -5,18 +5,20 @@
 //! (`inverse::refine`), every equilibrium cached on disk (`--cache-dir`);
 //! `--no-simulate` answers from the tables alone.
 
-use super::progress::bar;
+use super::progress::Bars;
+use super::shipped::shipped;
 use super::values::parse_list;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
-use rouleau::inverse::doublet_simulator::FastDoubletSimulator;
+use rouleau::inverse::curve::CurveSource;
 use rouleau::inverse::{
-    invert_rows, read_measurements, read_table_dir, AmplitudeMeasure, CurveProvider, DiskCache,
-    InvertReport, InvertSettings, RefineSettings, ResultKind, SimulatorProvider, SolveSettings,
-    TableProvider, TheoryProvider,
+    read_measurements, AmplitudeMeasure, InvertSettings, ResultKind, SolveSettings,
 };
 use rouleau::model::{AgentMapping, RbcModel};
-use rouleau::report::invert_outputs::{report_json, write_bell_plot, write_tables};
+use rouleau::report::invert_outputs::report_json;
+use rouleau::workflow::invert::{
+    invert, read_curve_tables, Curves, InvertJob, InvertOutcome, Refine,
+};
 use std::path::PathBuf;
 
 /// Where A(ε_ad) comes from.
@@ -48,9 +50,9 @@ pub struct InvertArgs {
     /// Source of the amplitude curves.
     #[arg(long, value_enum, default_value_t = CurveArg::Tables)]
     pub curve: CurveArg,
-    /// Folder of amplitude tables.
-    #[arg(long, default_value = "models/tables")]
-    pub tables: PathBuf,
+    /// Folder of amplitude tables [default: the shipped models/tables]
+    #[arg(long)]
+    pub tables: Option<PathBuf>,
     /// With --curve tables: answer from the tables alone, no simulator refinement.
     #[arg(long)]
     pub no_simulate: bool,
@@ -100,11 +102,19 @@ pub struct InvertArgs {
 
 /// Run `rouleau invert`.
 pub fn run(args: InvertArgs) -> anyhow::Result<()> {
-    let report = execute(&args)?;
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let job = job(&args, &model)?;
+    // The tables first: a wrong --tables is reported before anything about the input.
+    let tables = read_curve_tables(&job.curves, job.measure)
+        .context("reading the amplitude tables (or use --curve theory)")?;
+    let rows = read_measurements(&args.input, job.measure, args.design.as_deref())?;
+    let outcome = invert(&job, &model, tables, &rows, &Bars::new(args.quiet))?;
+    print_summary(&outcome);
     if args.json {
-        println!("{}", report_json(&report)?);
+        println!("{}", report_json(&outcome.report)?);
     }
-    let failed = report
+    let failed = outcome
+        .report
         .rows
         .iter()
         .filter(|r| r.result == ResultKind::Error)
@@ -112,106 +122,67 @@ pub fn run(args: InvertArgs) -> anyhow::Result<()> {
     if failed > 0 {
         bail!(
             "{failed} of {} rows could not be inverted",
-            report.rows.len()
+            outcome.report.rows.len()
         );
     }
     Ok(())
 }
 
-/// Invert, write the files asked for, print the one-line summary; the
-/// report is returned for callers (`rouleau run`) to print or check.
-pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
-    let model = RbcModel::load_or_default(args.model.as_deref())?;
+/// The inversion the arguments describe (outputs included).
+pub fn job(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertJob> {
     let measure = AmplitudeMeasure::parse(&args.measure).with_context(|| {
         format!(
             "--measure `{}`: use amplitude, amplitude-fixed or sagitta",
             args.measure
         )
     })?;
-    let settings = settings(args, &model)?;
-    // The tables first: a wrong --tables is reported before anything about the input.
-    let tables = match args.curve {
-        CurveArg::Tables => read_table_dir(&args.tables, measure, None).with_context(|| {
-            format!(
-                "reading amplitude tables from {} (or use --curve theory)",
-                args.tables.display()
-            )
-        })?,
-        CurveArg::Theory => vec![],
+    let curves = match args.curve {
+        CurveArg::Tables => Curves::Tables {
+            dir: match &args.tables {
+                Some(t) => t.clone(),
+                None => shipped("models/tables", "--tables DIR")?,
+            },
+            refine: (!args.no_simulate).then(|| Refine {
+                n: args.sim_n,
+                tol_uj_m2: args.sim_tol_uj_m2,
+                cache_dir: cache_dir(args.cache_dir.as_deref()),
+            }),
+        },
+        CurveArg::Theory => Curves::Theory,
     };
-    let rows = read_measurements(&args.input, measure, args.design.as_deref())?;
-    let report = match args.curve {
-        CurveArg::Tables => {
-            if args.no_simulate {
-                invert_with(
-                    &rows,
-                    &TableProvider { tables },
-                    &settings,
-                    args.quiet,
-                    &|| 0,
-                )
-            } else {
-                anyhow::ensure!(
-                    args.sim_n >= 16 && args.sim_n.is_multiple_of(2),
-                    "--sim-n must be even and >= 16"
-                );
-                anyhow::ensure!(args.sim_tol_uj_m2 > 0.0, "--sim-tol-uj-m2 must be > 0");
-                let cache = DiskCache::new(cache_dir(args.cache_dir.as_deref()));
-                eprintln!(
-                    "simulator refinement (N = {}), cache {} (--no-simulate: tables only)",
-                    args.sim_n,
-                    cache.dir().display()
-                );
-                let simulator = FastDoubletSimulator::new(model.clone(), args.sim_n);
-                let refine = RefineSettings {
-                    measure,
-                    ..Default::default()
-                };
-                let provider = SimulatorProvider::new(tables, &simulator, &cache, refine);
-                let sim_settings = InvertSettings {
-                    solve: SolveSettings {
-                        tol_uj_m2: args.sim_tol_uj_m2,
-                        ..settings.solve
-                    },
-                    ..settings.clone()
-                };
-                let report = invert_with(&rows, &provider, &sim_settings, args.quiet, &|| {
-                    provider.simulations()
-                });
-                eprintln!(
-                    "{} equilibria simulated (the rest from the cache)",
-                    provider.simulations()
-                );
-                if let Some(e) = cache.write_error() {
-                    eprintln!("warning: the cache could not be written ({e}); the next run will simulate again");
-                }
-                report
-            }
-        }
-        CurveArg::Theory => {
-            let provider = TheoryProvider {
-                kappa_j: model.cell.kappa_j,
-                r0_um: model.cell.r0_um,
-                eps_grid: (0..=400).map(|i| 0.1 * i as f64).collect(),
-            };
-            invert_with(&rows, &provider, &settings, args.quiet, &|| 0)
-        }
-    };
-    if let Some(out) = &args.out {
-        write_tables(&report, out)?;
+    Ok(InvertJob {
+        measure,
+        curves,
+        settings: settings(args, model)?,
+        table: args.out.clone(),
+        plot_dir: args.plot.clone(),
+        mapping: match &args.mapping {
+            Some(p) => Some(AgentMapping::load(p)?),
+            None => None,
+        },
+    })
+}
+
+/// The summary lines of an inversion on stderr.
+pub fn print_summary(outcome: &InvertOutcome) {
+    let report = &outcome.report;
+    if let Some(dir) = &outcome.cache_dir {
+        eprintln!(
+            "{} equilibria simulated (the rest from the cache {})",
+            outcome.simulations,
+            dir.display()
+        );
     }
-    if let Some(dir) = &args.plot {
-        let mapping = match &args.mapping {
-            Some(p) => AgentMapping::load(p)?,
-            None => AgentMapping::dextran70(),
-        };
-        write_bell_plot(&report, Some(&mapping), dir)?;
+    if let Some(e) = &outcome.cache_write_error {
+        eprintln!(
+            "warning: the cache could not be written ({e}); the next run will simulate again"
+        );
     }
     let count = |k: ResultKind| report.rows.iter().filter(|r| r.result == k).count();
     let fallbacks = report
         .rows
         .iter()
-        .filter(|r| r.curve == Some(rouleau::inverse::curve::CurveSource::TableFallback))
+        .filter(|r| r.curve == Some(CurveSource::TableFallback))
         .count();
     eprintln!(
         "{} rows: {} values, {} upper bounds, {} lower bounds, {} errors; {} groups{}",
@@ -230,29 +201,6 @@ pub fn execute(args: &InvertArgs) -> anyhow::Result<InvertReport> {
     for r in report.rows.iter().filter(|r| r.result == ResultKind::Error) {
         eprintln!("  row {}: {}", r.row, r.error.as_deref().unwrap_or("error"));
     }
-    Ok(report)
-}
-
-/// Invert with a progress bar on stderr (rows done; with the simulator,
-/// the message counts the equilibria run so far).
-fn invert_with(
-    rows: &[rouleau::inverse::Measurement],
-    provider: &dyn CurveProvider,
-    settings: &InvertSettings,
-    quiet: bool,
-    simulations: &(dyn Fn() -> usize + Sync),
-) -> InvertReport {
-    let pb = bar(rows.len() as u64, "inverting", quiet);
-    pb.enable_steady_tick(std::time::Duration::from_millis(500));
-    let report = invert_rows(rows, provider, settings, &|| {
-        pb.inc(1);
-        let k = simulations();
-        if k > 0 {
-            pb.set_message(format!("inverting ({k} equilibria simulated)"));
-        }
-    });
-    pb.finish_and_clear();
-    report
 }
 
 /// The cache folder: `--cache-dir`, else `$XDG_CACHE_HOME/rouleau`, else

@@ -8,6 +8,7 @@ mod invert;
 mod progress;
 mod render;
 mod run;
+mod shipped;
 mod simulate;
 mod sweep;
 mod sweep_slurm;

@@ -4,23 +4,25 @@
 //! `results.csv` (one row per interface), `summary.csv` and the amplitude /
 //! shape-fraction plots per concentration, `overlays/`, `energies.csv`,
 //! `energies_groups.csv` and `eps_vs_concentration.{png,svg}` (the bell curve
-//! beside the paper's heuristic mapping). It composes `analyze` and `invert`
-//! with their own arguments, so each step can be rerun alone.
+//! beside the paper's heuristic mapping): `rouleau::workflow::run`, with the
+//! settings `analyze` and `invert` take by default.
 
 use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
 use super::invert::{self, CurveArg, InvertArgs};
-use anyhow::Context;
+use super::progress::Bars;
+use super::shipped::shipped;
 use clap::Args;
-use rouleau::inverse::InvertReport;
-use rouleau::model::AgentMapping;
+use rouleau::model::RbcModel;
+use rouleau::report::groups_table::groups_table;
+use rouleau::workflow::{self, run::RunJob};
 use std::path::{Path, PathBuf};
 
 /// Arguments of `rouleau run`.
 #[derive(Args, Debug)]
 pub struct RunArgs {
-    /// Folder of images with a design.csv (file, agent, concentration_mg_ml, cell_state).
-    #[arg(default_value = "fixtures/dextran")]
-    pub dir: PathBuf,
+    /// Folder of images with a design.csv (file, agent, concentration_mg_ml,
+    /// cell_state) [default: the shipped fixtures/dextran]
+    pub dir: Option<PathBuf>,
     /// Output folder.
     #[arg(long, default_value = "out/run")]
     pub out: PathBuf,
@@ -28,9 +30,9 @@ pub struct RunArgs {
     /// fixtures/dextran were rendered from simulated doublets) or the analytical model.
     #[arg(long, value_enum, default_value_t = CurveArg::Tables)]
     pub curve: CurveArg,
-    /// Folder of amplitude tables (with --curve tables).
-    #[arg(long, default_value = "models/tables")]
-    pub tables: PathBuf,
+    /// Folder of amplitude tables (with --curve tables) [default: the shipped models/tables]
+    #[arg(long)]
+    pub tables: Option<PathBuf>,
     /// With --curve tables: refine every value with the simulator (Brent on
     /// fresh equilibria, cached; ~5–10 s per new amplitude). Off by default
     /// so the main job stays a sub-second table lookup.
@@ -52,28 +54,23 @@ pub struct RunArgs {
 
 /// Run the whole job.
 pub fn run(args: RunArgs) -> anyhow::Result<()> {
-    let design = args.dir.join("design.csv");
-    anyhow::ensure!(
-        design.is_file(),
-        "{} has no design.csv (columns file, agent, concentration_mg_ml, cell_state)",
-        args.dir.display()
-    );
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let results = args.out.join("results.csv");
-    // A failed image is reported by analyze and skipped by invert; the job goes on.
-    if let Err(e) = analyze::run(analyze_args(&args, &design, &results)) {
-        eprintln!("analyze: {e:#}");
-        anyhow::ensure!(results.is_file(), "analyze wrote no results");
-    }
+    let model = RbcModel::load_or_default(args.model.as_deref())?;
+    let dir = match &args.dir {
+        Some(d) => d.clone(),
+        None => shipped("fixtures/dextran", "a folder of images with a design.csv")?,
+    };
+    let tables = match &args.tables {
+        Some(t) => t.clone(),
+        None => shipped("models/tables", "--tables DIR")?,
+    };
     let inv = InvertArgs {
-        input: results,
-        out: Some(args.out.join("energies.csv")),
-        plot: Some(args.out.clone()),
+        input: PathBuf::new(),
+        out: None,
+        plot: None,
         json: false,
-        design: Some(design),
+        design: None,
         curve: args.curve,
-        tables: args.tables.clone(),
+        tables: Some(tables),
         no_simulate: !args.simulate,
         cache_dir: args.cache_dir.clone(),
         sim_n: 128,
@@ -89,23 +86,34 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         seed: 1,
         quiet: args.quiet,
     };
-    let report = invert::execute(&inv)?;
+    let job = RunJob {
+        dir: dir.clone(),
+        out: args.out.clone(),
+        batch: analyze::batch_settings(&analyze_args(&args, &dir), &model)?,
+        invert: invert::job(&inv, &model)?,
+    };
+    let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
+    // A failed image is reported and left out of the inversion; the job goes on.
+    if let Err(e) = analyze::report(&outcome.analysis) {
+        eprintln!("analyze: {e:#}");
+    }
+    invert::print_summary(&outcome.inversion);
     print!(
         "{}",
-        groups_table(&report, &truth_by_concentration(&args.dir))
+        groups_table(&outcome.inversion.report, &outcome.truth)
     );
     println!("outputs in {}", args.out.display());
     Ok(())
 }
 
-fn analyze_args(args: &RunArgs, design: &Path, results: &Path) -> AnalyzeArgs {
+fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
     AnalyzeArgs {
-        paths: vec![args.dir.clone()],
-        out: vec![results.to_path_buf()],
+        paths: vec![dir.to_path_buf()],
+        out: vec![],
         json: false,
-        overlay: Some(args.out.join("overlays")),
-        design: Some(design.to_path_buf()),
-        summary_dir: Some(args.out.clone()),
+        overlay: None,
+        design: None,
+        summary_dir: None,
         page: Default::default(),
         pixel_um: None,
         frame: FrameArg::Chord,
@@ -116,67 +124,4 @@ fn analyze_args(args: &RunArgs, design: &Path, results: &Path) -> AnalyzeArgs {
         threads: None,
         quiet: args.quiet,
     }
-}
-
-/// ε_ad per concentration from a set's `truth.csv`, when the folder has one.
-fn truth_by_concentration(dir: &Path) -> Vec<(f64, f64)> {
-    let Ok(mut rdr) = csv::Reader::from_path(dir.join("truth.csv")) else {
-        return vec![];
-    };
-    let mut out: Vec<(f64, f64)> = Vec::new();
-    for rec in rdr
-        .deserialize::<std::collections::HashMap<String, String>>()
-        .flatten()
-    {
-        let get = |k: &str| rec.get(k).and_then(|v| v.parse::<f64>().ok());
-        if let (Some(c), Some(e)) = (get("concentration_mg_ml"), get("eps_ad_uj_m2")) {
-            if !out.iter().any(|p| p.0 == c) {
-                out.push((c, e));
-            }
-        }
-    }
-    out
-}
-
-/// One line per group: n, mean ± SE, median, range, bounds, the paper's mapping, the truth if known.
-fn groups_table(report: &InvertReport, truth: &[(f64, f64)]) -> String {
-    let paper = AgentMapping::dextran70();
-    let f = |v: Option<f64>| v.map(|x| format!("{x:.2}")).unwrap_or_else(|| "-".into());
-    let mut t = format!(
-        "\n{:<10} {:>8} {:>3} {:>3} {:>3} {:>16} {:>7} {:>14} {:>8} {:>7}\n",
-        "agent", "c mg/ml", "n", "ub", "lb", "eps uJ/m2 (SE)", "median", "range", "paper", "truth"
-    );
-    for g in &report.groups {
-        let c = g.concentration_mg_ml;
-        let paper_eps = match (g.agent.as_deref(), c) {
-            (Some(a), Some(c)) if a == paper.agent => paper.eps_ad_uj_m2("text", c).ok(),
-            _ => None,
-        };
-        let value = match (g.eps_ad_uj_m2, g.eps_se_uj_m2) {
-            (Some(m), Some(se)) => format!("{m:.2} ({se:.2})"),
-            (Some(m), None) => format!("{m:.2}"),
-            (None, _) => match (g.upper_bound_mean_uj_m2, g.lower_bound_mean_uj_m2) {
-                (Some(u), None) => format!("<= {u:.2}"),
-                (None, Some(l)) => format!(">= {l:.2}"),
-                (Some(u), Some(l)) => format!("bounds {l:.2}, {u:.2}"),
-                (None, None) => "-".into(),
-            },
-        };
-        let range = format!("{}..{}", f(g.eps_low_mean_uj_m2), f(g.eps_high_mean_uj_m2));
-        let truth_eps = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));
-        t.push_str(&format!(
-            "{:<10} {:>8} {:>3} {:>3} {:>3} {:>16} {:>7} {:>14} {:>8} {:>7}\n",
-            g.agent.as_deref().unwrap_or("-"),
-            f(c),
-            g.n,
-            g.n_upper_bound,
-            g.n_lower_bound,
-            value,
-            f(g.eps_median_uj_m2),
-            range,
-            f(paper_eps),
-            f(truth_eps)
-        ));
-    }
-    t
 }

@@ -9,7 +9,9 @@
 //! error of that row only, and the others are still processed.
 
 use super::table::AmplitudeMeasure;
+use crate::analysis::batch::PageReport;
 use crate::error::{Error, Result};
+use crate::measure::ContactZone;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -93,6 +95,59 @@ pub fn read_measurements(
             message: m,
         })?
     };
+    if let Some(d) = design {
+        apply_design(&mut rows, &read_design(d)?);
+    }
+    Ok(rows)
+}
+
+/// Rows from an analysis in memory, one per interface of every page (and
+/// one per failed page or page without an interface, as an error row), the
+/// same rows as [`read_measurements`] gives for the CSV table of the same
+/// reports, but with the measurements unrounded.
+pub fn from_reports(
+    reports: &[PageReport],
+    measure: AmplitudeMeasure,
+    design: Option<&Path>,
+) -> Result<Vec<Measurement>> {
+    let windowed = matches!(
+        measure,
+        AmplitudeMeasure::Amplitude | AmplitudeMeasure::AmplitudeFixed
+    );
+    let mut rows: Vec<Measurement> = Vec::new();
+    let mut push = |file: &Path, zone: Option<&ContactZone>, status: String| {
+        let error = (status != "ok").then(|| format!("analysis status `{status}`"));
+        rows.push(Measurement {
+            row: rows.len() + 1,
+            file: Some(file.display().to_string()),
+            amplitude_um: zone.map(|z| z.measure(measure)),
+            amplitude_low_um: zone.filter(|_| windowed).map(|z| z.amplitude_min_um),
+            amplitude_high_um: zone.filter(|_| windowed).map(|z| z.amplitude_max_um),
+            flat: zone.is_some_and(|z| z.flat),
+            tau: None,
+            kappa_scale: None,
+            group: GroupKey::default(),
+            error: error.or_else(|| {
+                zone.is_none()
+                    .then(|| format!("`{}` is empty", measure.column()))
+            }),
+        });
+    };
+    for r in reports {
+        match &r.outcome {
+            Err(e) => push(&r.file, None, format!("error: {e}")),
+            Ok(aggs) if aggs.iter().all(|a| a.interfaces.is_empty()) => {
+                push(&r.file, None, "no interface".into())
+            }
+            Ok(aggs) => {
+                for agg in aggs {
+                    for i in &agg.interfaces {
+                        push(&r.file, Some(&i.zone), agg.interface_status(i));
+                    }
+                }
+            }
+        }
+    }
     if let Some(d) = design {
         apply_design(&mut rows, &read_design(d)?);
     }

@@ -2,6 +2,7 @@
 
 pub mod design_plots;
 pub mod design_summary;
+pub mod groups_table;
 pub mod invert_outputs;
 pub mod overlay;
 pub mod plot;

@@ -10,11 +10,11 @@
 //! that failed.
 
 use crate::analysis::batch::PageReport;
-use crate::analysis::pipeline::{AggregateResult, InterfaceResult};
+use crate::analysis::pipeline::AggregateResult;
 use crate::error::{Error, Result};
 use crate::io::pixel_size::PixelSizeSource;
 use crate::io::record_csv::{columns_of, Floats, RecordCsv};
-use crate::measure::contact_zone::{ContactZone, FitQuality};
+use crate::measure::contact_zone::ContactZone;
 use serde::Serialize;
 use std::path::Path;
 
@@ -58,20 +58,6 @@ pub fn csv_columns() -> Vec<String> {
     })
 }
 
-/// The status text of one interface row.
-pub fn interface_status(agg: &AggregateResult, i: &InterfaceResult) -> String {
-    let mut s = String::from("ok");
-    match i.zone.quality {
-        FitQuality::Good => {}
-        FitQuality::Poor => s.push_str("; poor fit"),
-        FitQuality::Short => s.push_str("; short fit"),
-    }
-    if agg.touches_border {
-        s.push_str("; touches border");
-    }
-    s
-}
-
 /// The CSV table of `reports` (floats with 6 decimals).
 pub fn to_csv(reports: &[PageReport]) -> Result<String> {
     let bad = |e: String| Error::output("results.csv", e);
@@ -113,7 +99,7 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
                         y0_px: Some(y0),
                         x1_px: Some(x1),
                         y1_px: Some(y1),
-                        ..blank(interface_status(agg, i), None)
+                        ..blank(agg.interface_status(i), None)
                     })
                 }),
         }

@@ -1,0 +1,107 @@
+//! `rouleau analyze` as a library call: the files under some paths →
+//! one [`PageReport`] per analysed page (in parallel, sorted, the same at
+//! any thread count; [`crate::analysis::batch`]), written as CSV or JSON
+//! tables, one overlay per page, and — with a design — the per-group
+//! summary and its plots. A file that fails is a report with its error;
+//! the others go on, and the outcome counts the failures.
+
+use crate::analysis::batch::{
+    analyze_files, collect_files, BatchSettings, BatchSummary, PageReport,
+};
+use crate::error::{Error, Result};
+use crate::io::atomic::write_text_atomic;
+use crate::progress::Progress;
+use crate::report::{design_plots, design_summary, overlay, results_table};
+use std::path::{Path, PathBuf};
+use std::sync::Mutex;
+
+/// What to analyse and which outputs to write.
+#[derive(Debug, Clone)]
+pub struct AnalyzeJob {
+    /// Image files, or folders searched recursively.
+    pub paths: Vec<PathBuf>,
+    /// Page choice, pixel size and the image pipeline's settings.
+    pub batch: BatchSettings,
+    /// Result tables: `.json` as JSON, anything else as CSV.
+    pub tables: Vec<PathBuf>,
+    /// Folder for one overlay PNG per analysed page.
+    pub overlay_dir: Option<PathBuf>,
+    /// Sample design (file, agent, concentration_mg_ml, cell_state, ...):
+    /// a `summary.csv` and plots per group.
+    pub design: Option<PathBuf>,
+    /// Folder of the summary and plots (default: beside the first table, else `.`).
+    pub summary_dir: Option<PathBuf>,
+}
+
+/// What an analysis found and wrote.
+#[derive(Debug, Clone)]
+pub struct AnalyzeOutcome {
+    /// One report per analysed (or failed) page, sorted by file and page.
+    pub reports: Vec<PageReport>,
+    /// Counts for the one-line summary.
+    pub summary: BatchSummary,
+    /// Overlays that could not be written (the tables were).
+    pub overlay_errors: Vec<String>,
+}
+
+impl AnalyzeOutcome {
+    /// The reports that failed.
+    pub fn failures(&self) -> impl Iterator<Item = &PageReport> {
+        self.reports.iter().filter(|r| r.failed())
+    }
+}
+
+/// Analyse every file under `job.paths` and write the outputs asked for.
+/// Errors are about the job itself (no files, an output that cannot be
+/// written); a file that cannot be read or analysed is a failed report.
+pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutcome> {
+    let files = collect_files(&job.paths)?;
+    if files.is_empty() {
+        return Err(Error::invalid(
+            "paths",
+            job.paths
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(" "),
+            "no image files found (.tif, .tiff, .png)",
+        ));
+    }
+    let overlay_errors = Mutex::new(Vec::new());
+    let on_page = |file: &Path, page: usize, gray: &_, analysis: &_, pixel_um: f64| {
+        if let Some(dir) = &job.overlay_dir {
+            if let Err(e) = overlay::write_overlay(dir, file, page, gray, analysis, pixel_um) {
+                overlay_errors
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .push(e.to_string());
+            }
+        }
+    };
+    progress.start("files", files.len() as u64);
+    let reports = analyze_files(&files, &job.batch, &on_page, &|| progress.step());
+    progress.finish();
+    for table in &job.tables {
+        results_table::write_results(table, &reports)?;
+    }
+    if let Some(design_path) = &job.design {
+        let design = design_summary::read_design(design_path)?;
+        let groups = design_summary::summarize(&design, &reports);
+        let dir = job.summary_dir.clone().unwrap_or_else(|| {
+            job.tables
+                .first()
+                .and_then(|o| o.parent())
+                .filter(|p| !p.as_os_str().is_empty())
+                .map(PathBuf::from)
+                .unwrap_or_else(|| PathBuf::from("."))
+        });
+        let csv = design_summary::summary_csv(&design, &groups)?;
+        write_text_atomic(&dir.join("summary.csv"), &csv)?;
+        design_plots::write_design_plots(&dir, &groups)?;
+    }
+    Ok(AnalyzeOutcome {
+        summary: BatchSummary::of(&reports),
+        reports,
+        overlay_errors: overlay_errors.into_inner().unwrap_or_default(),
+    })
+}
