@@ -74,13 +74,13 @@ fn batch_outputs_and_failure_exit() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "file,page,aggregate,cells,interface,shape,flat,amplitude_um,amplitude_fixed_um,amplitude_min_um,amplitude_max_um,sagitta_um,wavelength_um,phase_rad,offset_um,rms_um,r2,contact_length_um,cell_diameter_um,pixel_um,pixel_size_source,x0_px,y0_px,x1_px,y1_px,status"
+        "file,series,series_name,channel,channel_choice,page,z,t,tile,n_channels,n_pages,pixel_um,pixel_size_source,warnings,aggregate,cells,interface,shape,flat,amplitude_um,amplitude_fixed_um,amplitude_min_um,amplitude_max_um,sagitta_um,wavelength_um,phase_rad,offset_um,rms_um,r2,contact_length_um,cell_diameter_um,x0_px,y0_px,x1_px,y1_px,status"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 4, "{csv}");
     assert!(rows
         .iter()
-        .any(|r| r.contains("broken.tif") && r.contains("error: not a TIFF or PNG")));
+        .any(|r| r.contains("broken.tif") && r.contains("error: not a TIFF, LIF or PNG")));
     assert!(rows
         .iter()
         .any(|r| r.contains("c.tif") && r.ends_with("no interface")));

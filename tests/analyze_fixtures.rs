@@ -17,7 +17,7 @@ fn dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/render")
 }
 
-fn none(_: &Path, _: usize, _: &Gray, _: &PageAnalysis, _: f64) {}
+fn none(_: &Path, _: &rouleau::io::page_origin::PageOrigin, _: &Gray, _: &PageAnalysis) {}
 
 type Row = BTreeMap<String, String>;
 /// Per rouleau chain: (truth index, matched (aggregate, detected index)).
@@ -40,9 +40,9 @@ impl Results {
     fn run(analyze: AnalyzeSettings) -> Self {
         let settings = BatchSettings {
             page: PageSelect::Best,
-            pixel_um_flag: None,
             default_pixel_um: 0.25,
             analyze,
+            ..BatchSettings::default()
         };
         let mut by_file = BTreeMap::new();
         for e in std::fs::read_dir(dir()).unwrap() {
@@ -190,7 +190,7 @@ fn rates_with(analyze: AnalyzeSettings) -> Rates {
         let page = res.by_file[file.as_str()]
             .iter()
             .find(|p| p.outcome.is_ok())
-            .and_then(|p| p.page);
+            .and_then(|p| p.origin.page);
         inc(&mut r.best_page, page == Some(best));
     }
     eprintln!(

@@ -5,8 +5,9 @@ mod common;
 use common::draw::{doublet, Scene};
 use common::tiff_fixture::{temp_dir, write_f32, write_u16, write_u8, Res};
 use rouleau::analysis::batch::{analyze_file, BatchSettings, PageReport, PageSelect};
-use rouleau::analysis::{AnalyzeSettings, Gray};
+use rouleau::analysis::Gray;
 use rouleau::io::image_read::read_image_file;
+use rouleau::io::page_origin::PageOrigin;
 use rouleau::io::pixel_size::PixelSizeSource;
 use std::path::Path;
 use tiff::encoder::{Compression, DeflateLevel};
@@ -14,13 +15,12 @@ use tiff::encoder::{Compression, DeflateLevel};
 fn settings(page: PageSelect) -> BatchSettings {
     BatchSettings {
         page,
-        pixel_um_flag: None,
         default_pixel_um: 0.25,
-        analyze: AnalyzeSettings::default(),
+        ..BatchSettings::default()
     }
 }
 
-fn none(_: &Path, _: usize, _: &Gray, _: &rouleau::analysis::PageAnalysis, _: f64) {}
+fn none(_: &Path, _: &PageOrigin, _: &Gray, _: &rouleau::analysis::PageAnalysis) {}
 
 fn scene() -> Scene {
     doublet("bulge", 1.0, 8.0, 2.0, 6.0, 10.0)
@@ -103,16 +103,16 @@ fn best_page_is_the_sharpest_and_all_and_n_select_pages() {
     );
     let best = analyze_file(&path, &settings(PageSelect::Best), &none);
     assert_eq!(best.len(), 1);
-    assert_eq!(best[0].page, Some(2));
-    assert_eq!(best[0].n_pages, 4);
+    assert_eq!(best[0].origin.page, Some(2));
+    assert_eq!(best[0].origin.n_pages, 4);
     let all = analyze_file(&path, &settings(PageSelect::All), &none);
     assert_eq!(
-        all.iter().map(|r| r.page).collect::<Vec<_>>(),
+        all.iter().map(|r| r.origin.page).collect::<Vec<_>>(),
         vec![Some(0), Some(1), Some(2), Some(3)]
     );
     let one = analyze_file(&path, &settings(PageSelect::Index(1)), &none);
     assert_eq!(one.len(), 1);
-    assert_eq!(one[0].page, Some(1));
+    assert_eq!(one[0].origin.page, Some(1));
     let out = analyze_file(&path, &settings(PageSelect::Index(9)), &none);
     assert!(out[0].outcome.as_ref().unwrap_err().contains("4 page"));
 }
@@ -141,7 +141,7 @@ fn bad_inputs_are_clear_row_errors() {
     let text = dir.join("notes.tif");
     std::fs::write(&text, "sample 3, dextran 40 mg/ml\n").unwrap();
     assert!(
-        error_of(&text).contains("not a TIFF or PNG"),
+        error_of(&text).contains("not a TIFF, LIF or PNG"),
         "{}",
         error_of(&text)
     );
@@ -230,7 +230,7 @@ fn a_stack_with_one_corrupt_page_reports_that_page_and_keeps_the_others() {
     let all = analyze_file(&path, &settings(PageSelect::All), &none);
     assert_eq!(all.len(), 3, "{all:?}");
     assert!(all[1].outcome.is_err(), "{:?}", all[1]);
-    assert_eq!(all[1].page, Some(1));
+    assert_eq!(all[1].origin.page, Some(1));
     assert!(all[0].outcome.is_ok() && all[2].outcome.is_ok());
     let best = analyze_file(&path, &settings(PageSelect::Best), &none);
     assert_eq!(best.iter().filter(|r| r.outcome.is_err()).count(), 1);

@@ -1,31 +1,43 @@
 //! `rouleau analyze` as a library call: files (or folders, recursively) →
-//! one [`PageReport`] per analysed page, in parallel (rayon), sorted by file
-//! and page so the result does not depend on the thread count. A file or
-//! page that cannot be read is a report with its error; the others go on.
+//! one [`PageReport`] per analysed page, in parallel (rayon), sorted by file,
+//! series, channel and page so the result does not depend on the thread
+//! count. A file, series or page that cannot be read is a report with its
+//! error; the others go on.
 //!
-//! Page choice for stacks ([`PageSelect`]): `best` (default) analyses the
-//! page with the largest variance of the Laplacian ([`super::focus`]),
-//! `all` every page, `N` page N (0-based). Pages that fail to decode are
-//! reported as errors whatever the choice.
+//! Per file ([`crate::io::source`]): the series chosen by `--series`
+//! ([`SeriesSelect`], default all), in each the channel chosen by
+//! `--channel` ([`ChannelSelect`]; `auto`, the default, takes the most
+//! membrane-like channel, [`super::membrane_channel`], scored on up to three
+//! z-planes of the first time point), then the pages of that channel
+//! ([`PageSelect`]): `best` (default) the z-plane with the largest variance
+//! of the Laplacian ([`super::focus`]) at each time point and tile, `all`
+//! every plane, `N` plane N (0-based, z fastest, then t, then tile).
+//! Non-square pixels are resampled to square ([`crate::io::resample`])
+//! before analysis, with a warning on the row. Pages that fail to decode
+//! are reported as errors whatever the choice.
 
 use super::focus::laplacian_variance;
+use super::membrane_channel::{pick, ridge_score};
 use super::pipeline::{analyze_page, AggregateResult, AnalyzeSettings, PageAnalysis};
 use super::raster::Gray;
+use super::selection::{ChannelSelect, SeriesSelect};
 use crate::error::{Error, Result};
-use crate::io::image_read::read_image_file;
+use crate::io::page_origin::{ChannelChoice, PageOrigin};
 use crate::io::pixel_size::PixelSizeSource;
+use crate::io::resample::to_square;
+use crate::io::source::{ImageSource, PlaneIndex, Series};
 use rayon::prelude::*;
 use std::path::{Path, PathBuf};
 
 /// Which page(s) of a stack to analyse.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum PageSelect {
-    /// The best-focused page (variance of the Laplacian).
+    /// The best-focused z-plane (variance of the Laplacian), per time point and tile.
     #[default]
     Best,
     /// Every page.
     All,
-    /// One page, 0-based.
+    /// One page of the channel, 0-based (z fastest, then t, then tile).
     Index(usize),
 }
 
@@ -44,10 +56,14 @@ impl std::str::FromStr for PageSelect {
 }
 
 /// Settings of a batch.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct BatchSettings {
     /// Page choice for stacks.
     pub page: PageSelect,
+    /// Channel choice.
+    pub channel: ChannelSelect,
+    /// Series choice.
+    pub series: SeriesSelect,
     /// `--pixel-um`, overriding the files' own pixel size.
     pub pixel_um_flag: Option<f64>,
     /// Pixel size when a file has none (µm; the model default).
@@ -56,19 +72,26 @@ pub struct BatchSettings {
     pub analyze: AnalyzeSettings,
 }
 
-/// The outcome for one page of one file (or for a file that could not be read).
+impl Default for BatchSettings {
+    fn default() -> Self {
+        BatchSettings {
+            page: PageSelect::Best,
+            channel: ChannelSelect::Auto,
+            series: SeriesSelect::All,
+            pixel_um_flag: None,
+            default_pixel_um: crate::model::RbcModel::default().imaging.pixel_um,
+            analyze: AnalyzeSettings::default(),
+        }
+    }
+}
+
+/// The outcome for one page of one file (or for a file or series that could not be read).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PageReport {
     /// The file, as given or found.
     pub file: PathBuf,
-    /// The page (0-based); `None` when the file could not be read at all.
-    pub page: Option<usize>,
-    /// Pixel size used (µm).
-    pub pixel_um: f64,
-    /// Where it came from.
-    pub pixel_size_source: PixelSizeSource,
-    /// Number of pages in the file (0 when unreadable).
-    pub n_pages: usize,
+    /// Series, channel, page, calibration and warnings.
+    pub origin: PageOrigin,
     /// Focus measure of the page (variance of the Laplacian), when computed.
     pub focus: Option<f64>,
     /// What was found, or why the page failed.
@@ -82,31 +105,44 @@ impl PageReport {
     }
 }
 
+/// The files a scan found, and what it passed over.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FileScan {
+    /// Image files, sorted, without duplicates.
+    pub files: Vec<PathBuf>,
+    /// Files in the folders searched that are not images by their name.
+    pub skipped: Vec<PathBuf>,
+}
+
 /// Image files under `paths`: files as given, folders searched recursively
-/// for .tif/.tiff/.png (any case); sorted, duplicates removed.
-pub fn collect_files(paths: &[PathBuf]) -> Result<Vec<PathBuf>> {
-    let mut out = Vec::new();
+/// for .lif, .lsm, .tif/.tiff (OME-TIFF included) and .png (any case);
+/// sorted, duplicates removed. Other files found in folders are listed as skipped.
+pub fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
+    let mut scan = FileScan::default();
     for p in paths {
         let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
         if meta.is_dir() {
-            walk(p, &mut out)?;
+            walk(p, &mut scan)?;
         } else {
-            out.push(p.clone());
+            scan.files.push(p.clone());
         }
     }
-    out.sort();
-    out.dedup();
-    Ok(out)
+    scan.files.sort();
+    scan.files.dedup();
+    scan.skipped.sort();
+    Ok(scan)
 }
 
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
+fn walk(dir: &Path, scan: &mut FileScan) -> Result<()> {
     let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
     for entry in entries {
         let path = entry.map_err(|e| Error::io(dir, e))?.path();
         if path.is_dir() {
-            walk(&path, out)?;
+            walk(&path, scan)?;
         } else if is_image_name(&path) {
-            out.push(path);
+            scan.files.push(path);
+        } else {
+            scan.skipped.push(path);
         }
     }
     Ok(())
@@ -116,16 +152,19 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>) -> Result<()> {
 pub fn is_image_name(path: &Path) -> bool {
     path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
-        .is_some_and(|e| matches!(e.as_str(), "tif" | "tiff" | "png"))
+        .is_some_and(|e| matches!(e.as_str(), "tif" | "tiff" | "png" | "lif" | "lsm"))
 }
 
+/// Called for each analysed page with its origin, image (square pixels) and analysis.
+pub type OnPage<'a> = dyn Fn(&Path, &PageOrigin, &Gray, &PageAnalysis) + Sync + 'a;
+
 /// Analyse every file in parallel. `on_page` is called for each analysed
-/// page with its image and analysis (for overlays); `on_file` after each
-/// file (for a progress bar). Reports are sorted by file, then page.
+/// page (for overlays); `on_file` after each file (for a progress bar).
+/// Reports are sorted by file, series, channel, then page.
 pub fn analyze_files(
     files: &[PathBuf],
     settings: &BatchSettings,
-    on_page: &(dyn Fn(&Path, usize, &Gray, &PageAnalysis, f64) + Sync),
+    on_page: &OnPage<'_>,
     on_file: &(dyn Fn() + Sync),
 ) -> Vec<PageReport> {
     let mut reports: Vec<PageReport> = files
@@ -136,100 +175,210 @@ pub fn analyze_files(
             r
         })
         .collect();
-    reports.sort_by(|a, b| a.file.cmp(&b.file).then(a.page.cmp(&b.page)));
+    reports.sort_by(|a, b| a.file.cmp(&b.file).then(order(a).cmp(&order(b))));
     reports
 }
 
-/// Analyse one file: one report per analysed page, plus one per page that
-/// failed, in page order.
+fn order(r: &PageReport) -> (usize, usize, Option<usize>) {
+    (r.origin.series, r.origin.channel, r.origin.page)
+}
+
+/// Analyse one file: per chosen series, one report per analysed page plus
+/// one per page that failed, in page order.
 pub fn analyze_file(
     path: &Path,
     settings: &BatchSettings,
-    on_page: &(dyn Fn(&Path, usize, &Gray, &PageAnalysis, f64) + Sync),
+    on_page: &OnPage<'_>,
 ) -> Vec<PageReport> {
-    let file = match read_image_file(path, settings.pixel_um_flag, settings.default_pixel_um) {
-        Ok(f) => f,
-        Err(e) => {
-            return vec![PageReport {
-                file: path.to_path_buf(),
-                page: None,
-                pixel_um: settings.pixel_um_flag.unwrap_or(settings.default_pixel_um),
-                pixel_size_source: if settings.pixel_um_flag.is_some() {
-                    PixelSizeSource::Flag
-                } else {
-                    PixelSizeSource::Default
-                },
-                n_pages: 0,
-                focus: None,
-                outcome: Err(error_text(&e)),
-            }]
-        }
-    };
-    let n_pages = file.pages.len();
-    let report = |page: usize, focus: Option<f64>, outcome| PageReport {
+    let unread = |e: String| PageReport {
         file: path.to_path_buf(),
-        page: Some(page),
-        pixel_um: file.pixel_um,
-        pixel_size_source: file.pixel_size_source,
-        n_pages,
-        focus,
-        outcome,
+        origin: PageOrigin::unread(
+            settings.pixel_um_flag.unwrap_or(settings.default_pixel_um),
+            if settings.pixel_um_flag.is_some() {
+                PixelSizeSource::Flag
+            } else {
+                PixelSizeSource::Default
+            },
+        ),
+        focus: None,
+        outcome: Err(e),
+    };
+    let mut src = match ImageSource::open(path, settings.pixel_um_flag, settings.default_pixel_um) {
+        Ok(s) => s,
+        Err(e) => return vec![unread(error_text(&e))],
+    };
+    let names: Vec<String> = src.series.iter().map(|s| s.name.clone()).collect();
+    let chosen = match settings.series.choose(&names) {
+        Ok(c) => c,
+        Err(e) => return vec![unread(e)],
     };
     let mut out = Vec::new();
-    let mut good: Vec<usize> = Vec::new();
-    for (i, p) in file.pages.iter().enumerate() {
-        match p {
-            Ok(_) => good.push(i),
-            Err(e) => out.push(report(i, None, Err(error_text(e)))),
-        }
+    for si in chosen {
+        let series = src.series[si].clone();
+        analyze_series(&mut src, &series, settings, on_page, &mut out);
     }
-    let focus: Vec<Option<f64>> = file
-        .pages
-        .iter()
-        .map(|p| match (p, settings.page, n_pages > 1) {
-            (Ok(g), PageSelect::Best, true) => Some(laplacian_variance(g)),
-            _ => None,
-        })
-        .collect();
-    let chosen: Vec<usize> = match settings.page {
-        PageSelect::All => good,
-        PageSelect::Index(n) if n < n_pages => {
-            // A corrupt requested page is already reported; other pages are not asked for.
-            out.retain(|r| r.page == Some(n));
-            good.into_iter().filter(|&i| i == n).collect()
+    out.sort_by_key(order);
+    out
+}
+
+fn analyze_series(
+    src: &mut ImageSource,
+    s: &Series,
+    settings: &BatchSettings,
+    on_page: &OnPage<'_>,
+    out: &mut Vec<PageReport>,
+) {
+    let d = s.dims;
+    let n_pages = d.planes_per_channel();
+    let mut origin = PageOrigin {
+        series: s.index,
+        series_name: s.name.clone(),
+        n_channels: d.channels,
+        n_pages,
+        pixel_um: s.calibration.pixel_um,
+        pixel_size_source: s.calibration.source,
+        warnings: s.calibration.warnings.clone(),
+        ..PageOrigin::unread(s.calibration.pixel_um, s.calibration.source)
+    };
+    let path = src.path.clone();
+    let fail = |origin: &PageOrigin, e: String| PageReport {
+        file: path.clone(),
+        origin: origin.clone(),
+        focus: None,
+        outcome: Err(e),
+    };
+    if let Some(p) = &s.problem {
+        out.push(fail(&origin, p.clone()));
+        return;
+    }
+    let (channel, choice) = match settings.channel {
+        _ if d.channels == 1 => (0, ChannelChoice::Only),
+        ChannelSelect::Index(n) if n < d.channels => (n, ChannelChoice::Flag),
+        ChannelSelect::Index(n) => {
+            origin.channel = n;
+            let e = format!(
+                "channel {n} requested, the series has {} channel(s)",
+                d.channels
+            );
+            out.push(fail(&origin, e));
+            return;
         }
+        ChannelSelect::Auto => {
+            let (c, note) = pick(&channel_scores(src, s));
+            origin.warnings.extend(note);
+            (c, ChannelChoice::Auto)
+        }
+    };
+    origin.channel = channel;
+    origin.channel_choice = choice;
+    let plane = |k: usize| PlaneIndex {
+        channel,
+        z: k % d.z,
+        t: (k / d.z) % d.t,
+        tile: k / (d.z * d.t),
+    };
+    let at_page = |origin: &PageOrigin, k: usize| {
+        let p = plane(k);
+        PageOrigin {
+            page: Some(k),
+            z: p.z,
+            t: p.t,
+            tile: p.tile,
+            ..origin.clone()
+        }
+    };
+    // Groups of pages among which one is chosen (or every page).
+    let groups: Vec<Vec<usize>> = match settings.page {
+        PageSelect::All => (0..n_pages).map(|k| vec![k]).collect(),
+        PageSelect::Index(n) if n < n_pages => vec![vec![n]],
         PageSelect::Index(n) => {
-            return vec![report(
-                n,
-                None,
-                Err(format!(
-                    "page {n} requested, the file has {n_pages} page(s)"
-                )),
-            )]
+            let e = format!("page {n} requested, the channel has {n_pages} page(s)");
+            out.push(fail(&at_page(&origin, n.min(n_pages.saturating_sub(1))), e));
+            if let Some(last) = out.last_mut() {
+                last.origin.page = Some(n);
+            }
+            return;
         }
-        PageSelect::Best => good
-            .iter()
-            .copied()
-            .reduce(|a, b| {
-                if focus[b].unwrap_or(0.0) > focus[a].unwrap_or(0.0) {
-                    b
-                } else {
-                    a
-                }
-            })
-            .into_iter()
+        PageSelect::Best => (0..d.t * d.tiles)
+            .map(|g| (g * d.z..(g + 1) * d.z).collect())
             .collect(),
     };
-    for i in chosen {
-        let Ok(page) = &file.pages[i] else { continue };
-        let outcome = analyze_page(page, file.pixel_um, &settings.analyze).map(|a| {
-            on_page(path, i, page, &a, file.pixel_um);
-            a.aggregates
+    for group in groups {
+        let mut best: Option<(usize, Gray, Option<f64>)> = None;
+        for &k in &group {
+            match src.read_plane(s.index, plane(k)) {
+                Err(e) => out.push(fail(&at_page(&origin, k), error_text(&e))),
+                Ok(g) => {
+                    let focus = (group.len() > 1).then(|| laplacian_variance(&g));
+                    if best
+                        .as_ref()
+                        .is_none_or(|b| focus.unwrap_or(0.0) > b.2.unwrap_or(0.0))
+                    {
+                        best = Some((k, g, focus));
+                    }
+                }
+            }
+        }
+        let Some((k, raw, focus)) = best else {
+            continue;
+        };
+        let mut o = at_page(&origin, k);
+        let cal = &s.calibration;
+        let page = if cal.is_square() {
+            Ok(raw)
+        } else {
+            to_square(&raw, cal.pixel_um, cal.pixel_y_um).map(|(g, p, note)| {
+                o.pixel_um = p;
+                o.warnings.push(note);
+                g
+            })
+        };
+        let outcome = page.and_then(|page| {
+            analyze_page(&page, o.pixel_um, &settings.analyze)
+                .map(|a| {
+                    on_page(&path, &o, &page, &a);
+                    a.aggregates
+                })
+                .map_err(|e| e.to_string())
         });
-        out.push(report(i, focus[i], outcome.map_err(|e| e.to_string())));
+        out.push(PageReport {
+            file: path.clone(),
+            origin: o,
+            focus,
+            outcome,
+        });
     }
-    out.sort_by_key(|r| r.page);
-    out
+}
+
+/// Ridge scores of every channel, each the mean over up to three z-planes
+/// of the first time point and tile (a plane that fails to read scores −1).
+fn channel_scores(src: &mut ImageSource, s: &Series) -> Vec<f64> {
+    let d = s.dims;
+    let zs: Vec<usize> = if d.z <= 3 {
+        (0..d.z).collect()
+    } else {
+        vec![d.z / 4, d.z / 2, (3 * d.z) / 4]
+    };
+    let pixel = s.calibration.pixel_um.min(s.calibration.pixel_y_um);
+    (0..d.channels)
+        .map(|channel| {
+            let total: f64 = zs
+                .iter()
+                .map(|&z| {
+                    let at = PlaneIndex {
+                        channel,
+                        z,
+                        t: 0,
+                        tile: 0,
+                    };
+                    src.read_plane(s.index, at)
+                        .map(|g| ridge_score(&g, pixel))
+                        .unwrap_or(-1.0)
+                })
+                .sum();
+            total / zs.len() as f64
+        })
+        .collect()
 }
 
 /// The message of an error without the file name (the row already has it).

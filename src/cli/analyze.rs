@@ -8,8 +8,10 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use rouleau::analysis::batch::{
     analyze_files, collect_files, BatchSettings, BatchSummary, PageSelect,
 };
+use rouleau::analysis::selection::{ChannelSelect, SeriesSelect};
 use rouleau::analysis::threshold::Threshold;
 use rouleau::analysis::{AnalyzeSettings, FitFrame};
+use rouleau::io::page_origin::PageOrigin;
 use rouleau::model::RbcModel;
 use rouleau::report::{design_plots, design_summary, overlay, results_table};
 use std::io::IsTerminal;
@@ -36,7 +38,7 @@ pub enum ThresholdArg {
 /// Arguments of `rouleau analyze`.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Image files or folders (searched recursively for .tif, .tiff, .png).
+    /// Image files or folders (searched recursively for .lif, .lsm, .tif, .tiff, .png).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Output table(s): `.csv` (one row per interface) or `.json`; may be repeated.
@@ -58,6 +60,12 @@ pub struct AnalyzeArgs {
     /// Stack page: best (focus measure), all, or a 0-based page number.
     #[arg(long, default_value = "best")]
     pub page: PageSelect,
+    /// Channel: auto (the most membrane-like, per series) or a 0-based channel number.
+    #[arg(long, default_value = "auto")]
+    pub channel: ChannelSelect,
+    /// Series of multi-image files (LIF, OME-TIFF): all, a 0-based index, or a name.
+    #[arg(long, default_value = "all")]
+    pub series: SeriesSelect,
     /// Pixel size (µm), overriding the files' own.
     #[arg(long)]
     pub pixel_um: Option<f64>,
@@ -106,11 +114,15 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     };
     let settings = BatchSettings {
         page: args.page,
+        channel: args.channel,
+        series: args.series.clone(),
         pixel_um_flag: args.pixel_um,
         default_pixel_um: model.imaging.pixel_um,
         analyze,
     };
-    let files = collect_files(&args.paths)?;
+    let scan = collect_files(&args.paths)?;
+    report_skipped(&scan.skipped, args.quiet);
+    let files = scan.files;
     anyhow::ensure!(!files.is_empty(), "no image files found");
     let bar = if args.quiet || !std::io::stderr().is_terminal() || files.len() < 2 {
         ProgressBar::hidden()
@@ -125,9 +137,10 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     };
     let overlay_dir = args.overlay.clone();
     let overlay_errors = std::sync::Mutex::new(Vec::new());
-    let on_page = |file: &std::path::Path, page: usize, gray: &_, analysis: &_, pixel_um: f64| {
+    let on_page = |file: &std::path::Path, origin: &PageOrigin, gray: &_, analysis: &_| {
         if let Some(dir) = &overlay_dir {
-            if let Err(e) = overlay::write_overlay(dir, file, page, gray, analysis, pixel_um) {
+            let (label, px) = (origin.label(), origin.pixel_um);
+            if let Err(e) = overlay::write_overlay(dir, file, &label, gray, analysis, px) {
                 overlay_errors
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
@@ -173,7 +186,11 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     }
     if summary.failed_files > 0 {
         for r in reports.iter().filter(|r| r.failed()) {
-            let page = r.page.map(|p| format!(" (page {p})")).unwrap_or_default();
+            let page = r
+                .origin
+                .page
+                .map(|p| format!(" (page {p})"))
+                .unwrap_or_default();
             eprintln!(
                 "failed: {}{page}: {}",
                 r.file.display(),
@@ -183,4 +200,32 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         anyhow::bail!("{} of {} files failed", summary.failed_files, summary.files);
     }
     Ok(())
+}
+
+/// One line for the files a folder scan passed over (by extension), naming a few.
+fn report_skipped(skipped: &[PathBuf], quiet: bool) {
+    if skipped.is_empty() || quiet {
+        return;
+    }
+    let mut by_ext: std::collections::BTreeMap<String, usize> = Default::default();
+    for p in skipped {
+        let e = p
+            .extension()
+            .map(|e| format!(".{}", e.to_string_lossy().to_ascii_lowercase()))
+            .unwrap_or_else(|| "no extension".into());
+        *by_ext.entry(e).or_default() += 1;
+    }
+    let kinds: Vec<String> = by_ext.iter().map(|(e, n)| format!("{n} {e}")).collect();
+    let names: Vec<String> = skipped
+        .iter()
+        .take(5)
+        .map(|p| p.display().to_string())
+        .collect();
+    let more = if skipped.len() > 5 { ", ..." } else { "" };
+    eprintln!(
+        "skipped {} file(s) that are not .lif/.lsm/.tif/.tiff/.png ({}): {}{more}",
+        skipped.len(),
+        kinds.join(", "),
+        names.join(", ")
+    );
 }

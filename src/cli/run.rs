@@ -107,6 +107,8 @@ fn analyze_args(args: &RunArgs, design: &Path, results: &Path) -> AnalyzeArgs {
         design: Some(design.to_path_buf()),
         summary_dir: Some(args.out.clone()),
         page: Default::default(),
+        channel: Default::default(),
+        series: Default::default(),
         pixel_um: None,
         frame: FrameArg::Chord,
         threshold: ThresholdArg::Otsu,

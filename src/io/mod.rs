@@ -1,7 +1,21 @@
 //! Reading and writing files other tools share with rouleau.
+//!
+//! Reading microscope files: [`source`] is the entry point (series,
+//! channels, z, t, tiles, calibration, planes on demand) over [`tiff_pages`]
+//! (with [`ome`], [`imagej`], [`lsm`] metadata), [`lif`] and PNG;
+//! [`pixel_size`] judges calibrations, [`resample`] squares non-square
+//! pixels, [`page_origin`] is the provenance every result row carries.
 
 pub mod atomic;
 pub mod contours;
 pub mod image_read;
+pub mod imagej;
+pub(crate) mod lif;
+pub mod lsm;
+pub mod ome;
+pub mod page_origin;
 pub mod pixel_size;
+pub mod resample;
+pub mod source;
+pub(crate) mod tiff_pages;
 pub mod tiff_write;

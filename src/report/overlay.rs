@@ -152,7 +152,7 @@ fn percentiles(page: &Gray) -> (f32, f32) {
 
 /// Overlay file name for page `page` of `file`: the path's components
 /// joined by `__` (so equal names in different folders do not collide).
-pub fn overlay_name(file: &Path, page: usize) -> String {
+pub fn overlay_name(file: &Path, label: &str) -> String {
     let stem: Vec<String> = file
         .with_extension("")
         .components()
@@ -161,20 +161,20 @@ pub fn overlay_name(file: &Path, page: usize) -> String {
             _ => None,
         })
         .collect();
-    format!("{}_p{page}.png", stem.join("__"))
+    format!("{}_{label}.png", stem.join("__"))
 }
 
 /// Draw and write the overlay PNG (atomically) to `dir`.
 pub fn write_overlay(
     dir: &Path,
     file: &Path,
-    page: usize,
+    label: &str,
     gray: &Gray,
     analysis: &PageAnalysis,
     pixel_um: f64,
 ) -> Result<()> {
     let img = overlay_image(gray, analysis, pixel_um)?;
-    let path = dir.join(overlay_name(file, page));
+    let path = dir.join(overlay_name(file, label));
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),

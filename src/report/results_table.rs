@@ -1,6 +1,7 @@
 //! The results of `rouleau analyze` as a CSV table (one row per interface)
 //! and as JSON (files → aggregates → interfaces), with the column and key
-//! names of issue 3. Pixel coordinates: x = column, y = row, pixel centres
+//! names of the analysis; every row starts with the page's origin
+//! ([`PageOrigin`]: series, channel, page, calibration, warnings). Pixel coordinates: x = column, y = row, pixel centres
 //! at integers, origin top-left. Pages are 0-based.
 //!
 //! CSV `status`: `ok` for a measured interface, with `; poor fit` or
@@ -13,13 +14,12 @@ use crate::analysis::batch::PageReport;
 use crate::analysis::contact_zone::FitQuality;
 use crate::analysis::pipeline::{AggregateResult, InterfaceResult};
 use crate::error::{Error, Result};
+use crate::io::page_origin::{PageOrigin, ORIGIN_COLUMNS};
 use serde::Serialize;
 use std::path::Path;
 
-/// CSV header, in order.
-pub const CSV_COLUMNS: [&str; 26] = [
-    "file",
-    "page",
+/// The measured columns of a CSV row, between the origin and the junctions.
+const MEASURE_COLUMNS: [&str; 17] = [
     "aggregate",
     "cells",
     "interface",
@@ -37,14 +37,20 @@ pub const CSV_COLUMNS: [&str; 26] = [
     "r2",
     "contact_length_um",
     "cell_diameter_um",
-    "pixel_um",
-    "pixel_size_source",
-    "x0_px",
-    "y0_px",
-    "x1_px",
-    "y1_px",
-    "status",
 ];
+
+/// The junction and status columns that end a CSV row.
+const END_COLUMNS: [&str; 5] = ["x0_px", "y0_px", "x1_px", "y1_px", "status"];
+
+/// CSV header, in order: `file`, the page's origin
+/// ([`crate::io::page_origin::ORIGIN_COLUMNS`]), the measurement, junctions, status.
+pub fn csv_columns() -> Vec<&'static str> {
+    let mut c = vec!["file"];
+    c.extend(ORIGIN_COLUMNS);
+    c.extend(MEASURE_COLUMNS);
+    c.extend(END_COLUMNS);
+    c
+}
 
 fn num(v: f64) -> String {
     format!("{v:.6}")
@@ -68,16 +74,14 @@ pub fn interface_status(agg: &AggregateResult, i: &InterfaceResult) -> String {
 pub fn to_csv(reports: &[PageReport]) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let bad = |e: csv::Error| Error::output("results.csv", e);
-    w.write_record(CSV_COLUMNS).map_err(bad)?;
+    w.write_record(csv_columns()).map_err(bad)?;
     for r in reports {
-        let file = r.file.display().to_string();
-        let page = r.page.map(|p| p.to_string()).unwrap_or_default();
-        let pixel = [num(r.pixel_um), r.pixel_size_source.as_str().to_string()];
+        let mut head = vec![r.file.display().to_string()];
+        head.extend(r.origin.csv_fields());
         let blank_row = |status: String, cells: String| {
-            let mut row = vec![file.clone(), page.clone(), String::new(), cells];
-            row.resize(19, String::new());
-            row.extend(pixel.iter().cloned());
-            row.extend(std::iter::repeat_n(String::new(), 4));
+            let mut row = head.clone();
+            row.extend([String::new(), cells]);
+            row.resize(head.len() + MEASURE_COLUMNS.len() + 4, String::new());
             row.push(status);
             row
         };
@@ -91,9 +95,8 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
                     for i in &agg.interfaces {
                         any = true;
                         let z = &i.zone;
-                        let row = vec![
-                            file.clone(),
-                            page.clone(),
+                        let mut row = head.clone();
+                        row.extend([
                             a.to_string(),
                             agg.cells.to_string(),
                             i.index.to_string(),
@@ -111,14 +114,12 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
                             num(z.r2),
                             num(z.contact_length_um),
                             num(z.cell_diameter_um),
-                            pixel[0].clone(),
-                            pixel[1].clone(),
                             num(i.junctions_px[0][0]),
                             num(i.junctions_px[0][1]),
                             num(i.junctions_px[1][0]),
                             num(i.junctions_px[1][1]),
                             interface_status(agg, i),
-                        ];
+                        ]);
                         w.write_record(row).map_err(bad)?;
                     }
                 }
@@ -138,26 +139,23 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
 
 /// JSON document: `{"files": [...]}`.
 #[derive(Debug, Serialize)]
-pub struct JsonResults {
+pub struct JsonResults<'a> {
     /// One entry per page report.
-    pub files: Vec<JsonFile>,
+    pub files: Vec<JsonFile<'a>>,
 }
 
 /// One analysed page (or unreadable file).
 #[derive(Debug, Serialize)]
-pub struct JsonFile {
+pub struct JsonFile<'a> {
     /// The file.
     pub file: String,
-    /// The page (0-based), null for an unreadable file.
-    pub page: Option<usize>,
+    /// Series, channel, page (null for an unreadable file), calibration, warnings.
+    #[serde(flatten)]
+    pub origin: &'a PageOrigin,
     /// `ok` or `error`.
     pub status: &'static str,
     /// The reason of an error.
     pub error: Option<String>,
-    /// Pixel size (µm).
-    pub pixel_um: f64,
-    /// `tiff`, `imagej`, `flag` or `default`.
-    pub pixel_size_source: &'static str,
     /// Aggregates found.
     pub aggregates: Vec<JsonAggregate>,
 }
@@ -211,17 +209,15 @@ pub struct JsonInterface {
 }
 
 /// The JSON form of `reports`.
-pub fn to_json_value(reports: &[PageReport]) -> JsonResults {
+pub fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
     JsonResults {
         files: reports
             .iter()
             .map(|r| JsonFile {
                 file: r.file.display().to_string(),
-                page: r.page,
+                origin: &r.origin,
                 status: if r.failed() { "error" } else { "ok" },
                 error: r.outcome.as_ref().err().cloned(),
-                pixel_um: r.pixel_um,
-                pixel_size_source: r.pixel_size_source.as_str(),
                 aggregates: r
                     .outcome
                     .as_ref()
