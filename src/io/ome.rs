@@ -14,7 +14,7 @@
 use super::pixel_size::unit_in_um;
 
 /// Planes beyond this per series are refused (a guard against corrupt sizes).
-const MAX_PLANES: usize = 10_000_000;
+const MAX_PLANES: usize = 1_000_000;
 
 /// One OME `<Image>`.
 #[derive(Debug, Clone, PartialEq)]

@@ -413,6 +413,16 @@ fn tiff_source(tiff: TiffFile, path: &Path, flag: Option<f64>, default_um: f64) 
     if let Some(e) = &tiff.chain_error {
         notes.push(e.clone());
     }
+    // A damaged directory no plane uses (a thumbnail, an extra page) is still said.
+    let used: std::collections::BTreeSet<usize> = built
+        .iter()
+        .flat_map(|s| s.map.iter().flatten().map(|&(d, _)| d))
+        .collect();
+    for (k, d) in tiff.dirs.iter().enumerate() {
+        if let (Some(e), false) = (&d.error, used.contains(&k)) {
+            notes.push(format!("directory {k} cannot be read: {e}"));
+        }
+    }
     let series = built
         .drain(..)
         .enumerate()
@@ -537,22 +547,21 @@ fn plain_series(full: &[usize], tiff: &TiffFile, tags: &Evidence) -> Vec<TiffSer
 /// ImageJ: directories in czt order; samples are the channels of an RGB stack.
 fn imagej_series(ij: &ImagejInfo, full: &[usize], tiff: &TiffFile, tags: &Evidence) -> TiffSeries {
     let samples = tiff.dirs[full[0]].samples;
-    let (mut c, mut z, mut t) = ij.czt();
+    let (mut c, z, t) = ij.czt();
     let mut problem = None;
     if samples > 1 {
         c = samples;
-    } else if c * z * t != full.len() {
-        if c * z * t > full.len() && full.len() == 1 {
-            problem = Some(format!(
-                "ImageJ stack of {} images in one directory (a large-stack layout this reader does not follow)",
-                c * z * t
-            ));
-        } else if full.len() % c == 0 {
-            (z, t) = (full.len() / c, 1);
-        } else {
-            (c, z, t) = (1, full.len(), 1);
-        }
+    } else if c * z * t > full.len() && full.len() == 1 {
+        problem = Some(format!(
+            "ImageJ stack of {} images in one directory (a large-stack layout this reader does not follow)",
+            c * z * t
+        ));
     }
+    // Declared sizes are kept: planes the file lacks read as errors, never
+    // as a re-shaped stack; but no more planes than there are directories for.
+    let n = full.len() * samples;
+    let (c, z) = (c.min(n), z.min(full.len()));
+    let t = t.min(n.div_ceil(c * z).max(1));
     let per_dir = if samples > 1 { samples } else { 1 };
     let mut map = vec![None; c * z * t];
     for (k, &d) in full.iter().enumerate() {
@@ -603,17 +612,16 @@ fn lsm_series(
     let c = full
         .first()
         .map_or(info.channels, |&d| tiff.dirs[d].samples);
-    let (mut z, mut t) = if xz {
+    let (z, t) = if xz {
         (1, info.size_t)
     } else {
         (info.size_z, info.size_t)
     };
-    if z * t != full.len() {
-        (z, t) = (full.len().max(1), 1);
-    }
-    let map = full
-        .iter()
-        .flat_map(|&d| (0..c).map(move |s| Some((d, s))))
+    // Declared sizes are kept (planes the file lacks read as errors), but
+    // no more time points than there are directories for.
+    let t = t.min(full.len().div_ceil(z).max(1));
+    let map = (0..z * t)
+        .flat_map(|k| (0..c).map(move |s| full.get(k).map(|&d| (d, s))))
         .collect();
     TiffSeries {
         name: String::new(),

@@ -1,2 +1,3 @@
 pub mod draw;
+pub mod formats;
 pub mod tiff_fixture;
