@@ -132,7 +132,7 @@ fn palette_samples_planar_and_zstd() {
     let g = src.read_plane(0, at(0, 0)).unwrap();
     assert_eq!(g.data, idx.iter().map(|&v| v as f32).collect::<Vec<_>>());
     // Two interleaved samples, then two planar, then Zstd-compressed planar: channels.
-    let two = vec![coded(10, 6, 0, 0), coded(10, 6, 1, 0)];
+    let two = [coded(10, 6, 0, 0), coded(10, 6, 1, 0)];
     let samples: Vec<Vec<u16>> = two.iter().map(common::formats::as_u16).collect();
     for (planar, compression) in [(false, 1), (true, 1), (true, 50000), (false, 50000)] {
         let mut p = RawPage::gray(10, 6, 16, samples.clone());
@@ -227,7 +227,7 @@ fn placeholders_unitless_and_absurd_sizes_are_not_calibrations() {
 #[test]
 fn imagej_ome_and_tags_that_disagree_are_a_warning_naming_both() {
     // OME says 0.2 µm; ImageJ-style tags say 0.25 µm.
-    let planes = vec![vec![coded(8, 8, 0, 0)]];
+    let planes = [vec![coded(8, 8, 0, 0)]];
     let mut pages = vec![RawPage::gray(
         8,
         8,

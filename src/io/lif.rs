@@ -380,16 +380,30 @@ impl LifFile {
         if w == 0 || h == 0 || w.saturating_mul(h) > MAX_PLANE_PIXELS {
             return Err(format!("plane of {w} x {h} pixels refused"));
         }
-        let mut base = l.channel_inc.get(at.channel).copied().unwrap_or(0)
-            + at.z as u64 * l.z_inc
-            + at.t as u64 * l.t_inc;
+        // Strides come from the XML: saturate, so a corrupt one fails the size check.
+        let mul = |i: usize, inc: u64| (i as u64).saturating_mul(inc);
+        let mut base = l
+            .channel_inc
+            .get(at.channel)
+            .copied()
+            .unwrap_or(0)
+            .saturating_add(mul(at.z, l.z_inc))
+            .saturating_add(mul(at.t, l.t_inc));
         let mut rest = at.tile;
         for &(n, inc) in &l.tile_dims {
-            base += (rest % n) as u64 * inc;
+            base = base.saturating_add(mul(rest % n, inc));
             rest /= n;
         }
-        let span = (w as u64 - 1) * l.x_inc + (h as u64 - 1) * l.y_inc + l.bytes_per_sample;
-        let end = base.checked_add(span).unwrap_or(u64::MAX);
+        let span = mul(w - 1, l.x_inc)
+            .saturating_add(mul(h - 1, l.y_inc))
+            .saturating_add(l.bytes_per_sample);
+        let end = base.saturating_add(span);
+        if span > (MAX_PLANE_PIXELS as u64) * 16 {
+            return Err(format!(
+                "plane strides of memory block {} span {span} bytes",
+                l.block_id
+            ));
+        }
         if end > size {
             return Err(format!(
                 "plane (c {}, z {}, t {}, tile {}) ends at byte {end} of memory block {}, which holds {size}",
