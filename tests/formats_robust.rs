@@ -181,6 +181,32 @@ fn truncated_and_corrupted_lif_files_fail_clearly() {
         )
         .unwrap_err();
     assert!(e.to_string().contains("truncated"), "{e}");
+    // An XML that declares more samples than its memory block holds.
+    let utf16 = |t: &str| -> Vec<u8> { t.encode_utf16().flat_map(|u| u.to_le_bytes()).collect() };
+    let (from, to) = (
+        utf16("NumberOfElements=\"24\""),
+        utf16("NumberOfElements=\"99\""),
+    );
+    let mut big = good.clone();
+    let i = big.windows(from.len()).position(|w| w == from).unwrap();
+    big[i..i + to.len()].copy_from_slice(&to);
+    let mut src = ImageSource::from_bytes(big, Path::new("c.lif"), None, 0.25).unwrap();
+    let p = src.series[0].problem.clone().unwrap();
+    assert!(
+        p.contains("declares 1584 samples") && p.contains("holds 768 bytes"),
+        "{p}"
+    );
+    assert!(src
+        .read_plane(
+            0,
+            PlaneIndex {
+                channel: 0,
+                z: 0,
+                t: 0,
+                tile: 0
+            }
+        )
+        .is_err());
 }
 
 #[test]

@@ -293,10 +293,9 @@ fn analyze_series(
         PageSelect::Index(n) if n < n_pages => vec![vec![n]],
         PageSelect::Index(n) => {
             let e = format!("page {n} requested, the channel has {n_pages} page(s)");
-            out.push(fail(&at_page(&origin, n.min(n_pages.saturating_sub(1))), e));
-            if let Some(last) = out.last_mut() {
-                last.origin.page = Some(n);
-            }
+            let mut o = origin.clone();
+            o.page = Some(n);
+            out.push(fail(&o, e));
             return;
         }
         PageSelect::Best => (0..d.t * d.tiles)

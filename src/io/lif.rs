@@ -225,7 +225,7 @@ fn collect_series(el: roxmltree::Node<'_, '_>, path: &str, root: bool, out: &mut
             } else {
                 here.clone()
             };
-            out.push(describe(image, label, id));
+            out.push(describe(image, label, id, size));
         }
     }
     if let Some(children) = el.children().find(|n| n.has_tag_name("Children")) {
@@ -242,7 +242,12 @@ struct Dim {
     inc: u64,
 }
 
-fn describe(image: roxmltree::Node<'_, '_>, name: String, block_id: String) -> LifSeries {
+fn describe(
+    image: roxmltree::Node<'_, '_>,
+    name: String,
+    block_id: String,
+    memory_size: u64,
+) -> LifSeries {
     let desc = image
         .descendants()
         .find(|n| n.has_tag_name("ImageDescription"));
@@ -313,9 +318,31 @@ fn describe(image: roxmltree::Node<'_, '_>, name: String, block_id: String) -> L
             1
         },
         t: t.map_or(1, |d| d.n),
-        tiles: tile_dims.iter().map(|d| d.0).product::<usize>().max(1),
+        tiles: tile_dims.iter().fold(1usize, |a, d| a.saturating_mul(d.0)),
+    };
+    // Every counted element is at least one sample of one byte: sizes beyond
+    // the memory block are corrupt, and would overflow the plane counts.
+    let declared = dims.iter().try_fold(channels.len().max(1) as u64, |a, d| {
+        a.checked_mul(d.n as u64)
+    });
+    let oversized = declared.is_none_or(|n| n > memory_size);
+    let dims_out = if oversized {
+        Dims {
+            channels: 1,
+            z: 1,
+            t: 1,
+            tiles: 1,
+        }
+    } else {
+        dims_out
     };
     let layout = (|| {
+        if oversized {
+            return Err(format!(
+                "the XML declares {} samples, memory block {block_id} holds {memory_size} bytes",
+                declared.map_or("too many".to_string(), |n| n.to_string())
+            ));
+        }
         let x = x.ok_or("no x dimension (DimID 1)")?;
         let rows = rows.ok_or("a line scan (x and t only), not a picture")?;
         if channels.is_empty() {
