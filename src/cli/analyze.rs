@@ -6,6 +6,7 @@ use super::progress::Bars;
 use anyhow::Context;
 use clap::{Args, ValueEnum};
 use rouleau::analysis::batch::{BatchSettings, PageSelect};
+use rouleau::analysis::selection::{ChannelSelect, SeriesSelect};
 use rouleau::analysis::threshold::Threshold;
 use rouleau::analysis::AnalyzeSettings;
 use rouleau::measure::FitFrame;
@@ -35,7 +36,7 @@ pub enum ThresholdArg {
 /// Arguments of `rouleau analyze`.
 #[derive(Args, Debug)]
 pub struct AnalyzeArgs {
-    /// Image files or folders (searched recursively for .tif, .tiff, .png).
+    /// Image files or folders (searched recursively for .lif, .lsm, .tif, .tiff, .png).
     #[arg(required = true)]
     pub paths: Vec<PathBuf>,
     /// Output table(s): `.csv` (one row per interface) or `.json`; may be repeated.
@@ -57,6 +58,12 @@ pub struct AnalyzeArgs {
     /// Stack page: best (focus measure), all, or a 0-based page number.
     #[arg(long, default_value = "best")]
     pub page: PageSelect,
+    /// Channel: auto (the most membrane-like, per series) or a 0-based channel number.
+    #[arg(long, default_value = "auto")]
+    pub channel: ChannelSelect,
+    /// Series of multi-image files (LIF, OME-TIFF): all, a 0-based index, or a name.
+    #[arg(long, default_value = "all")]
+    pub series: SeriesSelect,
     /// Pixel size (µm), overriding the files' own.
     #[arg(long)]
     pub pixel_um: Option<f64>,
@@ -104,6 +111,8 @@ pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<Ba
     };
     Ok(BatchSettings {
         page: args.page,
+        channel: args.channel,
+        series: args.series.clone(),
         pixel_um_flag: args.pixel_um,
         default_pixel_um: model.imaging.pixel_um,
         analyze,
@@ -126,7 +135,7 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
     if args.json {
         println!("{}", results_table::to_json(&outcome.reports)?);
     }
-    report(&outcome)
+    report(&outcome, args.quiet)
 }
 
 /// Run `f` on `threads` worker threads (default: all cores).
@@ -143,14 +152,19 @@ pub fn in_pool<R: Send>(threads: Option<usize>, f: impl FnOnce() -> R + Send) ->
 
 /// Print the one-line summary, overlay problems and failed files; an
 /// error (non-zero exit) when any file failed.
-pub fn report(outcome: &AnalyzeOutcome) -> anyhow::Result<()> {
+pub fn report(outcome: &AnalyzeOutcome, quiet: bool) -> anyhow::Result<()> {
+    report_skipped(&outcome.skipped, quiet);
     eprintln!("{}", outcome.summary);
     for e in &outcome.overlay_errors {
         eprintln!("overlay: {e}");
     }
     if outcome.summary.failed_files > 0 {
         for r in outcome.failures() {
-            let page = r.page.map(|p| format!(" (page {p})")).unwrap_or_default();
+            let page = r
+                .origin
+                .page
+                .map(|p| format!(" (page {p})"))
+                .unwrap_or_default();
             eprintln!(
                 "failed: {}{page}: {}",
                 r.file.display(),
@@ -164,4 +178,32 @@ pub fn report(outcome: &AnalyzeOutcome) -> anyhow::Result<()> {
         );
     }
     Ok(())
+}
+
+/// One line for the files a folder scan passed over (by extension), naming a few.
+fn report_skipped(skipped: &[PathBuf], quiet: bool) {
+    if skipped.is_empty() || quiet {
+        return;
+    }
+    let mut by_ext: std::collections::BTreeMap<String, usize> = Default::default();
+    for p in skipped {
+        let e = p
+            .extension()
+            .map(|e| format!(".{}", e.to_string_lossy().to_ascii_lowercase()))
+            .unwrap_or_else(|| "no extension".into());
+        *by_ext.entry(e).or_default() += 1;
+    }
+    let kinds: Vec<String> = by_ext.iter().map(|(e, n)| format!("{n} {e}")).collect();
+    let names: Vec<String> = skipped
+        .iter()
+        .take(5)
+        .map(|p| p.display().to_string())
+        .collect();
+    let more = if skipped.len() > 5 { ", ..." } else { "" };
+    eprintln!(
+        "skipped {} file(s) that are not .lif/.lsm/.tif/.tiff/.png ({}): {}{more}",
+        skipped.len(),
+        kinds.join(", "),
+        names.join(", ")
+    );
 }

@@ -94,7 +94,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
     // A failed image is reported and left out of the inversion; the job goes on.
-    if let Err(e) = analyze::report(&outcome.analysis) {
+    if let Err(e) = analyze::report(&outcome.analysis, args.quiet) {
         eprintln!("analyze: {e:#}");
     }
     invert::print_summary(&outcome.inversion);
@@ -115,6 +115,8 @@ fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
         design: None,
         summary_dir: None,
         page: Default::default(),
+        channel: Default::default(),
+        series: Default::default(),
         pixel_um: None,
         frame: FrameArg::Chord,
         threshold: ThresholdArg::Otsu,

@@ -9,7 +9,8 @@
 //! Values: integers as they are, floats by [`Floats`] (the shortest text
 //! that reads back to the same float, as the `csv` crate writes them, or a
 //! fixed number of decimals; `ryu`, as the `csv` crate uses), booleans `true`/`false`, strings as they are;
-//! `None` (and a NaN, which JSON cannot hold) is an empty field.
+//! `None` (and a NaN, which JSON cannot hold) is an empty field; a list of
+//! strings (warnings) is one field, its items joined by `; `.
 
 use serde::Serialize;
 use serde_json::Value;
@@ -89,6 +90,11 @@ impl RecordCsv {
                 _ => n.to_string(),
             },
             Value::Null => String::new(),
+            Value::Array(items) if items.iter().all(Value::is_string) => items
+                .iter()
+                .filter_map(Value::as_str)
+                .collect::<Vec<_>>()
+                .join("; "),
             Value::Array(_) | Value::Object(_) => {
                 return Err(format!("field `{column}` is not a single value"))
             }

@@ -1,18 +1,20 @@
 //! The results of `rouleau analyze` as a CSV table (one row per interface)
-//! and as JSON (files → aggregates → interfaces); both carry the shared
-//! [`ContactZone`] record under its own field names. Pixel coordinates: x = column, y = row, pixel centres
+//! and as JSON (files → aggregates → interfaces). Both carry the same two
+//! records under their own field names: the page's origin ([`PageOrigin`]:
+//! series, channel, page, calibration, warnings) and each interface's
+//! [`ContactZone`]. Pixel coordinates: x = column, y = row, pixel centres
 //! at integers, origin top-left. Pages are 0-based.
 //!
 //! CSV `status`: `ok` for a measured interface, with `; poor fit` or
 //! `; short fit` from the fit-quality flag and `; touches border` when its
 //! aggregate reaches the image edge; `no interface` for a page without any
 //! (lone cells are counted in `cells`); `error: <reason>` for a file or page
-//! that failed.
+//! that failed. The origin's `warnings` are joined by `; `.
 
 use crate::analysis::batch::PageReport;
 use crate::analysis::pipeline::AggregateResult;
 use crate::error::{Error, Result};
-use crate::io::pixel_size::PixelSizeSource;
+use crate::io::page_origin::PageOrigin;
 use crate::io::record_csv::{columns_of, Floats, RecordCsv};
 use crate::measure::contact_zone::ContactZone;
 use serde::Serialize;
@@ -23,14 +25,13 @@ use std::path::Path;
 #[derive(Serialize)]
 struct CsvRow<'a> {
     file: String,
-    page: Option<usize>,
+    #[serde(flatten)]
+    origin: &'a PageOrigin,
     aggregate: Option<usize>,
     cells: Option<usize>,
     interface: Option<usize>,
     #[serde(flatten)]
     zone: Option<&'a ContactZone>,
-    pixel_um: f64,
-    pixel_size_source: PixelSizeSource,
     x0_px: Option<f64>,
     y0_px: Option<f64>,
     x1_px: Option<f64>,
@@ -41,15 +42,14 @@ struct CsvRow<'a> {
 /// The CSV header, in order.
 pub fn csv_columns() -> Vec<String> {
     let zone = ContactZone::from_amplitude(0.0);
+    let origin = PageOrigin::unread(0.0, crate::io::pixel_size::PixelSizeSource::Default);
     columns_of(&CsvRow {
         file: String::new(),
-        page: Some(0),
+        origin: &origin,
         aggregate: Some(0),
         cells: Some(0),
         interface: Some(0),
         zone: Some(&zone),
-        pixel_um: 0.0,
-        pixel_size_source: PixelSizeSource::Default,
         x0_px: Some(0.0),
         y0_px: Some(0.0),
         x1_px: Some(0.0),
@@ -65,13 +65,11 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
     for r in reports {
         let blank = |status: String, cells: Option<usize>| CsvRow {
             file: r.file.display().to_string(),
-            page: r.page,
+            origin: &r.origin,
             aggregate: None,
             cells,
             interface: None,
             zone: None,
-            pixel_um: r.pixel_um,
-            pixel_size_source: r.pixel_size_source,
             x0_px: None,
             y0_px: None,
             x1_px: None,
@@ -130,16 +128,13 @@ pub struct JsonResults<'a> {
 pub struct JsonFile<'a> {
     /// The file.
     pub file: String,
-    /// The page (0-based), null for an unreadable file.
-    pub page: Option<usize>,
+    /// Series, channel, page (null for an unreadable file), calibration, warnings.
+    #[serde(flatten)]
+    pub origin: &'a PageOrigin,
     /// Whether the page was analysed.
     pub status: PageStatus,
     /// The reason of an error.
     pub error: Option<&'a str>,
-    /// Pixel size (µm).
-    pub pixel_um: f64,
-    /// Where the pixel size came from.
-    pub pixel_size_source: PixelSizeSource,
     /// Aggregates found.
     pub aggregates: Vec<JsonAggregate<'a>>,
 }
@@ -174,15 +169,13 @@ pub fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
             .iter()
             .map(|r| JsonFile {
                 file: r.file.display().to_string(),
-                page: r.page,
+                origin: &r.origin,
                 status: if r.failed() {
                     PageStatus::Error
                 } else {
                     PageStatus::Ok
                 },
                 error: r.outcome.as_ref().err().map(String::as_str),
-                pixel_um: r.pixel_um,
-                pixel_size_source: r.pixel_size_source,
                 aggregates: r
                     .outcome
                     .as_ref()

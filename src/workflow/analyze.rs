@@ -10,6 +10,7 @@ use crate::analysis::batch::{
 };
 use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
+use crate::io::page_origin::PageOrigin;
 use crate::progress::Progress;
 use crate::report::{design_plots, design_summary, overlay, results_table};
 use std::path::{Path, PathBuf};
@@ -42,6 +43,8 @@ pub struct AnalyzeOutcome {
     pub summary: BatchSummary,
     /// Overlays that could not be written (the tables were).
     pub overlay_errors: Vec<String>,
+    /// Files in the folders searched that are not images by their name.
+    pub skipped: Vec<PathBuf>,
 }
 
 impl AnalyzeOutcome {
@@ -55,7 +58,8 @@ impl AnalyzeOutcome {
 /// Errors are about the job itself (no files, an output that cannot be
 /// written); a file that cannot be read or analysed is a failed report.
 pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutcome> {
-    let files = collect_files(&job.paths)?;
+    let scan = collect_files(&job.paths)?;
+    let files = scan.files;
     if files.is_empty() {
         return Err(Error::invalid(
             "paths",
@@ -64,13 +68,14 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
                 .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
                 .join(" "),
-            "no image files found (.tif, .tiff, .png)",
+            "no image files found (.lif, .lsm, .tif, .tiff, .png)",
         ));
     }
     let overlay_errors = Mutex::new(Vec::new());
-    let on_page = |file: &Path, page: usize, gray: &_, analysis: &_, pixel_um: f64| {
+    let on_page = |file: &Path, origin: &PageOrigin, gray: &_, analysis: &_| {
         if let Some(dir) = &job.overlay_dir {
-            if let Err(e) = overlay::write_overlay(dir, file, page, gray, analysis, pixel_um) {
+            let (label, px) = (origin.label(), origin.pixel_um);
+            if let Err(e) = overlay::write_overlay(dir, file, &label, gray, analysis, px) {
                 overlay_errors
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
@@ -103,5 +108,6 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         summary: BatchSummary::of(&reports),
         reports,
         overlay_errors: overlay_errors.into_inner().unwrap_or_default(),
+        skipped: scan.skipped,
     })
 }

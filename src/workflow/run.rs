@@ -54,7 +54,7 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
     let analysis = analyze(
         &AnalyzeJob {
             paths: vec![job.dir.clone()],
-            batch: job.batch,
+            batch: job.batch.clone(),
             tables: vec![job.out.join("results.csv")],
             overlay_dir: Some(job.out.join("overlays")),
             design: Some(design.clone()),
