@@ -100,7 +100,7 @@ pub type Result<T> = std::result::Result<T, Error>;
 
 impl Error {
     /// An I/O error on `path`.
-    pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
+    pub(crate) fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
         Error::Io {
             path: path.into(),
             source,
@@ -108,7 +108,11 @@ impl Error {
     }
 
     /// A parameter outside its domain.
-    pub fn invalid(name: &str, value: impl std::fmt::Display, reason: impl Into<String>) -> Self {
+    pub(crate) fn invalid(
+        name: &str,
+        value: impl std::fmt::Display,
+        reason: impl Into<String>,
+    ) -> Self {
         Error::InvalidParameter {
             name: name.to_string(),
             value: value.to_string(),
@@ -117,7 +121,7 @@ impl Error {
     }
 
     /// A cluster folder or scheduler failure.
-    pub fn cluster(what: impl std::fmt::Display, message: impl std::fmt::Display) -> Self {
+    pub(crate) fn cluster(what: impl std::fmt::Display, message: impl std::fmt::Display) -> Self {
         Error::Cluster {
             what: what.to_string(),
             message: message.to_string(),
@@ -125,7 +129,7 @@ impl Error {
     }
 
     /// A failed output write.
-    pub fn output(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
+    pub(crate) fn output(path: impl Into<PathBuf>, message: impl std::fmt::Display) -> Self {
         Error::Output {
             path: path.into(),
             message: message.to_string(),

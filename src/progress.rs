@@ -14,10 +14,12 @@ pub trait Progress: Sync {
     fn finish(&self);
 }
 
-/// Progress nobody watches.
+/// Progress nobody watches (tests).
+#[cfg(test)]
 #[derive(Debug, Clone, Copy, Default)]
-pub struct Silent;
+pub(crate) struct Silent;
 
+#[cfg(test)]
 impl Progress for Silent {
     fn start(&self, _: &str, _: u64) {}
     fn step(&self) {}

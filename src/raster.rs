@@ -53,7 +53,7 @@ pub struct Mask {
 
 impl Mask {
     /// An all-background mask.
-    pub fn new(width: usize, height: usize) -> Self {
+    pub(crate) fn new(width: usize, height: usize) -> Self {
         Mask {
             width,
             height,
@@ -62,7 +62,7 @@ impl Mask {
     }
 
     /// Whether (x, y) is foreground; false outside the image.
-    pub fn get(&self, x: i64, y: i64) -> bool {
+    pub(crate) fn get(&self, x: i64, y: i64) -> bool {
         x >= 0
             && y >= 0
             && (x as usize) < self.width
@@ -71,7 +71,8 @@ impl Mask {
     }
 
     /// Set (x, y) (must be inside).
-    pub fn set(&mut self, x: usize, y: usize, on: bool) {
+    #[cfg(test)]
+    pub(crate) fn set(&mut self, x: usize, y: usize, on: bool) {
         self.data[y * self.width + x] = on as u8;
     }
 
@@ -83,7 +84,7 @@ impl Mask {
     /// Linear indices of the foreground pixels, in raster order. Masks are
     /// mostly background, so the scan skips 32 zero bytes at a time and
     /// picks the non-zero bytes of an 8-byte word out of a bit mask.
-    pub fn foreground(&self) -> Vec<usize> {
+    pub(crate) fn foreground(&self) -> Vec<usize> {
         let mut out = Vec::new();
         let d = &self.data;
         let mut i = 0;
@@ -121,12 +122,12 @@ fn nonzero_bytes(w: u64) -> u64 {
 
 /// Whether a block of (a multiple of 8) bytes is all zero.
 #[inline]
-pub fn all_zero(b: &[u8]) -> bool {
+pub(crate) fn all_zero(b: &[u8]) -> bool {
     b.chunks_exact(8).fold(0, |acc, c| acc | word(c)) == 0
 }
 
 /// The 8 neighbour offsets (dx, dy), 4-neighbours first.
-pub const NEIGHBOURS_8: [(i64, i64); 8] = [
+pub(crate) const NEIGHBOURS_8: [(i64, i64); 8] = [
     (1, 0),
     (0, 1),
     (-1, 0),

@@ -23,50 +23,50 @@ use crate::raster::{Gray, Mask};
 
 /// A cell interior found in the skeleton.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Cell {
+pub(crate) struct Cell {
     /// Interior area in pixels.
-    pub area_px: usize,
+    pub(crate) area_px: usize,
     /// Centroid of the interior, [x, y] pixels.
-    pub centroid: [f64; 2],
+    pub(crate) centroid: [f64; 2],
     /// Skeleton pixels bounding the interior (its outline), [x, y] pixels, raster order.
-    pub outline: Vec<[f64; 2]>,
+    pub(crate) outline: Vec<[f64; 2]>,
 }
 
 /// An interface between two cells.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FoundInterface {
+pub(crate) struct FoundInterface {
     /// The two cells (indices into [`FoundAggregate::cells`]).
-    pub cells: [usize; 2],
+    pub(crate) cells: [usize; 2],
     /// Polyline from one junction to the other, [x, y] pixels; the end
     /// points are the refined junction positions ([`refine_junction`]).
-    pub polyline_px: Vec<[f64; 2]>,
+    pub(crate) polyline_px: Vec<[f64; 2]>,
     /// At each end, the parabolas (pixels) fitted to the other membranes
     /// leaving that junction: where the interface meets them
     /// is the junction ([`super::pipeline`] slides the ends along the fitted sine to them).
-    pub end_lines_px: [Vec<Line>; 2],
+    pub(crate) end_lines_px: [Vec<Line>; 2],
 }
 
 /// A membrane near a junction, as a parabola in its own frame (pixels).
-pub type Line = MembraneCurve;
+pub(crate) type Line = MembraneCurve;
 
 /// One aggregate (or lone cell) of the image.
 #[derive(Debug, Clone, PartialEq)]
-pub struct FoundAggregate {
+pub(crate) struct FoundAggregate {
     /// Its cells.
-    pub cells: Vec<Cell>,
+    pub(crate) cells: Vec<Cell>,
     /// Its interfaces, ordered from one tip.
-    pub interfaces: Vec<FoundInterface>,
+    pub(crate) interfaces: Vec<FoundInterface>,
     /// Whether its skeleton comes within the border margin of the image edge.
-    pub touches_border: bool,
+    pub(crate) touches_border: bool,
     /// Bounding box of its skeleton, [x0, y0, x1, y1] pixels (inclusive).
-    pub bbox: [usize; 4],
+    pub(crate) bbox: [usize; 4],
 }
 
 /// Find the aggregates of `skel` (with its graph `graph`); components
 /// without any cell (debris, open curves) are left out. `image` (the
 /// denoised page) moves interface and junction-ring points to the sub-pixel
 /// membrane centre.
-pub fn find_aggregates(
+pub(crate) fn find_aggregates(
     skel: &Mask,
     graph: &SkeletonGraph,
     image: Option<&Gray>,
@@ -385,7 +385,7 @@ fn refine_ends(
 /// on the interface's extension removes the error across the interface.
 /// `None` for end points, degenerate lines, or a correction of
 /// `MAX_JUNCTION_SHIFT_PX` or more.
-pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option<[f64; 2]> {
+pub(crate) fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option<[f64; 2]> {
     if ring.len() < 4 || lines.len() < 2 {
         return None;
     }
@@ -408,7 +408,7 @@ pub fn refine_junction(c: [f64; 2], ring: &[[f64; 2]], lines: &[Line]) -> Option
 }
 
 /// Sum of squared distances from `x` to the membrane curves (pixels).
-pub fn lines_cost(x: [f64; 2], lines: &[Line]) -> f64 {
+pub(crate) fn lines_cost(x: [f64; 2], lines: &[Line]) -> f64 {
     lines.iter().map(|c| c.offset(x).powi(2)).sum()
 }
 
@@ -416,7 +416,7 @@ pub fn lines_cost(x: [f64; 2], lines: &[Line]) -> f64 {
 /// a junction (pixels): curved rims bend within a few pixels of the
 /// junction, and a straight line through them would meet the others too far out.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct MembraneCurve {
+pub(crate) struct MembraneCurve {
     origin: [f64; 2],
     axis: [f64; 2],
     coef: [f64; 3],
@@ -426,7 +426,7 @@ pub struct MembraneCurve {
 
 impl MembraneCurve {
     /// Fit to `pts` (at least 4).
-    pub fn fit(pts: &[[f64; 2]]) -> Option<Self> {
+    pub(crate) fn fit(pts: &[[f64; 2]]) -> Option<Self> {
         let p = Parabola::fit(pts, pts[0])?;
         let mut c = MembraneCurve {
             origin: p.origin,
@@ -440,17 +440,17 @@ impl MembraneCurve {
 
     /// Abscissae of the first and last points the curve was fitted to
     /// (for a membrane at a junction: the nearest to the node first).
-    pub fn span(&self) -> [f64; 2] {
+    pub(crate) fn span(&self) -> [f64; 2] {
         self.span
     }
 
     /// Abscissa of `x` along the curve's axis.
-    pub fn param(&self, x: [f64; 2]) -> f64 {
+    pub(crate) fn param(&self, x: [f64; 2]) -> f64 {
         (x[0] - self.origin[0]) * self.axis[0] + (x[1] - self.origin[1]) * self.axis[1]
     }
 
     /// The curve's point at abscissa `t`.
-    pub fn at(&self, t: f64) -> [f64; 2] {
+    pub(crate) fn at(&self, t: f64) -> [f64; 2] {
         let y = self.coef[0] + self.coef[1] * t + self.coef[2] * t * t;
         [
             self.origin[0] + t * self.axis[0] - y * self.axis[1],
@@ -459,7 +459,7 @@ impl MembraneCurve {
     }
 
     /// Offset of `x` from the curve, measured across the curve's axis.
-    pub fn offset(&self, x: [f64; 2]) -> f64 {
+    pub(crate) fn offset(&self, x: [f64; 2]) -> f64 {
         let v = [x[0] - self.origin[0], x[1] - self.origin[1]];
         let t = v[0] * self.axis[0] + v[1] * self.axis[1];
         let y = -v[0] * self.axis[1] + v[1] * self.axis[0];
@@ -521,7 +521,7 @@ impl Parabola {
 /// Lines fitted to the branches at `node` other than `exclude` (pixels
 /// between `JUNCTION_INNER_PX` and `JUNCTION_OUTER_PX` from the node's
 /// centre, moved to the sub-pixel membrane centre when `image` is given).
-pub fn branch_lines(
+pub(crate) fn branch_lines(
     graph: &SkeletonGraph,
     image: Option<&Gray>,
     node: usize,

@@ -93,31 +93,31 @@ pub struct PageReport {
     /// Series, channel, page, calibration and warnings.
     pub origin: PageOrigin,
     /// Focus measure of the page (variance of the Laplacian), when computed.
-    pub focus: Option<f64>,
+    pub(crate) focus: Option<f64>,
     /// What was found, or why the page failed.
     pub outcome: std::result::Result<Vec<AggregateResult>, String>,
 }
 
 impl PageReport {
     /// Whether this page failed.
-    pub fn failed(&self) -> bool {
+    pub(crate) fn failed(&self) -> bool {
         self.outcome.is_err()
     }
 }
 
 /// The files a scan found, and what it passed over.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct FileScan {
+pub(crate) struct FileScan {
     /// Image files, sorted, without duplicates.
-    pub files: Vec<PathBuf>,
+    pub(crate) files: Vec<PathBuf>,
     /// Files in the folders searched that are not images by their name.
-    pub skipped: Vec<PathBuf>,
+    pub(crate) skipped: Vec<PathBuf>,
 }
 
 /// Image files under `paths`: files as given, folders searched recursively
 /// for .lif, .lsm, .tif/.tiff (OME-TIFF included) and .png (any case);
 /// sorted, duplicates removed. Other files found in folders are listed as skipped.
-pub fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
+pub(crate) fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
     let mut scan = FileScan::default();
     for p in paths {
         let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
@@ -149,19 +149,19 @@ fn walk(dir: &Path, scan: &mut FileScan) -> Result<()> {
 }
 
 /// Whether a file name looks like an image the tool reads.
-pub fn is_image_name(path: &Path) -> bool {
+pub(crate) fn is_image_name(path: &Path) -> bool {
     path.extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())
         .is_some_and(|e| matches!(e.as_str(), "tif" | "tiff" | "png" | "lif" | "lsm"))
 }
 
 /// Called for each analysed page with its origin, image (square pixels) and analysis.
-pub type OnPage<'a> = dyn Fn(&Path, &PageOrigin, &Gray, &PageAnalysis) + Sync + 'a;
+pub(crate) type OnPage<'a> = dyn Fn(&Path, &PageOrigin, &Gray, &PageAnalysis) + Sync + 'a;
 
 /// Analyse every file in parallel. `on_page` is called for each analysed
 /// page (for overlays); `on_file` after each file (for a progress bar).
 /// Reports are sorted by file, series, channel, then page.
-pub fn analyze_files(
+pub(crate) fn analyze_files(
     files: &[PathBuf],
     settings: &BatchSettings,
     on_page: &OnPage<'_>,
@@ -395,20 +395,20 @@ pub struct BatchSummary {
     /// Files processed.
     pub files: usize,
     /// Pages analysed.
-    pub pages: usize,
+    pub(crate) pages: usize,
     /// Aggregates (with at least one cell; lone cells included).
-    pub aggregates: usize,
+    pub(crate) aggregates: usize,
     /// Lone cells.
-    pub single_cells: usize,
+    pub(crate) single_cells: usize,
     /// Interfaces measured.
-    pub interfaces: usize,
+    pub(crate) interfaces: usize,
     /// Files with at least one failed page.
     pub failed_files: usize,
 }
 
 impl BatchSummary {
     /// Count `reports` (sorted by file).
-    pub fn of(reports: &[PageReport]) -> Self {
+    pub(crate) fn of(reports: &[PageReport]) -> Self {
         let mut s = BatchSummary::default();
         let mut files: Vec<&Path> = reports.iter().map(|r| r.file.as_path()).collect();
         files.dedup();

@@ -19,7 +19,7 @@ use crate::raster::{all_zero, Mask};
 /// Run-based: each row's foreground runs are joined (union–find) to the runs
 /// of the row above that touch them, diagonals included, so only two rows of
 /// runs and one parent per run are held, never a whole-image table.
-pub fn components_8(mask: &Mask) -> Vec<Vec<usize>> {
+pub(crate) fn components_8(mask: &Mask) -> Vec<Vec<usize>> {
     let w = mask.width;
     // Runs as (row start index + x0, row start index + x1), x1 exclusive.
     let mut runs: Vec<(usize, usize)> = Vec::new();
@@ -132,32 +132,32 @@ fn grown_bbox(pixels: &[usize], width: usize) -> [i64; 4] {
 }
 
 /// Region label of a wall pixel in a [`LocalComplement`].
-pub const WALL: u32 = 0;
+pub(crate) const WALL: u32 = 0;
 /// Region label of the part connected to the box's edge (the outside).
-pub const OUTSIDE: u32 = 1;
+pub(crate) const OUTSIDE: u32 = 1;
 
 /// The complement of a set of wall pixels, 4-connected regions labelled
 /// inside the walls' bounding box grown by one pixel on each side. Region
 /// [`OUTSIDE`] touches the box edge; regions 2.. are enclosed by the walls.
 #[derive(Debug, Clone)]
-pub struct LocalComplement {
+pub(crate) struct LocalComplement {
     /// Image column of the box's first column (may be −1).
-    pub x0: i64,
+    pub(crate) x0: i64,
     /// Image row of the box's first row (may be −1).
-    pub y0: i64,
+    pub(crate) y0: i64,
     /// Box width.
-    pub w: usize,
+    pub(crate) w: usize,
     /// Box height.
-    pub h: usize,
+    pub(crate) h: usize,
     /// Region label per box pixel.
-    pub labels: Vec<u32>,
+    pub(crate) labels: Vec<u32>,
     /// Pixel count per label (index = label).
-    pub areas: Vec<usize>,
+    pub(crate) areas: Vec<usize>,
 }
 
 impl LocalComplement {
     /// Label the complement of `walls` (linear indices into an image of width `width`).
-    pub fn new(walls: &[usize], width: usize) -> Self {
+    pub(crate) fn new(walls: &[usize], width: usize) -> Self {
         let [x0, y0, x1, y1] = grown_bbox(walls, width);
         let (w, h) = ((x1 - x0 + 1) as usize, (y1 - y0 + 1) as usize);
         // Walls in raster order give each row's free runs as the gaps
@@ -239,7 +239,7 @@ impl LocalComplement {
     }
 
     /// Label at image coordinates (x, y); [`OUTSIDE`] beyond the box.
-    pub fn label_at(&self, x: i64, y: i64) -> u32 {
+    pub(crate) fn label_at(&self, x: i64, y: i64) -> u32 {
         let (lx, ly) = (x - self.x0, y - self.y0);
         if lx < 0 || ly < 0 || lx >= self.w as i64 || ly >= self.h as i64 {
             OUTSIDE
@@ -249,12 +249,12 @@ impl LocalComplement {
     }
 
     /// Number of labels (walls, outside and enclosed regions).
-    pub fn n_labels(&self) -> usize {
+    pub(crate) fn n_labels(&self) -> usize {
         self.areas.len()
     }
 
     /// Image coordinates of every pixel with label `label`.
-    pub fn pixels_of(&self, label: u32) -> impl Iterator<Item = (i64, i64)> + '_ {
+    pub(crate) fn pixels_of(&self, label: u32) -> impl Iterator<Item = (i64, i64)> + '_ {
         self.labels
             .iter()
             .enumerate()

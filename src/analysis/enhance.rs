@@ -21,7 +21,8 @@
 use crate::raster::Gray;
 
 /// Subtract the least-squares plane a + b·x + c·y fitted to the background.
-pub fn subtract_background_plane(img: &mut Gray) {
+#[cfg(test)]
+pub(crate) fn subtract_background_plane(img: &mut Gray) {
     if img.width < 2 || img.height < 2 {
         return;
     }
@@ -46,6 +47,7 @@ const PLANE_STRIDE: usize = 4;
 /// Plane through the (subsampled) pixels, or (with `below`) through those at
 /// or below that plane, with the portable [`lane_sums`].
 #[inline(always)]
+#[cfg(test)]
 fn fit_plane(img: &Gray, below: Option<[f64; 3]>) -> Option<[f64; 3]> {
     fit_plane_with(img, below, lane_sums::<4>)
 }
@@ -227,14 +229,19 @@ impl NormalEquations {
 /// Where the CPU has AVX2 the same code is compiled for it (twice the
 /// lanes of SSE2 in the taps and the plane subtraction); Rust never fuses
 /// a multiply and an add on its own, so the bits are the same either way.
-pub fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
+#[cfg(test)]
+pub(crate) fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
     plane_free_blur_rows(page, sigma_px, |_, _| {})
 }
 
 /// [`plane_free_blur`], handing each output row to `on_row(y, row)` as it
 /// is finished (rows in order, while the row is still in the L1 cache), so
 /// a statistic of the output needs no pass of its own over the page.
-pub fn plane_free_blur_rows(page: &Gray, sigma_px: f64, on_row: impl FnMut(usize, &[f32])) -> Gray {
+pub(crate) fn plane_free_blur_rows(
+    page: &Gray,
+    sigma_px: f64,
+    on_row: impl FnMut(usize, &[f32]),
+) -> Gray {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).

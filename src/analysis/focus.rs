@@ -7,7 +7,7 @@
 use crate::raster::Gray;
 
 /// Variance of the Laplacian of `img` (0 for images smaller than 3×3).
-pub fn laplacian_variance(img: &Gray) -> f64 {
+pub(crate) fn laplacian_variance(img: &Gray) -> f64 {
     let (w, h) = (img.width, img.height);
     if w < 3 || h < 3 {
         return 0.0;
@@ -33,7 +33,8 @@ pub fn laplacian_variance(img: &Gray) -> f64 {
 }
 
 /// Index of the page with the largest focus measure (the first on ties).
-pub fn best_page(pages: &[&Gray]) -> Option<usize> {
+#[cfg(test)]
+pub(crate) fn best_page(pages: &[&Gray]) -> Option<usize> {
     let scores: Vec<f64> = pages.iter().map(|p| laplacian_variance(p)).collect();
     (0..scores.len()).reduce(|a, b| if scores[b] > scores[a] { b } else { a })
 }

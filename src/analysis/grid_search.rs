@@ -19,7 +19,7 @@
 /// excluded. A coarse candidate whose coarse neighbour is excluded counts
 /// as a local minimum on that side; when every coarse candidate is
 /// excluded, the full scan is made.
-pub fn first_minimum(
+pub(crate) fn first_minimum(
     last: usize,
     stride: usize,
     mut cost: impl FnMut(usize) -> Option<f64>,

@@ -9,7 +9,7 @@ use crate::raster::Mask;
 
 /// Remove 8-connected foreground components with fewer than `min_px` pixels.
 /// Returns the components kept.
-pub fn remove_small_components(mask: &mut Mask, min_px: usize) -> Vec<Vec<usize>> {
+pub(crate) fn remove_small_components(mask: &mut Mask, min_px: usize) -> Vec<Vec<usize>> {
     let mut kept = Vec::new();
     for comp in components_8(mask) {
         if comp.len() < min_px {
@@ -24,7 +24,7 @@ pub fn remove_small_components(mask: &mut Mask, min_px: usize) -> Vec<Vec<usize>
 }
 
 /// Fill the holes of each component in `comps` that hold at most `max_px` pixels.
-pub fn fill_small_holes(mask: &mut Mask, comps: &[Vec<usize>], max_px: usize) {
+pub(crate) fn fill_small_holes(mask: &mut Mask, comps: &[Vec<usize>], max_px: usize) {
     for comp in comps {
         fill_holes_of(mask, comp, max_px, |_| {});
     }
@@ -39,7 +39,11 @@ pub fn fill_small_holes(mask: &mut Mask, comps: &[Vec<usize>], max_px: usize) {
 /// and a filled hole touches no other component (its pixels' 8 neighbours
 /// are its own or its component's). Returns false, with `mask` and `comps`
 /// untouched, when some component is not larger than `max_px`.
-pub fn fill_small_holes_listed(mask: &mut Mask, comps: &mut [Vec<usize>], max_px: usize) -> bool {
+pub(crate) fn fill_small_holes_listed(
+    mask: &mut Mask,
+    comps: &mut [Vec<usize>],
+    max_px: usize,
+) -> bool {
     if comps.iter().any(|c| c.len() <= max_px) {
         return false;
     }

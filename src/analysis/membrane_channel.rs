@@ -19,10 +19,10 @@ use super::enhance::gaussian_blur;
 use crate::raster::Gray;
 
 /// Scores closer than this make a choice worth a warning.
-pub const UNCERTAIN: f64 = 0.05;
+pub(crate) const UNCERTAIN: f64 = 0.05;
 
 /// Membrane-likeness of a page, in [−1, 1] (see the module header).
-pub fn ridge_score(page: &Gray, pixel_um: f64) -> f64 {
+pub(crate) fn ridge_score(page: &Gray, pixel_um: f64) -> f64 {
     let (w, h) = (page.width, page.height);
     if w < 7 || h < 7 {
         return 0.0;
@@ -54,7 +54,7 @@ pub fn ridge_score(page: &Gray, pixel_um: f64) -> f64 {
 
 /// The channel with the highest score, and a warning when the runner-up is
 /// within [`UNCERTAIN`].
-pub fn pick(scores: &[f64]) -> (usize, Option<String>) {
+pub(crate) fn pick(scores: &[f64]) -> (usize, Option<String>) {
     let mut order: Vec<usize> = (0..scores.len()).collect();
     order.sort_by(|&a, &b| scores[b].total_cmp(&scores[a]).then(a.cmp(&b)));
     let best = order.first().copied().unwrap_or(0);

@@ -103,9 +103,9 @@ pub struct InterfaceResult {
     /// The measurement.
     pub zone: ContactZone,
     /// The fit frame (µm), to draw the fitted sine.
-    pub frame: Frame,
+    pub(crate) frame: Frame,
     /// The interface polyline, [x, y] pixels.
-    pub polyline_px: Vec<[f64; 2]>,
+    pub(crate) polyline_px: Vec<[f64; 2]>,
 }
 
 /// One aggregate (or lone cell).
@@ -114,18 +114,18 @@ pub struct AggregateResult {
     /// Number of cells.
     pub cells: usize,
     /// Whether it comes within the border margin of the image edge.
-    pub touches_border: bool,
+    pub(crate) touches_border: bool,
     /// Measured interfaces, ordered from one tip.
     pub interfaces: Vec<InterfaceResult>,
     /// Interfaces found but too short to fit.
-    pub unmeasured: usize,
+    pub(crate) unmeasured: usize,
 }
 
 impl AggregateResult {
     /// The status of one of its interfaces in the results table: `ok`, with
     /// `; poor fit` or `; short fit` from the fit quality and `; touches
     /// border` when the aggregate reaches the image edge.
-    pub fn interface_status(&self, i: &InterfaceResult) -> String {
+    pub(crate) fn interface_status(&self, i: &InterfaceResult) -> String {
         let mut s = String::from("ok");
         match i.zone.quality {
             FitQuality::Good => {}
@@ -145,9 +145,9 @@ pub struct PageAnalysis {
     /// Aggregates with at least one cell.
     pub aggregates: Vec<AggregateResult>,
     /// The pruned skeleton.
-    pub skeleton: Mask,
+    pub(crate) skeleton: Mask,
     /// The threshold level on the stretched 16-bit scale.
-    pub level: u16,
+    pub(crate) level: u16,
 }
 
 /// Why a page could not be analysed.
@@ -283,7 +283,7 @@ pub fn analyze_page(
 /// rim around the partner's and shows less than its own diameter. This is
 /// the definition the renderer's truth uses too (`render::shapes`, "Cell
 /// diameter"): the drawn width of the wider cell along the chord.
-pub fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64> {
+pub(crate) fn cell_diameter_px(interface: &[[f64; 2]], cells: [&Cell; 2]) -> Option<f64> {
     let (a, b) = (interface.first()?, interface.last()?);
     let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
     let len = dx.hypot(dy);

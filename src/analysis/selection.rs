@@ -54,7 +54,7 @@ impl std::str::FromStr for SeriesSelect {
 
 impl SeriesSelect {
     /// The series of `names` (in file order) this selects, or why none.
-    pub fn choose(&self, names: &[String]) -> Result<Vec<usize>, String> {
+    pub(crate) fn choose(&self, names: &[String]) -> Result<Vec<usize>, String> {
         match self {
             SeriesSelect::All => Ok((0..names.len()).collect()),
             SeriesSelect::Index(n) if *n < names.len() => Ok(vec![*n]),

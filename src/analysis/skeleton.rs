@@ -22,7 +22,7 @@ use crate::raster::Mask;
 
 /// scikit-image's thinning table: 0 keep, 1 delete in pass 0, 2 delete in
 /// pass 1, 3 delete in either.
-pub const LUT: [u8; 256] = [
+pub(crate) const LUT: [u8; 256] = [
     0, 0, 0, 1, 0, 0, 1, 3, 0, 0, 3, 1, 1, 0, 1, 3, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 2, 0, 3, 0, 3, 3,
     0, 0, 0, 0, 0, 0, 0, 0, 3, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 2, 0, 0, 0, 3, 0, 2, 2,
     0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0,
@@ -89,7 +89,7 @@ pub fn skeletonize(mask: &Mask) -> Mask {
 /// page-size allocation and clear), given the list of its foreground pixels
 /// (each exactly once, in any order), as the component lists at hand hold
 /// them: no scan of the page for them.
-pub fn skeletonize_listed(mut mask: Mask, alive: Vec<usize>) -> Mask {
+pub(crate) fn skeletonize_listed(mut mask: Mask, alive: Vec<usize>) -> Mask {
     debug_assert_eq!(alive.len(), mask.count());
     for &i in &alive {
         mask.data[i] = 1;

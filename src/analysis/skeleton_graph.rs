@@ -14,38 +14,38 @@ use crate::raster::{Mask, NEIGHBOURS_8};
 
 /// A node: end point, junction, or loop anchor.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Node {
+pub(crate) struct Node {
     /// Linear indices of the node's pixels.
-    pub pixels: Vec<usize>,
+    pub(crate) pixels: Vec<usize>,
     /// Mean position of its pixels, [x, y] in pixels.
-    pub centre: [f64; 2],
+    pub(crate) centre: [f64; 2],
 }
 
 /// A branch between two nodes (the same node for a loop).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Branch {
+pub(crate) struct Branch {
     /// Pixels strictly between the end nodes, ordered from `ends[0]` to `ends[1]`.
-    pub pixels: Vec<usize>,
+    pub(crate) pixels: Vec<usize>,
     /// Node indices at the two ends.
-    pub ends: [usize; 2],
+    pub(crate) ends: [usize; 2],
 }
 
 /// Nodes and branches of a skeleton.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SkeletonGraph {
+pub(crate) struct SkeletonGraph {
     /// Image width (for decoding linear indices).
-    pub width: usize,
+    pub(crate) width: usize,
     /// Nodes; some may be unused after pruning (no branch ends there).
-    pub nodes: Vec<Node>,
+    pub(crate) nodes: Vec<Node>,
     /// Branches.
-    pub branches: Vec<Branch>,
+    pub(crate) branches: Vec<Branch>,
 }
 
 const NONE: u32 = u32::MAX;
 
 impl SkeletonGraph {
     /// Build the graph of a one-pixel-wide skeleton.
-    pub fn build(skel: &Mask) -> Self {
+    pub(crate) fn build(skel: &Mask) -> Self {
         let width = skel.width;
         let px = SkeletonPixels::of(skel);
         let n_px = px.list.len();
@@ -136,7 +136,7 @@ impl SkeletonGraph {
     }
 
     /// Number of branch ends at each node (a loop counts twice).
-    pub fn degrees(&self) -> Vec<usize> {
+    pub(crate) fn degrees(&self) -> Vec<usize> {
         let mut d = vec![0; self.nodes.len()];
         for b in &self.branches {
             d[b.ends[0]] += 1;
@@ -146,7 +146,7 @@ impl SkeletonGraph {
     }
 
     /// The branch as a polyline in pixel coordinates [x, y], end node centres included.
-    pub fn polyline(&self, b: &Branch) -> Vec<[f64; 2]> {
+    pub(crate) fn polyline(&self, b: &Branch) -> Vec<[f64; 2]> {
         let mut out = Vec::with_capacity(b.pixels.len() + 2);
         out.push(self.nodes[b.ends[0]].centre);
         out.extend(
@@ -159,14 +159,14 @@ impl SkeletonGraph {
     }
 
     /// Arclength of a branch in pixels.
-    pub fn length_px(&self, b: &Branch) -> f64 {
+    pub(crate) fn length_px(&self, b: &Branch) -> f64 {
         crate::measure::contact_zone::polyline_length(&self.polyline(b))
     }
 
     /// Remove spurs (branches from an end point to a junction) shorter than
     /// `min_len_px`, repeatedly (up to `rounds` times), dissolving the
     /// nodes they leave behind. Returns the pixels removed.
-    pub fn prune_spurs(&mut self, min_len_px: f64, rounds: usize) -> Vec<usize> {
+    pub(crate) fn prune_spurs(&mut self, min_len_px: f64, rounds: usize) -> Vec<usize> {
         let mut removed = Vec::new();
         for _ in 0..rounds {
             let deg = self.degrees();

@@ -13,18 +13,19 @@ use crate::raster::Gray;
 
 /// A linear contrast stretch onto the 16-bit range: `v ↦ clamp((v − lo)·k, 0, 65535)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stretch {
+pub(crate) struct Stretch {
     /// Intensity mapped to 0.
-    pub lo: f32,
+    pub(crate) lo: f32,
     /// Scale (65535 / (hi − lo)).
-    pub k: f32,
+    pub(crate) k: f32,
 }
 
 impl Stretch {
     /// The stretch putting the `lo_pct` percentile at 0 and the `hi_pct`
     /// percentile at 65535, percentiles from a 4096-bin histogram of every
     /// other pixel of every other row. `None` for a constant image.
-    pub fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
+    #[cfg(test)]
+    pub(crate) fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
         let mut range = SubsampleRange::new();
         for y in (0..img.height).step_by(2) {
             range.add_row(&img.data[y * img.width..(y + 1) * img.width]);
@@ -35,7 +36,7 @@ impl Stretch {
     /// [`Stretch::of`] with the subsample's range already taken: `range`
     /// was given rows 0, 2, 4, … of `img` in that order (by the blur, say,
     /// as each row came out, so the page is not read once more for it).
-    pub fn of_ranged(
+    pub(crate) fn of_ranged(
         img: &Gray,
         range: &SubsampleRange,
         lo_pct: f64,
@@ -79,7 +80,7 @@ impl Stretch {
     /// [`Stretch::apply`] to every value of `data`, counted into `hist`
     /// as it goes: a block is mapped, then counted while it is still in
     /// the L1 cache, so the stretched page is not read back a second time.
-    pub fn apply_counting(&self, data: &[f32], hist: &mut Histogram16) -> Vec<u16> {
+    pub(crate) fn apply_counting(&self, data: &[f32], hist: &mut Histogram16) -> Vec<u16> {
         const BLOCK: usize = 2048;
         let mut out = vec![0u16; data.len()];
         for (o, d) in out.chunks_mut(BLOCK).zip(data.chunks(BLOCK)) {
@@ -92,7 +93,7 @@ impl Stretch {
     /// [`Stretch::apply`] of `src` into `out` (the shorter length). On
     /// x86-64, eight values at a time in SSE2: the compiler keeps the
     /// clamp and the float-to-u16 conversion scalar (≈1 ns a pixel).
-    pub fn apply_slice(&self, src: &[f32], out: &mut [u16]) {
+    pub(crate) fn apply_slice(&self, src: &[f32], out: &mut [u16]) {
         let n = src.len().min(out.len());
         let (src, out) = (&src[..n], &mut out[..n]);
         #[cfg(target_arch = "x86_64")]
@@ -144,7 +145,7 @@ impl Stretch {
 
     /// The stretched value of `v` (non-finite values map to 0).
     #[inline]
-    pub fn apply(&self, v: f32) -> u16 {
+    pub(crate) fn apply(&self, v: f32) -> u16 {
         if v.is_finite() {
             ((v - self.lo) * self.k).clamp(0.0, 65535.0) as u16
         } else {
@@ -162,7 +163,7 @@ const LANES: usize = 8;
 /// min and max do not depend on the order they are taken in, so this
 /// equals the one-by-one scan.
 #[derive(Debug, Clone)]
-pub struct SubsampleRange {
+pub(crate) struct SubsampleRange {
     lo: [f32; LANES],
     hi: [f32; LANES],
     count: [u32; LANES],
@@ -177,7 +178,7 @@ impl Default for SubsampleRange {
 
 impl SubsampleRange {
     /// No rows yet.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         SubsampleRange {
             lo: [f32::INFINITY; LANES],
             hi: [f32::NEG_INFINITY; LANES],
@@ -188,7 +189,7 @@ impl SubsampleRange {
 
     /// Take in the even columns of `row`.
     #[inline]
-    pub fn add_row(&mut self, row: &[f32]) {
+    pub(crate) fn add_row(&mut self, row: &[f32]) {
         let (lo, hi, count) = (&mut self.lo, &mut self.hi, &mut self.count);
         let mut blocks = row.chunks_exact(2 * LANES);
         for b in blocks.by_ref() {
@@ -315,7 +316,8 @@ fn even_bins<const BINS: usize>(q: &[f32; 8], min: f32, scale: f32) -> [usize; 4
 
 /// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
 /// percentile to 65535 (clamped). Returns `None` for a constant image.
-pub fn stretch_to_u16(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Vec<u16>> {
+#[cfg(test)]
+pub(crate) fn stretch_to_u16(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Vec<u16>> {
     let s = Stretch::of(img, lo_pct, hi_pct)?;
     Some(img.data.iter().map(|&v| s.apply(v)).collect())
 }

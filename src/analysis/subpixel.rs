@@ -9,7 +9,7 @@
 use crate::raster::Gray;
 
 /// Half-length of the profile across the membrane (pixels).
-pub const HALF_WIDTH_PX: f64 = 2.0;
+pub(crate) const HALF_WIDTH_PX: f64 = 2.0;
 const STEPS: usize = 9;
 /// Re-centring iterations of the centroid window.
 const ITERATIONS: usize = 4;
@@ -18,7 +18,7 @@ const MAX_SHIFT_PX: f64 = 1.5;
 
 /// Bilinear intensity at (x, y); `None` outside the image.
 #[inline]
-pub fn bilinear(img: &Gray, x: f64, y: f64) -> Option<f64> {
+pub(crate) fn bilinear(img: &Gray, x: f64, y: f64) -> Option<f64> {
     in_image(img, x, y).then(|| bilinear_inside(img, x, y))
 }
 
@@ -49,7 +49,7 @@ pub(crate) fn bilinear_inside(img: &Gray, x: f64, y: f64) -> f64 {
 }
 
 /// Centre of the membrane through `p` along the unit normal `n` (pixels).
-pub fn centre_along(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<[f64; 2]> {
+pub(crate) fn centre_along(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<[f64; 2]> {
     let mut vs = [0.0f64; STEPS];
     // The sample coordinates are monotone in t, so when both ends of the
     // profile are inside the image every sample is.
@@ -90,7 +90,7 @@ fn centroid_shift(vs: &[f64; STEPS]) -> Option<f64> {
 }
 
 /// Refine the interior points of `poly` (the two end points are kept).
-pub fn refine_polyline(img: &Gray, poly: &[[f64; 2]]) -> Vec<[f64; 2]> {
+pub(crate) fn refine_polyline(img: &Gray, poly: &[[f64; 2]]) -> Vec<[f64; 2]> {
     (0..poly.len())
         .map(|i| refine_point(img, poly, i))
         .collect()
@@ -98,7 +98,7 @@ pub fn refine_polyline(img: &Gray, poly: &[[f64; 2]]) -> Vec<[f64; 2]> {
 
 /// Point `i` of [`refine_polyline`]`(img, poly)`: each point depends only
 /// on the unrefined polyline, so a caller that needs a prefix refines just that.
-pub fn refine_point(img: &Gray, poly: &[[f64; 2]], i: usize) -> [f64; 2] {
+pub(crate) fn refine_point(img: &Gray, poly: &[[f64; 2]], i: usize) -> [f64; 2] {
     let n = poly.len();
     if i == 0 || i + 1 == n {
         return poly[i];

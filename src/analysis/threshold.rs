@@ -32,7 +32,8 @@ pub enum Threshold {
 /// 0.25–0.35 ms against 0.9–1.0 ms counting straight into u64 (half the
 /// cache footprint for the scattered increments). Slices longer than
 /// `u32::MAX` are counted in chunks.
-pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
+#[cfg(test)]
+pub(crate) fn histogram_u16(values: &[u16]) -> Vec<u64> {
     let mut h = Histogram16::new();
     h.add(values);
     h.counts()
@@ -42,7 +43,7 @@ pub fn histogram_u16(values: &[u16]) -> Vec<u64> {
 /// row by row while each row is still in the L1 cache (see [`histogram_u16`]
 /// for why u32).
 #[derive(Debug, Clone)]
-pub struct Histogram16 {
+pub(crate) struct Histogram16 {
     wide: Vec<u64>,
     /// A fixed-size table: a u16 index needs no bounds check.
     narrow: Box<[u32; 65536]>,
@@ -60,7 +61,7 @@ impl Default for Histogram16 {
 
 impl Histogram16 {
     /// An empty histogram.
-    pub fn new() -> Self {
+    pub(crate) fn new() -> Self {
         Histogram16 {
             wide: Vec::new(),
             narrow: vec![0u32; 65536]
@@ -73,7 +74,7 @@ impl Histogram16 {
     }
 
     /// Count `values`.
-    pub fn add(&mut self, values: &[u16]) {
+    pub(crate) fn add(&mut self, values: &[u16]) {
         for chunk in values.chunks(self.limit as usize) {
             if self.pending + chunk.len() as u64 > self.limit {
                 self.fold();
@@ -102,12 +103,12 @@ impl Histogram16 {
     /// counts (more than `u32::MAX` values): the counts without the
     /// widened copy, for [`level_and_background`] and the others, which
     /// take either.
-    pub fn table(&self) -> Option<&[u32]> {
+    pub(crate) fn table(&self) -> Option<&[u32]> {
         self.wide.is_empty().then_some(&self.narrow[..])
     }
 
     /// The counts, bin by bin.
-    pub fn counts(mut self) -> Vec<u64> {
+    pub(crate) fn counts(mut self) -> Vec<u64> {
         if self.wide.is_empty() {
             return self.narrow.iter().map(|&c| c as u64).collect();
         }
@@ -126,7 +127,7 @@ impl Histogram16 {
 /// the others bin by bin mispredicts), then visited with the arithmetic of
 /// [`otsu_level_reference`], so the same level. The listing takes the
 /// total and Σ i·c in the same single pass over the bins.
-pub fn otsu_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
+pub(crate) fn otsu_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
     // A 16-bit histogram's bins listed as u16: half the list to clear.
     if hist.len() <= 1 << 16 {
         otsu_listed(hist, |i| i as u16)
@@ -238,7 +239,7 @@ fn otsu_level_reference(hist: &[u64]) -> Option<u16> {
 
 /// Triangle level: the bin farthest from the line joining the histogram's
 /// peak to its last occupied bin (bright side). Pixels `> level` are foreground.
-pub fn triangle_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
+pub(crate) fn triangle_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
     let len = hist.len();
     let hist = |i: usize| -> u64 { hist[i].into() };
     let peak = (0..len).max_by_key(|&i| (hist(i), std::cmp::Reverse(i)))?;
@@ -261,7 +262,7 @@ pub fn triangle_level<C: Copy + Into<u64>>(hist: &[C]) -> Option<u16> {
 }
 
 /// The level of the chosen method.
-pub fn level<C: Copy + Into<u64>>(method: Threshold, hist: &[C]) -> Option<u16> {
+pub(crate) fn level<C: Copy + Into<u64>>(method: Threshold, hist: &[C]) -> Option<u16> {
     match method {
         Threshold::Otsu => otsu_level(hist),
         Threshold::Triangle => triangle_level(hist),
@@ -273,7 +274,7 @@ pub fn level<C: Copy + Into<u64>>(method: Threshold, hist: &[C]) -> Option<u16> 
 /// binned: the count within distance d of the median grows by the two bins
 /// at median ± d, so the MAD is found by walking d outwards from 0 (a few
 /// noise σ, not the whole histogram).
-pub fn median_and_robust_sigma<C: Copy + Into<u64>>(hist: &[C]) -> Option<(f64, f64)> {
+pub(crate) fn median_and_robust_sigma<C: Copy + Into<u64>>(hist: &[C]) -> Option<(f64, f64)> {
     let total: u64 = hist.iter().map(|&c| c.into()).sum();
     if total == 0 {
         return None;
@@ -335,7 +336,8 @@ fn median_and_robust_sigma_reference(hist: &[u64]) -> Option<(f64, f64)> {
 /// set: 40% of the pixels above Otsu's level). The floor keeps the
 /// threshold above the noise whatever the method; on clean images Otsu's
 /// level is above it and is used as is.
-pub fn level_with_noise_floor<C: Copy + Into<u64>>(
+#[cfg(test)]
+pub(crate) fn level_with_noise_floor<C: Copy + Into<u64>>(
     method: Threshold,
     hist: &[C],
     k: f64,
@@ -344,7 +346,7 @@ pub fn level_with_noise_floor<C: Copy + Into<u64>>(
 }
 
 /// [`level_with_noise_floor`] and the background median it used (bins).
-pub fn level_and_background<C: Copy + Into<u64>>(
+pub(crate) fn level_and_background<C: Copy + Into<u64>>(
     method: Threshold,
     hist: &[C],
     k: f64,

@@ -36,22 +36,20 @@ use super::components::{LocalComplement, WALL};
 use crate::raster::Mask;
 
 /// Largest |λ₂| / λ₁ for negative λ₂ (see the module header).
-pub const MAX_RIDGE_RATIO: f32 = 0.5;
+pub(crate) const MAX_RIDGE_RATIO: f32 = 0.5;
 /// Farthest the profile's minimum may be from the pixel (pixels).
-pub const MAX_OFFSET_PX: f32 = 0.7;
-/// How far along ±v the side membranes are looked for (pixels).
-pub const SIDE_REACH_PX: f32 = 4.0;
+pub(crate) const MAX_OFFSET_PX: f32 = 0.7;
 /// Smallest dip relative to the lower side membrane's height above background.
-pub const MIN_RELATIVE_DEPTH: f32 = 0.3;
+pub(crate) const MIN_RELATIVE_DEPTH: f32 = 0.3;
 
 /// Intensity image the valleys are read from (the denoised, stretched page).
-pub struct Intensity<'a> {
+pub(crate) struct Intensity<'a> {
     /// Width in pixels.
-    pub width: usize,
+    pub(crate) width: usize,
     /// Height in pixels.
-    pub height: usize,
+    pub(crate) height: usize,
     /// Row-major values.
-    pub data: &'a [u16],
+    pub(crate) data: &'a [u16],
 }
 
 impl Intensity<'_> {
@@ -120,7 +118,7 @@ fn is_valley(img: &Intensity, x: usize, y: usize, background: f32) -> bool {
 /// `mask` where they re-open a closed interior (module header); `background`
 /// is the background median on `img`'s scale. Cut pixels are removed from
 /// the mask and from their component's list. Returns the number cut.
-pub fn cut_valleys(
+pub(crate) fn cut_valleys(
     mask: &mut Mask,
     comps: &mut [Vec<usize>],
     img: &Intensity,

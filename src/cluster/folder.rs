@@ -29,7 +29,7 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, Clone, PartialEq)]
 pub struct Layout {
     /// The folder itself.
-    pub dir: PathBuf,
+    pub(crate) dir: PathBuf,
     /// `manifest.json`.
     pub manifest: PathBuf,
     /// `array.sbatch`.
@@ -37,16 +37,16 @@ pub struct Layout {
     /// `merge.sbatch`.
     pub merge_script: PathBuf,
     /// `shards/`.
-    pub shards: PathBuf,
+    pub(crate) shards: PathBuf,
     /// `status/`.
-    pub status: PathBuf,
+    pub(crate) status: PathBuf,
     /// `logs/`.
     pub logs: PathBuf,
 }
 
 impl Layout {
     /// The layout under `dir`, as given (no file-system access).
-    pub fn at(dir: PathBuf) -> Self {
+    pub(crate) fn at(dir: PathBuf) -> Self {
         Layout {
             manifest: dir.join("manifest.json"),
             array_script: dir.join("array.sbatch"),
@@ -117,11 +117,11 @@ pub struct Plan {
     /// The folder's paths.
     pub layout: Layout,
     /// The manifest as written.
-    pub manifest: Manifest,
+    pub(crate) manifest: Manifest,
     /// State of each shard.
-    pub states: Vec<ShardState>,
+    pub(crate) states: Vec<ShardState>,
     /// The merge's failure marker, when its last run failed.
-    pub merge_failed: Option<String>,
+    pub(crate) merge_failed: Option<String>,
 }
 
 /// Write the scripts and the manifest of `job` into `layout` and read what
@@ -208,7 +208,7 @@ fn wipe(layout: &Layout) -> Result<()> {
 
 impl Plan {
     /// Shards to (re)submit: every one not done.
-    pub fn to_run(&self) -> Vec<usize> {
+    pub(crate) fn to_run(&self) -> Vec<usize> {
         (0..self.states.len())
             .filter(|&i| self.states[i] != ShardState::Done)
             .collect()

@@ -18,28 +18,28 @@ pub(crate) const TOOL_VERSION: &str = env!("CARGO_PKG_VERSION");
 /// The record of one job folder.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct Manifest {
+pub(crate) struct Manifest {
     /// Format of this file (1); bumped when a field changes meaning.
-    pub format: u32,
+    pub(crate) format: u32,
     /// Tool version that wrote the scripts (shards of two versions may differ).
-    pub tool_version: String,
+    pub(crate) tool_version: String,
     /// Program the tasks run.
-    pub program: PathBuf,
+    pub(crate) program: PathBuf,
     /// Working directory of the tasks.
-    pub workdir: PathBuf,
+    pub(crate) workdir: PathBuf,
     /// Arguments defining the result (see [`ShardedJob::arguments`]).
-    pub arguments: Vec<String>,
+    pub(crate) arguments: Vec<String>,
     /// Values of the input files (see [`ShardedJob::inputs`]).
-    pub inputs: serde_json::Value,
+    pub(crate) inputs: serde_json::Value,
     /// Number of shards K (array tasks 0..K-1).
-    pub shards: usize,
+    pub(crate) shards: usize,
     /// Output file of each shard.
-    pub shard_outputs: Vec<PathBuf>,
+    pub(crate) shard_outputs: Vec<PathBuf>,
     /// Output file of the merge.
-    pub merge_output: PathBuf,
+    pub(crate) merge_output: PathBuf,
     /// Every submission made from this folder, oldest first.
     #[serde(default)]
-    pub submissions: Vec<Submission>,
+    pub(crate) submissions: Vec<Submission>,
 }
 
 /// One `sbatch` round: the array of the shards it ran and the merge after it.
@@ -53,7 +53,7 @@ pub struct Submission {
     /// Job id of the merge (none if its sbatch failed).
     pub merge_job: Option<u64>,
     /// When, in seconds since the Unix epoch.
-    pub submitted_unix_s: u64,
+    pub(crate) submitted_unix_s: u64,
 }
 
 impl Manifest {
@@ -74,7 +74,7 @@ impl Manifest {
     }
 
     /// Read `path`; `None` when it does not exist.
-    pub fn read(path: &Path) -> Result<Option<Self>> {
+    pub(crate) fn read(path: &Path) -> Result<Option<Self>> {
         let text = match std::fs::read_to_string(path) {
             Ok(t) => t,
             Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(None),

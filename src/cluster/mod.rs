@@ -14,5 +14,4 @@ mod slurm;
 
 pub use folder::{prepare, Layout, Plan, ShardState};
 pub use job::{Shard, ShardedJob};
-pub use manifest::{Manifest, Submission};
 pub use slurm::{index_list, SlurmOptions};

@@ -51,7 +51,7 @@ impl Default for SlurmOptions {
 
 impl SlurmOptions {
     /// Reject what would break a script line or that sbatch cannot read.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         if let Some(p) = &self.partition {
             if p.is_empty() || p.chars().any(|c| c.is_whitespace() || c == '#') {
                 return Err(Error::invalid("partition", p, "one name, no spaces"));

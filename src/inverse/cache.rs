@@ -50,7 +50,7 @@ impl DiskCache {
     }
 
     /// The cache folder.
-    pub fn dir(&self) -> &Path {
+    pub(crate) fn dir(&self) -> &Path {
         &self.dir
     }
 
@@ -101,7 +101,7 @@ impl DiskCache {
 
     /// The first error met while storing an entry, if any: the run goes on
     /// with the computed points, but the next run will not find them.
-    pub fn write_error(&self) -> Option<String> {
+    pub(crate) fn write_error(&self) -> Option<String> {
         self.write_error
             .lock()
             .unwrap_or_else(|p| p.into_inner())
@@ -109,12 +109,14 @@ impl DiskCache {
     }
 
     /// The cached point for `key`, if any (unreadable entries and cached failures are misses).
-    pub fn get(&self, key: &str) -> Option<SimPoint> {
+    #[cfg(test)]
+    pub(crate) fn get(&self, key: &str) -> Option<SimPoint> {
         self.read(key).and_then(|o| o.ok())
     }
 
     /// Store `point` under `key` (errors are returned, not recorded).
-    pub fn put(&self, key: &str, point: &SimPoint) -> Result<()> {
+    #[cfg(test)]
+    pub(crate) fn put(&self, key: &str, point: &SimPoint) -> Result<()> {
         self.write(key, &Ok(point.clone()))
     }
 
@@ -127,7 +129,7 @@ impl DiskCache {
     /// finish it (work stealing), a deadlock. Two threads that miss the same
     /// key at the same moment both compute it; the simulator is
     /// deterministic, so they store the same outcome.
-    pub fn get_or_compute(
+    pub(crate) fn get_or_compute(
         &self,
         key: &str,
         compute: impl FnOnce() -> Result<SimPoint>,
@@ -163,7 +165,7 @@ impl DiskCache {
 }
 
 /// 64-bit FNV-1a: stable across runs and platforms (unlike std's hasher).
-pub fn fnv1a(bytes: &[u8]) -> u64 {
+pub(crate) fn fnv1a(bytes: &[u8]) -> u64 {
     bytes.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
         (h ^ b as u64).wrapping_mul(0x0000_0100_0000_01b3)
     })

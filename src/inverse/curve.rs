@@ -25,7 +25,7 @@ pub enum CurveSource {
 
 impl CurveSource {
     /// The name in tables.
-    pub fn as_str(&self) -> &'static str {
+    pub(crate) fn as_str(&self) -> &'static str {
         match self {
             CurveSource::Table => "table",
             CurveSource::Theory => "theory",

@@ -16,9 +16,9 @@ use crate::sim::simulate::contours;
 #[derive(Debug, Clone)]
 pub struct FastDoubletSimulator {
     /// Model parameters.
-    pub model: RbcModel,
+    pub(crate) model: RbcModel,
     /// Base aggregate parameters (N, quadrature, solver); τ, κ and ε_ad are set per call.
-    pub base: AggregateParams,
+    pub(crate) base: AggregateParams,
 }
 
 impl FastDoubletSimulator {

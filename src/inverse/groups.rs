@@ -28,49 +28,49 @@ const BOOTSTRAP: usize = 2000;
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GroupSummary {
     /// Agent, if known.
-    pub agent: Option<String>,
+    pub(crate) agent: Option<String>,
     /// Concentration in mg/ml, if known.
-    pub concentration_mg_ml: Option<f64>,
+    pub(crate) concentration_mg_ml: Option<f64>,
     /// Group label, if any.
-    pub group: Option<String>,
+    pub(crate) group: Option<String>,
     /// Rows with a value.
-    pub n: usize,
+    pub(crate) n: usize,
     /// Rows giving only an upper bound (flat contacts).
-    pub n_upper_bound: usize,
+    pub(crate) n_upper_bound: usize,
     /// Rows giving only a lower bound.
-    pub n_lower_bound: usize,
+    pub(crate) n_lower_bound: usize,
     /// Rows that failed.
-    pub n_error: usize,
+    pub(crate) n_error: usize,
     /// Mean ε_ad of the values (µJ/m²).
-    pub eps_ad_uj_m2: Option<f64>,
+    pub(crate) eps_ad_uj_m2: Option<f64>,
     /// Standard error of the mean (µJ/m²).
-    pub eps_se_uj_m2: Option<f64>,
+    pub(crate) eps_se_uj_m2: Option<f64>,
     /// 95% bootstrap interval of the mean, low end (µJ/m²).
-    pub eps_ci_low_uj_m2: Option<f64>,
+    pub(crate) eps_ci_low_uj_m2: Option<f64>,
     /// 95% bootstrap interval of the mean, high end (µJ/m²).
-    pub eps_ci_high_uj_m2: Option<f64>,
+    pub(crate) eps_ci_high_uj_m2: Option<f64>,
     /// Median ε_ad of the values (µJ/m²): the robust estimate.
-    pub eps_median_uj_m2: Option<f64>,
+    pub(crate) eps_median_uj_m2: Option<f64>,
     /// 95% bootstrap interval of the median, low end (µJ/m²).
-    pub eps_median_ci_low_uj_m2: Option<f64>,
+    pub(crate) eps_median_ci_low_uj_m2: Option<f64>,
     /// 95% bootstrap interval of the median, high end (µJ/m²).
-    pub eps_median_ci_high_uj_m2: Option<f64>,
+    pub(crate) eps_median_ci_high_uj_m2: Option<f64>,
     /// Mean of the upper bounds, when the group has any (µJ/m²).
-    pub upper_bound_mean_uj_m2: Option<f64>,
+    pub(crate) upper_bound_mean_uj_m2: Option<f64>,
     /// Mean of the lower bounds (amplitudes above the curve's largest), when
     /// the group has any (µJ/m²).
-    pub lower_bound_mean_uj_m2: Option<f64>,
+    pub(crate) lower_bound_mean_uj_m2: Option<f64>,
     /// Mean over the group's values of their intervals' low ends (µJ/m²): with
     /// the high end, the range the group's ε_ad may span once the τ
     /// dispersity and the fit error are allowed for (not a confidence interval).
-    pub eps_low_mean_uj_m2: Option<f64>,
+    pub(crate) eps_low_mean_uj_m2: Option<f64>,
     /// Mean of the intervals' high ends (µJ/m²); `None` when any is open.
-    pub eps_high_mean_uj_m2: Option<f64>,
+    pub(crate) eps_high_mean_uj_m2: Option<f64>,
 }
 
 /// What one row contributes to its group.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Contribution {
+pub(crate) enum Contribution {
     /// A value with its interval (high end `None` when open).
     Value(f64, f64, Option<f64>),
     /// An upper bound.
@@ -82,7 +82,7 @@ pub enum Contribution {
 }
 
 /// Summarise each group; groups come out sorted by agent, then concentration, then label.
-pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<GroupSummary> {
+pub(crate) fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<GroupSummary> {
     let mut keys: Vec<GroupKey> = Vec::new();
     for (k, _) in rows {
         if !keys.contains(k) {
@@ -166,7 +166,7 @@ pub fn summarise_groups(rows: &[(GroupKey, Contribution)], seed: u64) -> Vec<Gro
 }
 
 /// Mean and standard error (None for the SE of fewer than two values).
-pub fn mean_se(v: &[f64]) -> (Option<f64>, Option<f64>) {
+pub(crate) fn mean_se(v: &[f64]) -> (Option<f64>, Option<f64>) {
     if v.is_empty() {
         return (None, None);
     }
@@ -184,7 +184,7 @@ fn mean_of(v: &mut [f64]) -> f64 {
 }
 
 /// The median (mean of the two middle values for an even count).
-pub fn median_of(v: &mut [f64]) -> f64 {
+pub(crate) fn median_of(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
     if n % 2 == 1 {

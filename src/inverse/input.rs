@@ -105,7 +105,7 @@ pub fn read_measurements(
 /// one per failed page or page without an interface, as an error row), the
 /// same rows as [`read_measurements`] gives for the CSV table of the same
 /// reports, but with the measurements unrounded.
-pub fn from_reports(
+pub(crate) fn from_reports(
     reports: &[PageReport],
     measure: AmplitudeMeasure,
     design: Option<&Path>,
@@ -157,7 +157,7 @@ pub fn from_reports(
 type Design = BTreeMap<String, GroupKey>;
 
 /// Read a design CSV: `file, agent, concentration_mg_ml[, cell_state, ...]`.
-pub fn read_design(path: &Path) -> Result<Design> {
+pub(crate) fn read_design(path: &Path) -> Result<Design> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     let mut rdr = csv::ReaderBuilder::new()
         .trim(csv::Trim::All)

@@ -11,20 +11,20 @@
 //! and per-group means and medians (the paper's Fig. 3 turned into an energy
 //! scale).
 
-pub mod cache;
+pub(crate) mod cache;
 pub mod curve;
 pub mod doublet_simulator;
-pub mod groups;
-pub mod input;
-pub mod refine;
-pub mod run;
-pub mod simulated;
-pub mod solve;
-pub mod table;
+pub(crate) mod groups;
+pub(crate) mod input;
+pub(crate) mod refine;
+pub(crate) mod run;
+pub(crate) mod simulated;
+pub(crate) mod solve;
+pub(crate) mod table;
 
 pub use cache::DiskCache;
 pub use curve::{AmplitudeCurve, TheoryCurve};
-pub use groups::GroupSummary;
+pub(crate) use groups::GroupSummary;
 pub use input::{read_measurements, GroupKey, Measurement};
 pub use refine::{RefineSettings, SimulatorProvider};
 pub use run::{

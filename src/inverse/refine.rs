@@ -36,9 +36,9 @@ use std::sync::{Arc, Mutex};
 #[derive(Debug, Clone, PartialEq)]
 pub struct RefineSettings {
     /// The measure compared (must match the tables').
-    pub measure: AmplitudeMeasure,
+    pub(crate) measure: AmplitudeMeasure,
     /// ε_ad grid (µJ/m²) of tables built on the fly.
-    pub coarse_grid_uj_m2: Vec<f64>,
+    pub(crate) coarse_grid_uj_m2: Vec<f64>,
 }
 
 impl Default for RefineSettings {
@@ -107,7 +107,7 @@ impl<'a> SimulatorProvider<'a> {
     }
 
     /// The table for `key`: a shipped one, else one built on the fly.
-    pub fn table(&self, key: &PairKey) -> Result<AmplitudeTable> {
+    pub(crate) fn table(&self, key: &PairKey) -> Result<AmplitudeTable> {
         if let Some(t) = curve_for(&self.tables, key) {
             return Ok(t);
         }

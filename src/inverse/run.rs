@@ -74,11 +74,11 @@ impl CurveProvider for TableProvider {
 /// Curves from the analytical model (symmetric pairs only).
 pub struct TheoryProvider {
     /// κ_B in J of a cell at kappa_scale 1.
-    pub kappa_j: f64,
+    pub(crate) kappa_j: f64,
     /// R0 in µm (L = 2π R0/√τ).
-    pub r0_um: f64,
+    pub(crate) r0_um: f64,
     /// ε_ad samples in µJ/m².
-    pub eps_grid: Vec<f64>,
+    pub(crate) eps_grid: Vec<f64>,
 }
 
 impl CurveProvider for TheoryProvider {
@@ -137,7 +137,7 @@ pub struct RowResult {
     /// 1-based input row.
     pub row: usize,
     /// Source image, if known.
-    pub file: Option<String>,
+    pub(crate) file: Option<String>,
     /// The measured amplitude (µm).
     pub amplitude_um: Option<f64>,
     /// value / upper_bound / lower_bound / error.
@@ -158,12 +158,12 @@ pub struct RowResult {
     /// Why a row fell back to the table, or other caveats.
     pub warning: Option<String>,
     /// The pair inverted against.
-    pub tau1: Option<f64>,
+    pub(crate) tau1: Option<f64>,
     /// The pair inverted against.
-    pub tau2: Option<f64>,
+    pub(crate) tau2: Option<f64>,
     /// Group of the row.
     #[serde(skip)]
-    pub group: GroupKey,
+    pub(crate) group: GroupKey,
 }
 
 /// Everything a batch inversion produces.

@@ -21,15 +21,15 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SimPoint {
     /// ε_ad in µJ/m².
-    pub eps_uj_m2: f64,
+    pub(crate) eps_uj_m2: f64,
     /// Total energy per unit length (J/m).
-    pub energy_j_m: f64,
+    pub(crate) energy_j_m: f64,
     /// The contact zone, measured as on images; `None` when the cells do
     /// not touch (no contact: amplitude 0).
-    pub zone: Option<ContactZone>,
+    pub(crate) zone: Option<ContactZone>,
     /// Equilibrium contours, for warm starts.
     #[serde(default)]
-    pub contours: Vec<CellContour>,
+    pub(crate) contours: Vec<CellContour>,
 }
 
 impl SimPoint {
@@ -72,17 +72,17 @@ pub trait DoubletSimulator: Sync {
 /// A curve whose samples come from a table and whose values come from the simulator.
 pub struct SimulatedCurve<'a> {
     /// Bracketing samples.
-    pub table: AmplitudeTable,
+    pub(crate) table: AmplitudeTable,
     /// The simulator.
-    pub simulator: &'a dyn DoubletSimulator,
+    pub(crate) simulator: &'a dyn DoubletSimulator,
     /// The cache.
-    pub cache: &'a DiskCache,
+    pub(crate) cache: &'a DiskCache,
 }
 
 impl SimulatedCurve<'_> {
     /// The cache key of the equilibrium at `eps` started from `warm_from`'s
     /// (`None`: the paper's start): every parameter and the simulator version.
-    pub fn cache_key(&self, eps: f64, warm_from: Option<f64>) -> String {
+    pub(crate) fn cache_key(&self, eps: f64, warm_from: Option<f64>) -> String {
         let k = &self.table.key;
         format!(
             "{}|tau {:.6} {:.6}|kappa {:.6}|eps {:.9}|warm {}",
@@ -98,7 +98,7 @@ impl SimulatedCurve<'_> {
     }
 
     /// The equilibrium at `eps` from the paper's start (cached).
-    pub fn cold_point(&self, eps: f64) -> Result<SimPoint> {
+    pub(crate) fn cold_point(&self, eps: f64) -> Result<SimPoint> {
         self.cache.get_or_compute(&self.cache_key(eps, None), || {
             self.simulator.equilibrium(&self.table.key, eps, None)
         })

@@ -34,7 +34,7 @@ pub enum ResultKind {
 
 impl ResultKind {
     /// Table name.
-    pub fn as_str(&self) -> &'static str {
+    pub(crate) fn as_str(&self) -> &'static str {
         match self {
             ResultKind::Value => "value",
             ResultKind::UpperBound => "upper_bound",
@@ -48,11 +48,11 @@ impl ResultKind {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Inversion {
     /// Which case.
-    pub kind: ResultKind,
+    pub(crate) kind: ResultKind,
     /// ε_ad (value or bound) in µJ/m².
-    pub eps_uj_m2: f64,
+    pub(crate) eps_uj_m2: f64,
     /// Every root, ascending (one for a monotone curve; empty for bounds).
-    pub roots: Vec<f64>,
+    pub(crate) roots: Vec<f64>,
 }
 
 /// Settings of one inversion.
@@ -74,7 +74,7 @@ impl Default for SolveSettings {
 }
 
 /// Where the curve first rises above `flat_um`: the ε_c of an upper bound.
-pub fn flat_threshold(
+pub(crate) fn flat_threshold(
     curve: &dyn AmplitudeCurve,
     samples: &[(f64, f64)],
     s: &SolveSettings,

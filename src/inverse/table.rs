@@ -23,9 +23,9 @@ pub struct PairKey {
     /// Smaller reduced area.
     pub tau1: f64,
     /// Larger reduced area.
-    pub tau2: f64,
+    pub(crate) tau2: f64,
     /// κ_B of both cells relative to the model's κ_B.
-    pub kappa_scale: f64,
+    pub(crate) kappa_scale: f64,
 }
 
 impl PairKey {
@@ -39,14 +39,14 @@ impl PairKey {
     }
 
     /// Whether two keys denote the same pair (to 1e-6).
-    pub fn matches(&self, other: &PairKey) -> bool {
+    pub(crate) fn matches(&self, other: &PairKey) -> bool {
         (self.tau1 - other.tau1).abs() < 1e-6
             && (self.tau2 - other.tau2).abs() < 1e-6
             && (self.kappa_scale - other.kappa_scale).abs() < 1e-6
     }
 
     /// Whether both cells have the same τ.
-    pub fn is_symmetric(&self) -> bool {
+    pub(crate) fn is_symmetric(&self) -> bool {
         (self.tau1 - self.tau2).abs() < 1e-9
     }
 }
@@ -151,18 +151,18 @@ pub fn read_table_dir(
 
 impl AmplitudeTable {
     /// Linear interpolation of the amplitude at ε_ad (clamped to the table's range).
-    pub fn amplitude_at(&self, eps: f64) -> f64 {
+    pub(crate) fn amplitude_at(&self, eps: f64) -> f64 {
         interpolate(&self.points, eps)
     }
 
     /// The ε_ad range covered.
-    pub fn eps_range(&self) -> (f64, f64) {
+    pub(crate) fn eps_range(&self) -> (f64, f64) {
         (self.points[0].0, self.points[self.points.len() - 1].0)
     }
 }
 
 /// Piecewise-linear interpolation of sorted (x, y) points, clamped at the ends.
-pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
+pub(crate) fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
     match points.iter().position(|p| p.0 >= x) {
         None => points.last().map(|p| p.1).unwrap_or(f64::NAN),
         Some(0) => points[0].1,
@@ -176,7 +176,7 @@ pub fn interpolate(points: &[(f64, f64)], x: f64) -> f64 {
 /// A curve for `key` from `tables`: the matching table, or — for a
 /// symmetric pair between two symmetric tables of the same κ — the linear
 /// interpolation in τ of their curves on the union of their ε grids.
-pub fn curve_for(tables: &[AmplitudeTable], key: &PairKey) -> Option<AmplitudeTable> {
+pub(crate) fn curve_for(tables: &[AmplitudeTable], key: &PairKey) -> Option<AmplitudeTable> {
     if let Some(t) = tables.iter().find(|t| t.key.matches(key)) {
         return Some(t.clone());
     }

@@ -22,6 +22,6 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<()> {
 }
 
 /// Write UTF-8 text to `path` atomically.
-pub fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
+pub(crate) fn write_text_atomic(path: &Path, text: &str) -> Result<()> {
     write_atomic(path, text.as_bytes())
 }

@@ -22,7 +22,7 @@ impl CellContour {
     }
 
     /// Perimeter (µm) of the closed polyline.
-    pub fn perimeter_um(&self) -> f64 {
+    pub(crate) fn perimeter_um(&self) -> f64 {
         let p = &self.points_um;
         (0..p.len())
             .map(|i| {
@@ -51,7 +51,7 @@ fn shoelace(p: &[[f64; 2]]) -> f64 {
 }
 
 /// Serialise contours to the CSV text format.
-pub fn contours_to_csv(cells: &[CellContour]) -> String {
+pub(crate) fn contours_to_csv(cells: &[CellContour]) -> String {
     let mut s = String::from("cell,x_um,y_um\n");
     for c in cells {
         for p in &c.points_um {
@@ -79,7 +79,7 @@ pub fn read_contours(path: &Path) -> Result<Vec<CellContour>> {
 }
 
 /// Parse the CSV text; errors carry the 1-based data row.
-pub fn parse_contours(
+pub(crate) fn parse_contours(
     text: &str,
 ) -> std::result::Result<Vec<CellContour>, (Option<usize>, String)> {
     let mut rdr = csv::ReaderBuilder::new()

@@ -11,13 +11,11 @@ use super::pixel_size::PixelSizeSource;
 use super::source::{ImageSource, PlaneIndex};
 use crate::error::{Error, Result};
 use crate::raster::Gray;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// The planes of one image file's first series and its pixel size.
 #[derive(Debug)]
 pub struct ImageFile {
-    /// The file.
-    pub path: PathBuf,
     /// Every plane (channel fastest, then z, t, tile), decoded or the error it gave.
     pub pages: Vec<Result<Gray>>,
     /// Pixel size (µm).
@@ -26,8 +24,6 @@ pub struct ImageFile {
     pub pixel_size_source: PixelSizeSource,
     /// z step of a stack (µm), when the file states it.
     pub z_spacing_um: Option<f64>,
-    /// What the reader doubts about the calibration.
-    pub warnings: Vec<String>,
 }
 
 /// Read `path`. `pixel_um_flag` overrides the file's pixel size;
@@ -93,11 +89,9 @@ fn all_planes(mut src: ImageSource) -> Result<ImageFile> {
         }
     }
     Ok(ImageFile {
-        path: src.path.clone(),
         pages,
         pixel_um: s.calibration.pixel_um,
         pixel_size_source: s.calibration.source,
         z_spacing_um: s.calibration.z_um,
-        warnings: s.calibration.warnings,
     })
 }

@@ -7,23 +7,23 @@
 
 /// What an ImageJ description says.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct ImagejInfo {
+pub(crate) struct ImagejInfo {
     /// Length of the unit in µm (`unit=micron` → 1), when recognised.
-    pub unit_um: Option<f64>,
+    pub(crate) unit_um: Option<f64>,
     /// `spacing=` (z step) in µm, when a unit is known.
-    pub z_spacing_um: Option<f64>,
+    pub(crate) z_spacing_um: Option<f64>,
     /// `images=`: images in the stack (channels × slices × frames).
-    pub images: Option<usize>,
+    pub(crate) images: Option<usize>,
     /// `channels=`.
-    pub channels: Option<usize>,
+    pub(crate) channels: Option<usize>,
     /// `slices=` (z).
-    pub slices: Option<usize>,
+    pub(crate) slices: Option<usize>,
     /// `frames=` (t).
-    pub frames: Option<usize>,
+    pub(crate) frames: Option<usize>,
 }
 
 /// Parse an ImageJ ImageDescription. Returns `None` when the text is not one.
-pub fn parse_imagej_description(text: &str) -> Option<ImagejInfo> {
+pub(crate) fn parse_imagej_description(text: &str) -> Option<ImagejInfo> {
     if !text.trim_start().starts_with("ImageJ") {
         return None;
     }
@@ -52,7 +52,7 @@ pub fn parse_imagej_description(text: &str) -> Option<ImagejInfo> {
 impl ImagejInfo {
     /// (channels, slices, frames) of the stack; a stack that names only
     /// `images=` is a z-stack of that many slices.
-    pub fn czt(&self) -> (usize, usize, usize) {
+    pub(crate) fn czt(&self) -> (usize, usize, usize) {
         let c = self.channels.unwrap_or(1);
         let t = self.frames.unwrap_or(1);
         let z = self.slices.unwrap_or_else(|| {

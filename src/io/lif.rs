@@ -50,14 +50,14 @@ pub(crate) struct LifLayout {
 /// One LIF series as found in the XML.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct LifSeries {
-    pub name: String,
-    pub width: usize,
-    pub height: usize,
-    pub dims: Dims,
-    pub view: View,
-    pub evidence: Evidence,
-    pub channel_names: Vec<String>,
-    pub layout: Result<LifLayout, String>,
+    pub(crate) name: String,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) dims: Dims,
+    pub(crate) view: View,
+    pub(crate) evidence: Evidence,
+    pub(crate) channel_names: Vec<String>,
+    pub(crate) layout: Result<LifLayout, String>,
 }
 
 /// An open LIF file: its reader and memory blocks (offset, size in file).

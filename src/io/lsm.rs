@@ -13,32 +13,32 @@
 
 /// The part of CZ_LSMINFO the reader uses.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LsmInfo {
+pub(crate) struct LsmInfo {
     /// DimensionX.
-    pub size_x: usize,
+    pub(crate) size_x: usize,
     /// DimensionY.
-    pub size_y: usize,
+    pub(crate) size_y: usize,
     /// DimensionZ.
-    pub size_z: usize,
+    pub(crate) size_z: usize,
     /// DimensionChannels.
-    pub channels: usize,
+    pub(crate) channels: usize,
     /// DimensionTime.
-    pub size_t: usize,
+    pub(crate) size_t: usize,
     /// VoxelSizeX (µm).
-    pub voxel_x_um: f64,
+    pub(crate) voxel_x_um: f64,
     /// VoxelSizeY (µm).
-    pub voxel_y_um: f64,
+    pub(crate) voxel_y_um: f64,
     /// VoxelSizeZ (µm).
-    pub voxel_z_um: f64,
+    pub(crate) voxel_z_um: f64,
     /// ScanType: 0 x–y–z, 1 x–z, 2 line, 3 time series x–y, 4 x–z time series, …
-    pub scan_type: u16,
+    pub(crate) scan_type: u16,
 }
 
 /// Length of the fixed head read here.
-pub const LSM_INFO_HEAD: usize = 90;
+pub(crate) const LSM_INFO_HEAD: usize = 90;
 
 /// Parse the head of a CZ_LSMINFO record.
-pub fn parse_lsm_info(b: &[u8]) -> Result<LsmInfo, String> {
+pub(crate) fn parse_lsm_info(b: &[u8]) -> Result<LsmInfo, String> {
     if b.len() < LSM_INFO_HEAD {
         return Err(format!(
             "CZ_LSMINFO is {} bytes, at least {LSM_INFO_HEAD} expected",

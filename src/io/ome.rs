@@ -18,58 +18,58 @@ const MAX_PLANES: usize = 1_000_000;
 
 /// One OME `<Image>`.
 #[derive(Debug, Clone, PartialEq)]
-pub struct OmeImage {
+pub(crate) struct OmeImage {
     /// `Name`, else `ID`.
-    pub name: String,
+    pub(crate) name: String,
     /// SizeX.
-    pub size_x: usize,
+    pub(crate) size_x: usize,
     /// SizeY.
-    pub size_y: usize,
+    pub(crate) size_y: usize,
     /// SizeZ.
-    pub size_z: usize,
+    pub(crate) size_z: usize,
     /// SizeC (samples included).
-    pub size_c: usize,
+    pub(crate) size_c: usize,
     /// SizeT.
-    pub size_t: usize,
+    pub(crate) size_t: usize,
     /// The order of Z, C and T planes, fastest first (from DimensionOrder).
-    pub order: [u8; 3],
+    pub(crate) order: [u8; 3],
     /// Samples per directory pixel (channels stored as samples).
-    pub samples: usize,
+    pub(crate) samples: usize,
     /// PhysicalSizeX (µm); `Err` holds what was found when it is no length.
-    pub physical_x_um: Option<Result<f64, String>>,
+    pub(crate) physical_x_um: Option<Result<f64, String>>,
     /// PhysicalSizeY (µm).
-    pub physical_y_um: Option<Result<f64, String>>,
+    pub(crate) physical_y_um: Option<Result<f64, String>>,
     /// PhysicalSizeZ (µm).
-    pub physical_z_um: Option<Result<f64, String>>,
+    pub(crate) physical_z_um: Option<Result<f64, String>>,
     /// Channel names (`Name`, else empty).
-    pub channel_names: Vec<String>,
+    pub(crate) channel_names: Vec<String>,
     /// TiffData blocks.
-    pub tiff_data: Vec<TiffData>,
+    pub(crate) tiff_data: Vec<TiffData>,
 }
 
 /// One `<TiffData>`.
 #[derive(Debug, Clone, PartialEq, Default)]
-pub struct TiffData {
+pub(crate) struct TiffData {
     /// First directory.
-    pub ifd: usize,
+    pub(crate) ifd: usize,
     /// First plane's (z, c, t); c counts directory planes.
-    pub first: [usize; 3],
+    pub(crate) first: [usize; 3],
     /// Planes it covers (`None`: all remaining, or 1 when `IFD` is given).
-    pub plane_count: Option<usize>,
+    pub(crate) plane_count: Option<usize>,
     /// Whether `IFD` was given.
-    pub has_ifd: bool,
+    pub(crate) has_ifd: bool,
     /// `<UUID FileName=…>`: the planes live in that file.
-    pub file_name: Option<String>,
+    pub(crate) file_name: Option<String>,
 }
 
 /// Whether an ImageDescription is OME-XML.
-pub fn is_ome_xml(text: &str) -> bool {
+pub(crate) fn is_ome_xml(text: &str) -> bool {
     let t = text.trim_start();
     (t.starts_with("<?xml") || t.starts_with("<OME")) && t.contains("<OME")
 }
 
 /// Parse OME-XML into its images.
-pub fn parse_ome_xml(text: &str) -> Result<Vec<OmeImage>, String> {
+pub(crate) fn parse_ome_xml(text: &str) -> Result<Vec<OmeImage>, String> {
     let doc = roxmltree::Document::parse(text).map_err(|e| format!("OME-XML: {e}"))?;
     let mut out = Vec::new();
     for image in doc.descendants().filter(|n| n.has_tag_name_local("Image")) {
@@ -191,12 +191,12 @@ fn parse_order(s: &str) -> Option<[u8; 3]> {
 
 impl OmeImage {
     /// Directory planes per channel group (SizeC / SamplesPerPixel).
-    pub fn plane_channels(&self) -> usize {
+    pub(crate) fn plane_channels(&self) -> usize {
         self.size_c / self.samples
     }
 
     /// Number of directory planes.
-    pub fn plane_count(&self) -> usize {
+    pub(crate) fn plane_count(&self) -> usize {
         self.size_z * self.plane_channels() * self.size_t
     }
 
@@ -234,7 +234,7 @@ impl OmeImage {
     /// it has no TiffData (`next_ifd`) and this file's name. Planes that
     /// live in other files are `None`. Returns the map and the directory
     /// after this image's last.
-    pub fn plane_ifds(
+    pub(crate) fn plane_ifds(
         &self,
         next_ifd: usize,
         this_file: &str,

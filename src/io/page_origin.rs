@@ -21,7 +21,7 @@ pub enum ChannelChoice {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct PageOrigin {
     /// Series index in the file (0-based).
-    pub series: usize,
+    pub(crate) series: usize,
     /// Series name in the file (empty when it has none).
     pub series_name: String,
     /// Channel (0-based).
@@ -36,7 +36,7 @@ pub struct PageOrigin {
     /// Time point.
     pub t: usize,
     /// Tile.
-    pub tile: usize,
+    pub(crate) tile: usize,
     /// Channels in the series.
     pub n_channels: usize,
     /// Planes of one channel in the series (z × t × tiles).
@@ -51,7 +51,7 @@ pub struct PageOrigin {
 
 impl PageOrigin {
     /// The origin of a file that could not be read at all.
-    pub fn unread(pixel_um: f64, pixel_size_source: PixelSizeSource) -> Self {
+    pub(crate) fn unread(pixel_um: f64, pixel_size_source: PixelSizeSource) -> Self {
         PageOrigin {
             series: 0,
             series_name: String::new(),
@@ -71,7 +71,7 @@ impl PageOrigin {
 
     /// A short label for file names: `p3`, or `s1_c0_p3` when the series
     /// has a name or several channels.
-    pub fn label(&self) -> String {
+    pub(crate) fn label(&self) -> String {
         let page = self
             .page
             .map(|p| format!("p{p}"))

@@ -42,7 +42,7 @@ pub enum PixelSizeSource {
 
 impl PixelSizeSource {
     /// Table name.
-    pub fn as_str(&self) -> &'static str {
+    pub(crate) fn as_str(&self) -> &'static str {
         match self {
             PixelSizeSource::Tiff => "tiff",
             PixelSizeSource::Imagej => "imagej",
@@ -56,40 +56,40 @@ impl PixelSizeSource {
 }
 
 /// Smallest pixel taken as a calibration (µm).
-pub const MIN_PIXEL_UM: f64 = 0.01;
+pub(crate) const MIN_PIXEL_UM: f64 = 0.01;
 /// Largest pixel taken as a calibration (µm).
-pub const MAX_PIXEL_UM: f64 = 10.0;
+pub(crate) const MAX_PIXEL_UM: f64 = 10.0;
 /// Resolutions at or below this many pixels per inch are placeholders.
-pub const PLACEHOLDER_DPI: f64 = 600.0;
+pub(crate) const PLACEHOLDER_DPI: f64 = 600.0;
 /// Relative difference above which two statements disagree.
 const DISAGREE: f64 = 0.01;
 
 /// A pixel size a file states, accepted as a calibration.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Stated {
+pub(crate) struct Stated {
     /// Who states it.
-    pub source: PixelSizeSource,
+    pub(crate) source: PixelSizeSource,
     /// Pixel width (µm).
-    pub x_um: f64,
+    pub(crate) x_um: f64,
     /// Pixel height (µm); for an x–z picture, the z step.
-    pub y_um: f64,
+    pub(crate) y_um: f64,
 }
 
 /// What a file says about its pixel size, before judging.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub struct Evidence {
+pub(crate) struct Evidence {
     /// Statements accepted as calibrations.
-    pub stated: Vec<Stated>,
+    pub(crate) stated: Vec<Stated>,
     /// Statements that are not calibrations, said plainly.
-    pub rejected: Vec<String>,
+    pub(crate) rejected: Vec<String>,
     /// z step (µm), when the file states one.
-    pub z_um: Option<f64>,
+    pub(crate) z_um: Option<f64>,
 }
 
 impl Evidence {
     /// Offer a statement: kept when both sizes are in 0.01–10 µm, else
     /// recorded as rejected (`what` names where it was found).
-    pub fn offer(&mut self, source: PixelSizeSource, x_um: f64, y_um: f64, what: &str) {
+    pub(crate) fn offer(&mut self, source: PixelSizeSource, x_um: f64, y_um: f64, what: &str) {
         let ok = |p: f64| p.is_finite() && (MIN_PIXEL_UM..=MAX_PIXEL_UM).contains(&p);
         if ok(x_um) && ok(y_um) {
             self.stated.push(Stated { source, x_um, y_um });
@@ -107,7 +107,12 @@ impl Evidence {
 
     /// Offer the TIFF resolution tags: X/YResolution in pixels per unit,
     /// ResolutionUnit 1 none, 2 inch, 3 cm (`None`: the tag is absent).
-    pub fn offer_tiff_tags(&mut self, xres: Option<f64>, yres: Option<f64>, unit: Option<u16>) {
+    pub(crate) fn offer_tiff_tags(
+        &mut self,
+        xres: Option<f64>,
+        yres: Option<f64>,
+        unit: Option<u16>,
+    ) {
         let Some(x) = xres.filter(|r| r.is_finite() && *r > 0.0) else {
             return;
         };
@@ -171,7 +176,7 @@ impl Calibration {
 /// Judge `evidence`: `flag` overrides, else the accepted statement of
 /// highest precedence, else `default_um`. With a flag, a non-square file
 /// keeps its aspect ratio (the flag sets the width).
-pub fn resolve(evidence: &Evidence, flag: Option<f64>, default_um: f64) -> Calibration {
+pub(crate) fn resolve(evidence: &Evidence, flag: Option<f64>, default_um: f64) -> Calibration {
     let mut stated = evidence.stated.clone();
     stated.sort_by_key(|s| rank(s.source));
     let best = stated.first().copied();
@@ -245,7 +250,7 @@ pub(crate) fn short(v: f64) -> String {
 }
 
 /// Length of a unit name in µm.
-pub fn unit_in_um(unit: &str) -> Option<f64> {
+pub(crate) fn unit_in_um(unit: &str) -> Option<f64> {
     match unit.trim().trim_matches('"').to_ascii_lowercase().as_str() {
         "micron" | "microns" | "um" | "µm" | "μm" | "\\u00b5m" | "micrometer" | "micrometre" => {
             Some(1.0)

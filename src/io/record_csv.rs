@@ -17,7 +17,7 @@ use serde_json::Value;
 
 /// How floats are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Floats {
+pub(crate) enum Floats {
     /// The shortest text that reads back to the same float.
     Shortest,
     /// This many decimals.
@@ -25,7 +25,7 @@ pub enum Floats {
 }
 
 /// The field names of `record`, in order (the columns it fills).
-pub fn columns_of<T: Serialize>(record: &T) -> Vec<String> {
+pub(crate) fn columns_of<T: Serialize>(record: &T) -> Vec<String> {
     match serde_json::to_value(record) {
         Ok(Value::Object(map)) => map.keys().cloned().collect(),
         _ => Vec::new(),
@@ -33,7 +33,7 @@ pub fn columns_of<T: Serialize>(record: &T) -> Vec<String> {
 }
 
 /// A CSV table being written: a header, then one line per record.
-pub struct RecordCsv {
+pub(crate) struct RecordCsv {
     columns: Vec<String>,
     floats: Floats,
     out: csv::Writer<Vec<u8>>,
@@ -41,7 +41,7 @@ pub struct RecordCsv {
 
 impl RecordCsv {
     /// A table with these columns (the header is written at once).
-    pub fn new(columns: Vec<String>, floats: Floats) -> Result<Self, String> {
+    pub(crate) fn new(columns: Vec<String>, floats: Floats) -> Result<Self, String> {
         let mut out = csv::Writer::from_writer(Vec::new());
         out.write_record(&columns).map_err(|e| e.to_string())?;
         Ok(RecordCsv {
@@ -54,7 +54,7 @@ impl RecordCsv {
     /// Append one record. Columns the record lacks are left empty; a field
     /// of the record that is not a column, or is not a scalar, is an error
     /// (a table never drops data silently).
-    pub fn push<T: Serialize>(&mut self, record: &T) -> Result<(), String> {
+    pub(crate) fn push<T: Serialize>(&mut self, record: &T) -> Result<(), String> {
         let Value::Object(mut map) = serde_json::to_value(record).map_err(|e| e.to_string())?
         else {
             return Err("a table row must be a record".into());
@@ -73,7 +73,7 @@ impl RecordCsv {
     }
 
     /// The table's bytes.
-    pub fn finish(self) -> Result<Vec<u8>, String> {
+    pub(crate) fn finish(self) -> Result<Vec<u8>, String> {
         self.out.into_inner().map_err(|e| e.to_string())
     }
 

@@ -8,11 +8,11 @@ use super::pixel_size::short;
 use crate::raster::Gray;
 
 /// Aspect ratios beyond this are refused rather than stretched.
-pub const MAX_ASPECT: f64 = 20.0;
+pub(crate) const MAX_ASPECT: f64 = 20.0;
 
 /// Resample `g` (pixel `x_um` wide, `y_um` high) to square pixels of
 /// `min(x_um, y_um)`. Returns the image, its pixel size and what was done.
-pub fn to_square(g: &Gray, x_um: f64, y_um: f64) -> Result<(Gray, f64, String), String> {
+pub(crate) fn to_square(g: &Gray, x_um: f64, y_um: f64) -> Result<(Gray, f64, String), String> {
     let ratio = x_um.max(y_um) / x_um.min(y_um);
     if !(ratio.is_finite() && ratio <= MAX_ASPECT) {
         return Err(format!(

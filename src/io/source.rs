@@ -23,10 +23,10 @@ use std::io::{BufReader, Cursor, Read, Seek};
 use std::path::{Path, PathBuf};
 
 /// Pixels per plane beyond which a plane is refused (1 GiB of f32).
-pub const MAX_PLANE_PIXELS: usize = 1 << 28;
+pub(crate) const MAX_PLANE_PIXELS: usize = 1 << 28;
 
 /// A reader the formats can seek in.
-pub trait ReadSeek: Read + Seek + Send {}
+pub(crate) trait ReadSeek: Read + Seek + Send {}
 impl<T: Read + Seek + Send> ReadSeek for T {}
 
 /// The kind of file, as told by its content.
@@ -131,7 +131,7 @@ enum Backend {
 /// An open image file.
 pub struct ImageSource {
     /// The file.
-    pub path: PathBuf,
+    pub(crate) path: PathBuf,
     /// What it is.
     pub format: Format,
     /// Its series.

@@ -30,24 +30,24 @@ pub(crate) const MAX_PAGES: usize = 100_000;
 /// One directory of the main chain.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct TiffDir {
-    pub width: usize,
-    pub height: usize,
-    pub samples: usize,
+    pub(crate) width: usize,
+    pub(crate) height: usize,
+    pub(crate) samples: usize,
     /// Reduced-resolution or mask directory (skipped).
-    pub reduced: bool,
+    pub(crate) reduced: bool,
     /// Why the directory cannot be read, when it cannot.
-    pub error: Option<String>,
+    pub(crate) error: Option<String>,
 }
 
 /// What the first directory says beside its pixels.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub(crate) struct TiffHead {
-    pub description: Option<String>,
-    pub xres: Option<f64>,
-    pub yres: Option<f64>,
-    pub unit: Option<u16>,
+    pub(crate) description: Option<String>,
+    pub(crate) xres: Option<f64>,
+    pub(crate) yres: Option<f64>,
+    pub(crate) unit: Option<u16>,
     /// CZ_LSMINFO (tag 34412), raw.
-    pub lsm: Option<Vec<u8>>,
+    pub(crate) lsm: Option<Vec<u8>>,
 }
 
 /// Byte order and classic/Big TIFF, from the header.
@@ -61,10 +61,10 @@ struct Layout {
 pub(crate) struct TiffFile {
     dec: Decoder<Patched>,
     len: u64,
-    pub dirs: Vec<TiffDir>,
-    pub head: TiffHead,
+    pub(crate) dirs: Vec<TiffDir>,
+    pub(crate) head: TiffHead,
     /// Why the directory chain stopped early, when it did.
-    pub chain_error: Option<String>,
+    pub(crate) chain_error: Option<String>,
     cache: Option<(usize, Vec<Gray>)>,
 }
 

@@ -125,7 +125,7 @@ pub struct Pages<'a> {
 
 /// The resolution tag value for `pixel_um` in `unit`, as an exact rational
 /// (to 1e-12 relative) with numerator and denominator in u32.
-pub fn resolution_rational(pixel_um: f64, unit: ResUnit) -> Result<(u32, u32)> {
+pub(crate) fn resolution_rational(pixel_um: f64, unit: ResUnit) -> Result<(u32, u32)> {
     if !(pixel_um.is_finite() && pixel_um > 0.0) {
         return Err(Error::invalid("pixel_um", pixel_um, "must be > 0"));
     }
@@ -174,7 +174,7 @@ fn best_rational(x: f64) -> Option<(u32, u32)> {
 }
 
 /// The ImageJ description for `pages` pages whose resolution tags are in `unit`.
-pub fn imagej_description(pages: usize, z_step_um: Option<f64>, unit: ResUnit) -> String {
+pub(crate) fn imagej_description(pages: usize, z_step_um: Option<f64>, unit: ResUnit) -> String {
     let mut s = String::from("ImageJ=1.11a\n");
     if pages > 1 {
         s.push_str(&format!("images={pages}\nslices={pages}\n"));
@@ -277,7 +277,7 @@ pub fn encode_png(page: &[u16], width: u32, height: u32, bits: u8) -> Result<Vec
 
 /// Write `pages` to `path` (whole or not at all): TIFF for `.tif`/`.tiff`,
 /// PNG (single page only) for `.png`.
-pub fn write_image(path: &Path, pages: Pages<'_>, meta: &TiffMeta) -> Result<()> {
+pub(crate) fn write_image(path: &Path, pages: Pages<'_>, meta: &TiffMeta) -> Result<()> {
     let ext = path
         .extension()
         .map(|e| e.to_string_lossy().to_ascii_lowercase())

@@ -26,15 +26,15 @@ pub struct MeasureSettings {
     /// Fit frame (default: chord).
     pub frame: FitFrame,
     /// Half-width of the bulge wavelength window around twice the cell diameter (paper: 0.2).
-    pub window_fraction: f64,
+    pub(crate) window_fraction: f64,
     /// λ search interval for sigmoids, in multiples of the chord length.
-    pub sigmoid_lambda_range: [f64; 2],
+    pub(crate) sigmoid_lambda_range: [f64; 2],
     /// Classifier thresholds.
-    pub classify: ClassifyRules,
+    pub(crate) classify: ClassifyRules,
     /// R² below which a non-flat fit is flagged `poor`.
-    pub min_r2: f64,
+    pub(crate) min_r2: f64,
     /// Fewest points for a fit to be trusted.
-    pub min_points: usize,
+    pub(crate) min_points: usize,
 }
 
 impl Default for MeasureSettings {
@@ -53,7 +53,7 @@ impl Default for MeasureSettings {
 /// Trust in a fit.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum FitQuality {
+pub(crate) enum FitQuality {
     /// Enough points and a good R² (or a flat interface).
     Good,
     /// R² below `min_r2`.
@@ -62,16 +62,7 @@ pub enum FitQuality {
     Short,
 }
 
-impl FitQuality {
-    /// Table name.
-    pub fn as_str(&self) -> &'static str {
-        match self {
-            FitQuality::Good => "good",
-            FitQuality::Poor => "poor",
-            FitQuality::Short => "short",
-        }
-    }
-}
+impl FitQuality {}
 
 /// Everything measured on one interface: the one record of a contact zone,
 /// carried (flattened, the same names) by the analysis tables and JSON, the
@@ -96,24 +87,24 @@ pub struct ContactZone {
     /// Fitted wavelength (µm).
     pub wavelength_um: f64,
     /// Fitted phase (rad), x measured from the first end point along the frame axis.
-    pub phase_rad: f64,
+    pub(crate) phase_rad: f64,
     /// Fitted offset (µm).
-    pub offset_um: f64,
+    pub(crate) offset_um: f64,
     /// RMS residual of the fit (µm).
-    pub rms_um: f64,
+    pub(crate) rms_um: f64,
     /// Coefficient of determination of the fit.
-    pub r2: f64,
+    pub(crate) r2: f64,
     /// Arclength of the interface (µm).
     pub contact_length_um: f64,
     /// Cell diameter the bulge window was built from (µm).
     pub cell_diameter_um: f64,
     /// Trust in the fit.
-    pub quality: FitQuality,
+    pub(crate) quality: FitQuality,
 }
 
 impl ContactZone {
     /// The amplitude in `measure` (µm).
-    pub fn measure(&self, measure: AmplitudeMeasure) -> f64 {
+    pub(crate) fn measure(&self, measure: AmplitudeMeasure) -> f64 {
         match measure {
             AmplitudeMeasure::Amplitude => self.amplitude_um,
             AmplitudeMeasure::AmplitudeFixed => self.amplitude_fixed_um,
@@ -125,7 +116,7 @@ impl ContactZone {
     /// the sagitta equal to it, flat when it is 0: what a stand-in forward
     /// model with a known curve A(ε_ad) produces. Nothing else is measured:
     /// wavelength, phase, offset, lengths and residuals are 0, R² is 1.
-    pub fn from_amplitude(amplitude_um: f64) -> Self {
+    pub(crate) fn from_amplitude(amplitude_um: f64) -> Self {
         ContactZone {
             shape: ShapeClass::MaleFemale,
             flat: amplitude_um == 0.0,
@@ -162,7 +153,7 @@ pub enum AmplitudeMeasure {
 
 impl AmplitudeMeasure {
     /// The table column holding this measure.
-    pub fn column(&self) -> &'static str {
+    pub(crate) fn column(&self) -> &'static str {
         match self {
             AmplitudeMeasure::Amplitude => "amplitude_um",
             AmplitudeMeasure::AmplitudeFixed => "amplitude_fixed_um",
@@ -197,7 +188,7 @@ pub enum MeasureError {
 /// Measure the interface `points_um` (ordered from one end point to the
 /// other) between cells whose outlines are `cells_um` (may be empty: then
 /// no parachute test), for a cell diameter `cell_diameter_um`.
-pub fn measure_contact_zone(
+pub(crate) fn measure_contact_zone(
     points_um: &[[f64; 2]],
     cells_um: &[&[[f64; 2]]],
     cell_diameter_um: f64,
@@ -255,7 +246,7 @@ pub fn measure_contact_zone(
 /// The wavelength (µm) of the paper's fit alone ([`measure_contact_zone`]'s
 /// `wavelength_um`, without the other measures): for callers that refit
 /// many times at a fixed λ.
-pub fn fitted_wavelength_um(
+pub(crate) fn fitted_wavelength_um(
     points_um: &[[f64; 2]],
     cells_um: &[&[[f64; 2]]],
     cell_diameter_um: f64,
@@ -328,7 +319,7 @@ fn windowed_fit(
 }
 
 /// Arclength of an open polyline.
-pub fn polyline_length(points: &[[f64; 2]]) -> f64 {
+pub(crate) fn polyline_length(points: &[[f64; 2]]) -> f64 {
     points
         .windows(2)
         .map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]))

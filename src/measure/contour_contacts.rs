@@ -45,28 +45,31 @@ impl Default for ContactSettings {
 
 /// One contact zone between two closed contours.
 #[derive(Debug, Clone, PartialEq)]
-pub struct ContourContact {
+pub(crate) struct ContourContact {
     /// Position along the aggregate, 0 at a tip.
-    pub index: usize,
+    pub(crate) index: usize,
     /// The two cells (indices into the input), the one nearer the start tip first.
-    pub cells: [usize; 2],
+    pub(crate) cells: [usize; 2],
     /// Midline of the two membranes, ordered from one junction to the other (µm).
-    pub points_um: Vec<[f64; 2]>,
+    pub(crate) points_um: Vec<[f64; 2]>,
     /// The two junctions: first and last midline points (µm).
-    pub junctions_um: [[f64; 2]; 2],
+    pub(crate) junctions_um: [[f64; 2]; 2],
     /// Mean membrane–membrane distance along the contact (µm).
-    pub gap_mean_um: f64,
+    pub(crate) gap_mean_um: f64,
     /// Smallest membrane–membrane distance (µm).
-    pub gap_min_um: f64,
+    pub(crate) gap_min_um: f64,
     /// Largest membrane–membrane distance (µm; ≤ the cut-off).
-    pub gap_max_um: f64,
+    pub(crate) gap_max_um: f64,
     /// Arclength of the midline (µm).
-    pub contact_length_um: f64,
+    pub(crate) contact_length_um: f64,
 }
 
 /// Find and order the contacts of `cells` (closed polylines, last point not
 /// repeating the first).
-pub fn find_contacts(cells: &[&[[f64; 2]]], settings: &ContactSettings) -> Vec<ContourContact> {
+pub(crate) fn find_contacts(
+    cells: &[&[[f64; 2]]],
+    settings: &ContactSettings,
+) -> Vec<ContourContact> {
     let boxes: Vec<[f64; 4]> = cells.iter().map(|c| bounds(c.iter())).collect();
     let mut raw: Vec<ContourContact> = Vec::new();
     for a in 0..cells.len() {
@@ -83,7 +86,7 @@ pub fn find_contacts(cells: &[&[[f64; 2]]], settings: &ContactSettings) -> Vec<C
 }
 
 /// Largest distance between two points of an outline (µm): the cell diameter.
-pub fn feret_diameter_um(points: &[[f64; 2]]) -> f64 {
+pub(crate) fn feret_diameter_um(points: &[[f64; 2]]) -> f64 {
     let mut best = 0.0f64;
     for (i, p) in points.iter().enumerate() {
         for q in &points[i + 1..] {
@@ -94,7 +97,7 @@ pub fn feret_diameter_um(points: &[[f64; 2]]) -> f64 {
 }
 
 /// Bounding box [x_min, y_min, x_max, y_max] of points.
-pub fn bounds<'a>(points: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 4] {
+pub(crate) fn bounds<'a>(points: impl Iterator<Item = &'a [f64; 2]>) -> [f64; 4] {
     points.fold(
         [
             f64::INFINITY,

@@ -25,15 +25,15 @@ pub enum FitFrame {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Frame {
     /// Origin in the input coordinates.
-    pub origin: [f64; 2],
+    pub(crate) origin: [f64; 2],
     /// Unit x axis in the input coordinates.
-    pub axis: [f64; 2],
+    pub(crate) axis: [f64; 2],
 }
 
 impl Frame {
     /// The frame of `points` (ordered along the curve) of the given kind.
     /// Returns `None` for fewer than two distinct points.
-    pub fn of(points: &[[f64; 2]], kind: FitFrame) -> Option<Frame> {
+    pub(crate) fn of(points: &[[f64; 2]], kind: FitFrame) -> Option<Frame> {
         let (first, last) = (*points.first()?, *points.last()?);
         let chord = [last[0] - first[0], last[1] - first[1]];
         let len = chord[0].hypot(chord[1]);
@@ -64,7 +64,7 @@ impl Frame {
     }
 
     /// Coordinates of `p` in this frame.
-    pub fn to_local(&self, p: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn to_local(self, p: [f64; 2]) -> [f64; 2] {
         let d = [p[0] - self.origin[0], p[1] - self.origin[1]];
         [
             d[0] * self.axis[0] + d[1] * self.axis[1],
@@ -73,7 +73,7 @@ impl Frame {
     }
 
     /// Input coordinates of the local point `q`.
-    pub fn to_global(&self, q: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn to_global(self, q: [f64; 2]) -> [f64; 2] {
         [
             self.origin[0] + q[0] * self.axis[0] - q[1] * self.axis[1],
             self.origin[1] + q[0] * self.axis[1] + q[1] * self.axis[0],
@@ -81,7 +81,7 @@ impl Frame {
     }
 
     /// All of `points` in this frame.
-    pub fn localize(&self, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    pub(crate) fn localize(&self, points: &[[f64; 2]]) -> Vec<[f64; 2]> {
         points.iter().map(|&p| self.to_local(p)).collect()
     }
 }

@@ -6,15 +6,13 @@
 //! nothing else in the crate, so every producer of contact zones measures
 //! them the same way.
 
-pub mod contact_zone;
+pub(crate) mod contact_zone;
 pub mod contour_contacts;
-pub mod frame;
-pub mod shape_class;
-pub mod sine_fit;
-pub mod trig;
+pub(crate) mod frame;
+pub(crate) mod shape_class;
+pub(crate) mod sine_fit;
+pub(crate) mod trig;
 
-pub use contact_zone::{
-    measure_contact_zone, ContactZone, FitQuality, MeasureError, MeasureSettings,
-};
+pub(crate) use contact_zone::{measure_contact_zone, ContactZone, MeasureError, MeasureSettings};
 pub use frame::{FitFrame, Frame};
 pub use shape_class::{classify, ClassifyRules, ShapeClass};

@@ -56,7 +56,8 @@ impl ShapeClass {
     }
 
     /// Parse a table name.
-    pub fn parse(s: &str) -> Option<Self> {
+    #[cfg(test)]
+    pub(crate) fn parse(s: &str) -> Option<Self> {
         match s.trim().to_ascii_lowercase().as_str() {
             "sigmoid" | "s" | "s-shape" => Some(ShapeClass::Sigmoid),
             "male-female" | "male_female" | "malefemale" | "flat" => Some(ShapeClass::MaleFemale),
@@ -77,13 +78,13 @@ impl std::fmt::Display for ShapeClass {
 #[serde(deny_unknown_fields)]
 pub struct ClassifyRules {
     /// Sagitta (µm) below which an interface is flat.
-    pub flat_sagitta_um: f64,
+    pub(crate) flat_sagitta_um: f64,
     /// Smaller lobe / larger lobe above which a chord-crossing interface is sigmoid.
-    pub sigmoid_lobe_ratio: f64,
+    pub(crate) sigmoid_lobe_ratio: f64,
     /// Far-side deflection / interface sagitta (bulge direction) above which a bulge is a parachute.
-    pub parachute_follow_ratio: f64,
+    pub(crate) parachute_follow_ratio: f64,
     /// Half-width of the central band, as a fraction of the chord, where far sides are read.
-    pub band_fraction: f64,
+    pub(crate) band_fraction: f64,
 }
 
 impl Default for ClassifyRules {
@@ -99,16 +100,16 @@ impl Default for ClassifyRules {
 
 /// Lobes of an interface in its chord frame: the largest excursion on each side.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Lobes {
+pub(crate) struct Lobes {
     /// Largest y > 0 (0 if none).
-    pub positive: f64,
+    pub(crate) positive: f64,
     /// Largest −y > 0 (0 if none).
-    pub negative: f64,
+    pub(crate) negative: f64,
 }
 
 impl Lobes {
     /// Lobes of local points (x along the chord, y its distance).
-    pub fn of(local: &[[f64; 2]]) -> Self {
+    pub(crate) fn of(local: &[[f64; 2]]) -> Self {
         local.iter().fold(
             Lobes {
                 positive: 0.0,
@@ -122,7 +123,7 @@ impl Lobes {
     }
 
     /// The sagitta: the largest distance from the chord.
-    pub fn sagitta(&self) -> f64 {
+    pub(crate) fn sagitta(&self) -> f64 {
         self.positive.max(self.negative)
     }
 }

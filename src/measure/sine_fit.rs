@@ -28,31 +28,32 @@ const LAMBDA_GRID: usize = 48;
 
 /// The result of one sine fit, in the fit frame's units.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct SineFit {
+pub(crate) struct SineFit {
     /// Amplitude A ≥ 0.
-    pub amplitude: f64,
+    pub(crate) amplitude: f64,
     /// Wavelength λ.
-    pub wavelength: f64,
+    pub(crate) wavelength: f64,
     /// Phase φ in (−π, π], for x measured from the frame origin.
-    pub phase_rad: f64,
+    pub(crate) phase_rad: f64,
     /// Offset c.
-    pub offset: f64,
+    pub(crate) offset: f64,
     /// Root-mean-square residual.
-    pub rms: f64,
+    pub(crate) rms: f64,
     /// Coefficient of determination 1 − SS_res/SS_tot (1 when y is constant and fitted exactly).
-    pub r2: f64,
+    pub(crate) r2: f64,
 }
 
 impl SineFit {
     /// The fitted curve at abscissa `x` (sine by [`trig::sin`], within
     /// 2 ulp of libm's).
-    pub fn eval(&self, x: f64) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn eval(&self, x: f64) -> f64 {
         self.amplitude * trig::sin(self.angle(x)) + self.offset
     }
 
     /// [`Self::eval`] at each of `xs`, into `out` (the same length): the
     /// same numbers, with the sines computed side by side.
-    pub fn eval_each(&self, xs: &[f64], out: &mut [f64]) {
+    pub(crate) fn eval_each(&self, xs: &[f64], out: &mut [f64]) {
         assert_eq!(xs.len(), out.len());
         for (o, &x) in out.iter_mut().zip(xs) {
             *o = self.angle(x);
@@ -71,7 +72,7 @@ impl SineFit {
 
 /// Points prepared once for many fixed-λ solves.
 #[derive(Debug, Clone)]
-pub struct SineFitter {
+pub(crate) struct SineFitter {
     /// Abscissae relative to their midpoint, divided by `scale`.
     u: Vec<f64>,
     y: Vec<f64>,
@@ -84,7 +85,7 @@ pub struct SineFitter {
 
 impl SineFitter {
     /// Prepare a fit of `points` = (x, y). Needs at least 3 points with distinct x.
-    pub fn new(points: &[[f64; 2]]) -> Option<Self> {
+    pub(crate) fn new(points: &[[f64; 2]]) -> Option<Self> {
         if points.len() < 3
             || points
                 .iter()
@@ -116,23 +117,18 @@ impl SineFitter {
     }
 
     /// Number of points.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.y.len()
     }
 
-    /// Whether there are no points (never true for a constructed fitter).
-    pub fn is_empty(&self) -> bool {
-        self.y.is_empty()
-    }
-
     /// The exact least-squares fit at fixed wavelength.
-    pub fn fit_fixed(&self, wavelength: f64) -> SineFit {
+    pub(crate) fn fit_fixed(&self, wavelength: f64) -> SineFit {
         let (coef, ssr) = self.solve(wavelength);
         self.to_fit(wavelength, coef, ssr)
     }
 
     /// The global least-squares optimum over λ ∈ [lo, hi].
-    pub fn fit_bounded(&self, lo: f64, hi: f64) -> SineFit {
+    pub(crate) fn fit_bounded(&self, lo: f64, hi: f64) -> SineFit {
         let (lo, hi) = if lo <= hi { (lo, hi) } else { (hi, lo) };
         if !(hi > lo) {
             return self.fit_fixed(lo);
@@ -145,7 +141,7 @@ impl SineFitter {
     /// [`Self::fit_bounded`] and [`Self::amplitude_range`] over the same
     /// window, for `lo < hi`: both walk the same λ grid, so its fixed-λ
     /// solves are done once (the same numbers as the two calls).
-    pub fn fit_bounded_with_range(&self, lo: f64, hi: f64) -> (SineFit, (f64, f64)) {
+    pub(crate) fn fit_bounded_with_range(&self, lo: f64, hi: f64) -> (SineFit, (f64, f64)) {
         if !(hi > lo) {
             return (self.fit_bounded(lo, hi), self.amplitude_range(lo, hi));
         }
@@ -182,7 +178,7 @@ impl SineFitter {
     /// Smallest and largest amplitude of the fixed-λ fits over λ ∈ [lo, hi]
     /// (sampled on the grid and at both ends): the honest error bar of a
     /// windowed amplitude.
-    pub fn amplitude_range(&self, lo: f64, hi: f64) -> (f64, f64) {
+    pub(crate) fn amplitude_range(&self, lo: f64, hi: f64) -> (f64, f64) {
         lambda_grid(lo, hi)
             .into_iter()
             .map(|l| self.fit_fixed(l).amplitude)
@@ -338,7 +334,7 @@ impl CostFunction for LambdaCost<'_> {
 }
 
 /// Wrap an angle into (−π, π].
-pub fn wrap_angle(a: f64) -> f64 {
+pub(crate) fn wrap_angle(a: f64) -> f64 {
     let w = a.rem_euclid(2.0 * PI);
     if w > PI {
         w - 2.0 * PI

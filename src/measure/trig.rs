@@ -21,7 +21,7 @@
 //! fits (callgrind), and a build with FMA enabled changes its bits.
 
 /// Largest |x| given to the branch-free kernel (|n| < 2²⁰ keeps n·head exact).
-pub const FAST_LIMIT: f64 = 1.0e5;
+pub(crate) const FAST_LIMIT: f64 = 1.0e5;
 
 /// 1.5·2⁵²: adding it rounds to an integer, kept in the low mantissa bits.
 const ROUNDER: f64 = 6_755_399_441_055_744.0;
@@ -57,7 +57,7 @@ const COS_TAYLOR: [f64; 8] = [
 
 /// sin(k·uᵢ) into `sin[i]` and cos(k·uᵢ) into `cos[i]` for every i (the
 /// three slices have the same length).
-pub fn sin_cos_scaled(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
+pub(crate) fn sin_cos_scaled(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     assert!(u.len() == sin.len() && u.len() == cos.len());
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
@@ -93,7 +93,7 @@ fn sin_cos_scaled_any(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
 /// Each value of `x` replaced by its sine, the same bits as [`sin`]: a loop
 /// without dependencies between values, where the one-value call is bound
 /// by its polynomial's chain of multiply-adds.
-pub fn sin_in_place(x: &mut [f64]) {
+pub(crate) fn sin_in_place(x: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if std::arch::is_x86_feature_detected!("avx2") {
         // SAFETY: the CPU supports AVX2 (checked just above).
@@ -137,7 +137,8 @@ fn sin_in_place_any(x: &mut [f64]) {
 }
 
 /// (sin x, cos x) for one argument, the same bits as [`sin_cos_scaled`].
-pub fn sin_cos(x: f64) -> (f64, f64) {
+#[cfg(test)]
+pub(crate) fn sin_cos(x: f64) -> (f64, f64) {
     if x.abs() <= FAST_LIMIT {
         sin_cos_reduced(x)
     } else {
@@ -146,7 +147,8 @@ pub fn sin_cos(x: f64) -> (f64, f64) {
 }
 
 /// sin x, the same bits as [`sin_cos`]'s first value (without the cosine's work).
-pub fn sin(x: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn sin(x: f64) -> f64 {
     if !(x.abs() <= FAST_LIMIT) {
         return x.sin();
     }

@@ -17,19 +17,19 @@ use std::path::Path;
 #[serde(deny_unknown_fields)]
 pub struct AgentMapping {
     /// Schema version (1).
-    pub version: u32,
+    pub(crate) version: u32,
     /// Agent name as it appears in design files (e.g. `dextran`).
-    pub agent: String,
+    pub(crate) agent: String,
     /// Molecular weight in kDa, informative.
-    pub molecular_weight_kda: f64,
+    pub(crate) molecular_weight_kda: f64,
     /// Where the mapping comes from and what it is (and is not).
-    pub note: String,
+    pub(crate) note: String,
     /// Concentration of the maximum in mg/ml (paper: 60).
-    pub peak_concentration_mg_ml: f64,
+    pub(crate) peak_concentration_mg_ml: f64,
     /// Name of the variant used when none is asked for.
-    pub default_variant: String,
+    pub(crate) default_variant: String,
     /// The named maxima.
-    pub variants: Vec<MappingVariant>,
+    pub(crate) variants: Vec<MappingVariant>,
 }
 
 /// One named maximum of the bell.
@@ -37,11 +37,11 @@ pub struct AgentMapping {
 #[serde(deny_unknown_fields)]
 pub struct MappingVariant {
     /// Variant name (e.g. `text`, `caption`).
-    pub name: String,
+    pub(crate) name: String,
     /// ε_ad at the peak concentration in µJ/m².
-    pub eps_max_uj_m2: f64,
+    pub(crate) eps_max_uj_m2: f64,
     /// Where in the paper this value stands.
-    pub source: String,
+    pub(crate) source: String,
 }
 
 impl AgentMapping {
@@ -83,7 +83,7 @@ impl AgentMapping {
     }
 
     /// Check the peak, the variants and the default.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         super::rbc::positive("peak_concentration_mg_ml", self.peak_concentration_mg_ml)?;
         for v in &self.variants {
             if !(v.eps_max_uj_m2.is_finite() && v.eps_max_uj_m2 >= 0.0) {
@@ -98,7 +98,7 @@ impl AgentMapping {
     }
 
     /// The variant called `name`.
-    pub fn variant(&self, name: &str) -> Result<&MappingVariant> {
+    pub(crate) fn variant(&self, name: &str) -> Result<&MappingVariant> {
         self.variants
             .iter()
             .find(|v| v.name == name)

@@ -5,24 +5,24 @@ use serde::{Deserialize, Serialize};
 use std::path::Path;
 
 /// Schema version of `models/rbc.toml`; bump when a field changes meaning.
-pub const RBC_MODEL_VERSION: u32 = 1;
+pub(crate) const RBC_MODEL_VERSION: u32 = 1;
 
 /// A complete parameter set for one kind of cell in one medium.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RbcModel {
     /// Schema version (see [`RBC_MODEL_VERSION`]).
-    pub version: u32,
+    pub(crate) version: u32,
     /// Short name of the parameter set.
-    pub name: String,
+    pub(crate) name: String,
     /// Membrane and shape.
     pub cell: CellParams,
     /// Lennard-Jones cell–cell interaction.
-    pub adhesion: AdhesionParams,
+    pub(crate) adhesion: AdhesionParams,
     /// Suspending fluid.
-    pub fluid: FluidParams,
+    pub(crate) fluid: FluidParams,
     /// The ranges the paper explored (informative; used for plots and sweeps).
-    pub ranges: RangeParams,
+    pub(crate) ranges: RangeParams,
     /// Image-side defaults.
     pub imaging: ImagingParams,
 }
@@ -56,11 +56,11 @@ pub enum D0Reading {
 #[serde(deny_unknown_fields)]
 pub struct AdhesionParams {
     /// Characteristic LJ distance in nm (paper: 489 nm).
-    pub d0_nm: f64,
+    pub(crate) d0_nm: f64,
     /// How `d0_nm` is read (default: zero-force distance of flat membranes).
-    pub d0_reading: D0Reading,
+    pub(crate) d0_reading: D0Reading,
     /// Initial surface-to-surface gap of aggregates in nm (paper: 600 nm).
-    pub initial_gap_nm: f64,
+    pub(crate) initial_gap_nm: f64,
 }
 
 /// The suspending fluid.
@@ -68,9 +68,9 @@ pub struct AdhesionParams {
 #[serde(deny_unknown_fields)]
 pub struct FluidParams {
     /// Inner / outer viscosity (paper: 1).
-    pub viscosity_ratio: f64,
+    pub(crate) viscosity_ratio: f64,
     /// Outer viscosity in Pa·s (1 mPa·s; sets only the time scale).
-    pub outer_viscosity_pa_s: f64,
+    pub(crate) outer_viscosity_pa_s: f64,
 }
 
 /// Parameter ranges the paper explored.
@@ -78,9 +78,9 @@ pub struct FluidParams {
 #[serde(deny_unknown_fields)]
 pub struct RangeParams {
     /// Reduced-area range [min, max] (paper: 0.40–0.65).
-    pub tau: [f64; 2],
+    pub(crate) tau: [f64; 2],
     /// Adhesion-energy range in µJ/m² (paper: 0–8.23).
-    pub eps_ad_uj_m2: [f64; 2],
+    pub(crate) eps_ad_uj_m2: [f64; 2],
 }
 
 /// Image-side defaults.

@@ -107,7 +107,7 @@ impl Camera {
     }
 
     /// Largest ADU of the bit depth.
-    pub fn max_adu(&self) -> f64 {
+    pub(crate) fn max_adu(&self) -> f64 {
         if self.bits == 8 {
             255.0
         } else {
@@ -124,7 +124,7 @@ impl Camera {
     }
 
     /// Expected background photons at pixel (col, row).
-    pub fn background_at(&self, col: usize, row: usize) -> f64 {
+    pub(crate) fn background_at(&self, col: usize, row: usize) -> f64 {
         let u = col as f64 / self.width_px as f64 - 0.5;
         let v = row as f64 / self.height_px as f64 - 0.5;
         (self.background_photons * (1.0 + self.gradient[0] * u + self.gradient[1] * v)).max(0.0)
@@ -132,7 +132,7 @@ impl Camera {
 
     /// Digitise expected signal photons (`signal`, row-major, background not
     /// included) into ADU, drawing noise from `rng` in row-major order.
-    pub fn digitize(&self, signal: &[f32], rng: &mut ChaCha8Rng) -> Vec<u16> {
+    pub(crate) fn digitize(&self, signal: &[f32], rng: &mut ChaCha8Rng) -> Vec<u16> {
         let read = Normal::new(0.0, self.read_noise_adu.max(1e-12)).expect("σ > 0");
         let max = self.max_adu();
         let mut out = Vec::with_capacity(signal.len());
@@ -189,14 +189,14 @@ pub struct Placement {
 
 impl Placement {
     /// Image µm (y down) of an object point (µm, y up).
-    pub fn apply(&self, p: [f64; 2]) -> [f64; 2] {
+    pub(crate) fn apply(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.rotation_deg.to_radians().sin_cos();
         let (x, y) = (c * p[0] - s * p[1], s * p[0] + c * p[1]);
         [self.centre_um[0] + x, self.centre_um[1] - y]
     }
 
     /// Image pixels of an object point, for pixel size `pixel_um`.
-    pub fn to_px(&self, p: [f64; 2], pixel_um: f64) -> [f64; 2] {
+    pub(crate) fn to_px(self, p: [f64; 2], pixel_um: f64) -> [f64; 2] {
         let q = self.apply(p);
         [q[0] / pixel_um, q[1] / pixel_um]
     }

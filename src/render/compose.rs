@@ -27,7 +27,7 @@ pub struct Generated {
     /// Class.
     pub class: InterfaceClass,
     /// Amplitude (µm).
-    pub amplitude_um: f64,
+    pub(crate) amplitude_um: f64,
     /// Wavelength (µm).
     pub wavelength_um: f64,
 }
@@ -52,13 +52,13 @@ pub struct ExactInterface {
 #[derive(Debug, Clone, PartialEq)]
 pub struct ExactAggregate {
     /// `parametric` or `contours`.
-    pub source: String,
+    pub(crate) source: String,
     /// The parametric specification, if any.
-    pub spec: Option<AggregateSpec>,
+    pub(crate) spec: Option<AggregateSpec>,
     /// Closed outlines.
     pub cells: Vec<Vec<[f64; 2]>>,
     /// Each cell's diameter (µm).
-    pub cell_diameters_um: Vec<f64>,
+    pub(crate) cell_diameters_um: Vec<f64>,
     /// Interfaces from the tip.
     pub interfaces: Vec<ExactInterface>,
 }
@@ -154,9 +154,9 @@ pub struct PlacedAggregate {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct LoneCell {
     /// The cell.
-    pub cell: CellSpec,
+    pub(crate) cell: CellSpec,
     /// Its placement.
-    pub placement: Placement,
+    pub(crate) placement: Placement,
 }
 
 /// Pages of a z-stack.
@@ -211,7 +211,7 @@ impl StackSpec {
     }
 
     /// Defocus of each page (µm).
-    pub fn page_z_um(&self) -> Vec<f64> {
+    pub(crate) fn page_z_um(&self) -> Vec<f64> {
         (0..self.pages)
             .map(|k| (k as f64 - self.best_page as f64) * self.z_step_um - self.focus_offset_um)
             .collect()

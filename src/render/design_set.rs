@@ -86,7 +86,7 @@ pub enum ForwardModel {
 
 impl ForwardModel {
     /// Name written to `truth.csv`.
-    pub fn name(&self) -> &'static str {
+    pub(crate) fn name(&self) -> &'static str {
         match self {
             ForwardModel::Simulator => "simulator",
             ForwardModel::Theory => "analytical model",
@@ -98,23 +98,23 @@ impl ForwardModel {
 #[derive(Debug, Clone, PartialEq)]
 pub struct DesignItem {
     /// File name.
-    pub file: String,
+    pub(crate) file: String,
     /// Concentration (mg/ml).
-    pub concentration_mg_ml: f64,
+    pub(crate) concentration_mg_ml: f64,
     /// ε_ad from the mapping (µJ/m²).
-    pub eps_ad_uj_m2: f64,
+    pub(crate) eps_ad_uj_m2: f64,
     /// τ of the first cell.
-    pub tau: f64,
+    pub(crate) tau: f64,
     /// τ of the second cell.
-    pub tau2: f64,
+    pub(crate) tau2: f64,
     /// The forward model's amplitude (µm; 0 = flat).
-    pub amplitude_um: f64,
+    pub(crate) amplitude_um: f64,
     /// The image to render.
-    pub item: SetItem,
+    pub(crate) item: SetItem,
 }
 
 /// Plan the series (cheap; no rendering).
-pub fn plan_design_set(s: &DesignSetSettings) -> Result<Vec<DesignItem>> {
+pub(crate) fn plan_design_set(s: &DesignSetSettings) -> Result<Vec<DesignItem>> {
     if s.per_group == 0 || s.concentrations_mg_ml.is_empty() {
         return Err(Error::invalid(
             "per_group",

@@ -10,10 +10,10 @@
 //! - [`truth`]: the JSON sidecar;
 //! - [`set`]: a whole seeded test set with a `truth.csv` index.
 
-pub mod camera;
+pub(crate) mod camera;
 pub mod compose;
 pub mod design_set;
-pub mod optics;
+pub(crate) mod optics;
 pub mod set;
 pub mod shapes;
 pub mod truth;
@@ -22,4 +22,3 @@ pub use camera::{Camera, Placement};
 pub use compose::{ExactAggregate, LoneCell, PlacedAggregate, RenderJob, Rendered, StackSpec};
 pub use optics::{Blob, Optics};
 pub use shapes::{AggregateSpec, CellSpec, InterfaceClass, InterfaceSpec};
-pub use truth::ImageTruth;

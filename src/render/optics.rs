@@ -47,7 +47,7 @@ impl Default for Optics {
 
 impl Optics {
     /// Reject non-physical values.
-    pub fn validate(&self) -> crate::Result<()> {
+    pub(crate) fn validate(&self) -> crate::Result<()> {
         use crate::error::Error;
         if !(self.psf_sigma_um.is_finite() && self.psf_sigma_um > 0.0 && self.psf_sigma_um <= 5.0) {
             return Err(Error::invalid(
@@ -81,7 +81,7 @@ impl Optics {
     }
 
     /// Effective Gaussian σ in pixels at defocus `z_um` for pixel size `pixel_um`.
-    pub fn sigma_px(&self, pixel_um: f64, z_um: f64) -> f64 {
+    pub(crate) fn sigma_px(&self, pixel_um: f64, z_um: f64) -> f64 {
         let widen = 1.0 + (z_um / self.axial_scale_um).powi(2);
         let s2 = self.psf_sigma_um.powi(2) * widen
             + self.line_width_um.powi(2) / 12.0
@@ -102,27 +102,27 @@ impl Optics {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Blob {
     /// Centre (µm, image frame: x right, y down).
-    pub centre_um: [f64; 2],
+    pub(crate) centre_um: [f64; 2],
     /// Radius (µm).
-    pub radius_um: f64,
+    pub(crate) radius_um: f64,
     /// Peak photons per pixel in focus.
-    pub photons: f64,
+    pub(crate) photons: f64,
 }
 
 /// A grayscale canvas of expected photon counts.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Canvas {
     /// Width (columns).
-    pub width: usize,
+    pub(crate) width: usize,
     /// Height (rows).
-    pub height: usize,
+    pub(crate) height: usize,
     /// Row-major values.
     pub data: Vec<f32>,
 }
 
 impl Canvas {
     /// A zero canvas.
-    pub fn new(width: usize, height: usize) -> Self {
+    pub(crate) fn new(width: usize, height: usize) -> Self {
         Canvas {
             width,
             height,
@@ -131,7 +131,7 @@ impl Canvas {
     }
 
     /// Add a normalised 2D Gaussian of total `weight` centred at (x, y) pixels.
-    pub fn splat(&mut self, x: f64, y: f64, sigma: f64, weight: f64) {
+    pub(crate) fn splat(&mut self, x: f64, y: f64, sigma: f64, weight: f64) {
         let r = 4.0 * sigma;
         let (Some((c0, c1)), Some((r0, r1))) = (
             range_within(x - r, x + r, self.width),
@@ -159,7 +159,7 @@ impl Canvas {
     }
 
     /// Draw a closed polyline given in pixels: `density` photons per pixel of length.
-    pub fn draw_closed(&mut self, points_px: &[[f64; 2]], sigma: f64, density: f64) {
+    pub(crate) fn draw_closed(&mut self, points_px: &[[f64; 2]], sigma: f64, density: f64) {
         let step = (sigma / 3.0).min(0.5);
         resample_closed(points_px, step, |p, ds| {
             self.splat(p[0], p[1], sigma, density * ds)
@@ -167,7 +167,7 @@ impl Canvas {
     }
 
     /// Draw a blob (pixels) with PSF σ `sigma` px.
-    pub fn draw_blob(&mut self, centre_px: [f64; 2], radius_px: f64, sigma: f64, peak: f64) {
+    pub(crate) fn draw_blob(&mut self, centre_px: [f64; 2], radius_px: f64, sigma: f64, peak: f64) {
         let s = (sigma * sigma + 0.25 * radius_px * radius_px).sqrt();
         let weight = peak * 2.0 * std::f64::consts::PI * s * s;
         self.splat(centre_px[0], centre_px[1], s, weight);
@@ -183,7 +183,7 @@ fn range_within(a: f64, b: f64, n: usize) -> Option<(usize, usize)> {
 
 /// Walk a closed polyline at arclength steps ≤ `step`, calling `f(point, ds)`
 /// at the midpoint of each sub-segment with its length.
-pub fn resample_closed(points: &[[f64; 2]], step: f64, mut f: impl FnMut([f64; 2], f64)) {
+pub(crate) fn resample_closed(points: &[[f64; 2]], step: f64, mut f: impl FnMut([f64; 2], f64)) {
     let n = points.len();
     if n < 2 {
         return;

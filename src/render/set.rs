@@ -189,7 +189,7 @@ pub struct Occupancy {
 impl Occupancy {
     /// A random centre for an object of radius `r`, `gap` clear of the others
     /// and `margin` inside the field; `None` after 200 tries.
-    pub fn place(
+    pub(crate) fn place(
         &mut self,
         rng: &mut ChaCha8Rng,
         r: f64,
@@ -400,7 +400,7 @@ pub fn write_item(dir: &Path, item: &SetItem) -> Result<ImageTruth> {
 }
 
 /// Write a sidecar (pretty JSON, whole or not at all).
-pub fn write_truth(path: &Path, truth: &ImageTruth) -> Result<()> {
+pub(crate) fn write_truth(path: &Path, truth: &ImageTruth) -> Result<()> {
     let text = serde_json::to_string_pretty(truth).map_err(|e| Error::output(path, e))?;
     write_atomic(path, format!("{text}\n").as_bytes())
 }
@@ -441,7 +441,7 @@ const CSV_HEADER: [&str; 31] = [
 
 /// The `truth.csv` index: one row per interface (`kind` = interface), per
 /// lone cell (`lone_cell`, centre in x0/y0) and per debris blob (`debris`).
-pub fn truth_csv(truths: &[ImageTruth]) -> Result<String> {
+pub(crate) fn truth_csv(truths: &[ImageTruth]) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let err = |e: csv::Error| Error::output("truth.csv", e);
     w.write_record(CSV_HEADER).map_err(err)?;

@@ -46,7 +46,7 @@ use std::f64::consts::PI;
 /// 1.4 µm, not less: two membranes closer than about 1.2 µm merge under the
 /// set's PSF (σ up to 0.3 µm) at its pixel sizes (up to 0.3 µm), and the
 /// skeleton then encloses regions no real aggregate has.
-pub const MIN_THICKNESS_UM: f64 = 1.4;
+pub(crate) const MIN_THICKNESS_UM: f64 = 1.4;
 /// Interface sample spacing along x (µm); outlines are resampled for drawing.
 const INTERFACE_STEP_UM: f64 = 0.02;
 /// Points per Bézier segment of a rim.
@@ -82,7 +82,7 @@ impl InterfaceClass {
     ];
 
     /// Name on the command line and in tables.
-    pub fn as_str(&self) -> &'static str {
+    pub(crate) fn as_str(&self) -> &'static str {
         match self {
             InterfaceClass::Sigmoid => "sigmoid",
             InterfaceClass::MaleFemale => "male-female",
@@ -185,7 +185,7 @@ impl AggregateSpec {
     }
 
     /// Reject impossible parameters with a clear message.
-    pub fn validate(&self) -> Result<()> {
+    pub(crate) fn validate(&self) -> Result<()> {
         let n = self.cells.len();
         if !(2..=20).contains(&n) {
             return Err(Error::invalid(
@@ -245,33 +245,25 @@ impl AggregateSpec {
 
 /// One generated interface, exact geometry.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Interface {
+pub(crate) struct Interface {
     /// Index from the bottom tip (0-based).
-    pub index: usize,
+    pub(crate) index: usize,
     /// The two cells it joins (lower, upper).
-    pub cells: [usize; 2],
+    pub(crate) cells: [usize; 2],
     /// Generated class.
-    pub class: InterfaceClass,
+    pub(crate) class: InterfaceClass,
     /// Generated amplitude (µm; 0 for flat).
-    pub amplitude_um: f64,
+    pub(crate) amplitude_um: f64,
     /// Generated wavelength (µm): w for sigmoids, 2D for bulges and flat.
-    pub wavelength_um: f64,
+    pub(crate) wavelength_um: f64,
     /// The cell diameter D the wavelength rule uses: the drawn width of the
     /// wider of the two cells along the chord (µm; see the module header).
-    pub cell_diameter_um: f64,
+    pub(crate) cell_diameter_um: f64,
     /// The interface polyline from its left junction to its right one (µm).
-    pub points_um: Vec<[f64; 2]>,
+    pub(crate) points_um: Vec<[f64; 2]>,
 }
 
-impl Interface {
-    /// The two junctions (first and last points).
-    pub fn junctions_um(&self) -> [[f64; 2]; 2] {
-        [
-            self.points_um[0],
-            *self.points_um.last().unwrap_or(&self.points_um[0]),
-        ]
-    }
-}
+impl Interface {}
 
 /// A generated aggregate: closed counter-clockwise outlines sharing the interface lines.
 #[derive(Debug, Clone, PartialEq)]
@@ -279,12 +271,12 @@ pub struct Aggregate {
     /// Closed outlines (last point not repeating the first), µm.
     pub cells: Vec<Vec<[f64; 2]>>,
     /// Interfaces from the bottom tip.
-    pub interfaces: Vec<Interface>,
+    pub(crate) interfaces: Vec<Interface>,
 }
 
 impl Aggregate {
     /// Apply the rigid motion p ↦ R(θ) p + t to every point.
-    pub fn transformed(&self, theta_rad: f64, shift_um: [f64; 2]) -> Aggregate {
+    pub(crate) fn transformed(&self, theta_rad: f64, shift_um: [f64; 2]) -> Aggregate {
         let (s, c) = theta_rad.sin_cos();
         let tf = |p: &[f64; 2]| {
             [
@@ -310,12 +302,12 @@ impl Aggregate {
     }
 
     /// Axis-aligned bounding box `[xmin, ymin, xmax, ymax]` (µm).
-    pub fn bounds_um(&self) -> [f64; 4] {
+    pub(crate) fn bounds_um(&self) -> [f64; 4] {
         bounds(self.cells.iter().flatten())
     }
 }
 
-pub use crate::measure::contour_contacts::bounds;
+pub(crate) use crate::measure::contour_contacts::bounds;
 
 /// The exact profile of one interface: y(x) over x ∈ [−w/2, w/2] about its baseline.
 #[derive(Debug, Clone, Copy)]
@@ -638,7 +630,7 @@ fn bezier(p0: [f64; 2], p1: [f64; 2], p2: [f64; 2], p3: [f64; 2]) -> Vec<[f64; 2
 /// counter-clockwise: a superellipse |x/a|⁴ + |y/b|⁴ = 1 (a = D/2, b = t/2:
 /// flat faces, rounded rims) whose faces are pressed in by the dimple over
 /// the central 55% of the diameter.
-pub fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
+pub(crate) fn lone_cell(cell: CellSpec) -> Vec<[f64; 2]> {
     let (a, b) = (0.5 * cell.diameter_um, 0.5 * cell.thickness_um);
     let m = 600;
     (0..m)

@@ -32,30 +32,30 @@ pub struct InterfaceTruth {
     pub junctions_px: [[f64; 2]; 2],
     /// The exact interface in pixels from the first junction to the second,
     /// about every 0.25 µm (for checking an extracted centreline).
-    pub points_px: Vec<[f64; 2]>,
+    pub(crate) points_px: Vec<[f64; 2]>,
     /// The shared fit on the exact geometry (absent if it could not be fitted).
     pub exact: Option<ContactZone>,
     /// Why the exact fit failed, when it did.
-    pub exact_error: Option<String>,
+    pub(crate) exact_error: Option<String>,
 }
 
 /// Truth of one aggregate.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct AggregateTruth {
     /// `parametric` or `contours`.
-    pub source: String,
+    pub(crate) source: String,
     /// Number of cells.
     pub cells: usize,
     /// Each cell's diameter (µm).
-    pub cell_diameters_um: Vec<f64>,
+    pub(crate) cell_diameters_um: Vec<f64>,
     /// The parametric specification (absent for contours).
-    pub spec: Option<AggregateSpec>,
+    pub(crate) spec: Option<AggregateSpec>,
     /// Rotation (degrees, counter-clockwise in the object's y-up frame).
-    pub rotation_deg: f64,
+    pub(crate) rotation_deg: f64,
     /// Where the object's origin lies (pixels).
-    pub centre_px: [f64; 2],
+    pub(crate) centre_px: [f64; 2],
     /// Bounding box of the outlines [xmin, ymin, xmax, ymax] (pixels).
-    pub bbox_px: [f64; 4],
+    pub(crate) bbox_px: [f64; 4],
     /// Whether an outline comes within 2 pixels of the image border.
     pub touches_border: bool,
     /// Interfaces from the tip.
@@ -66,22 +66,22 @@ pub struct AggregateTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoneCellTruth {
     /// Centre (pixels).
-    pub centre_px: [f64; 2],
+    pub(crate) centre_px: [f64; 2],
     /// Diameter (µm).
-    pub diameter_um: f64,
+    pub(crate) diameter_um: f64,
     /// Thickness (µm).
-    pub thickness_um: f64,
+    pub(crate) thickness_um: f64,
     /// Rotation (degrees).
-    pub rotation_deg: f64,
+    pub(crate) rotation_deg: f64,
 }
 
 /// Truth of a debris blob.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct DebrisTruth {
+pub(crate) struct DebrisTruth {
     /// Centre (pixels).
-    pub centre_px: [f64; 2],
+    pub(crate) centre_px: [f64; 2],
     /// Radius (µm).
-    pub radius_um: f64,
+    pub(crate) radius_um: f64,
 }
 
 /// The sidecar of one image file.
@@ -90,40 +90,40 @@ pub struct ImageTruth {
     /// Image file name (no folder).
     pub file: String,
     /// Generator and version.
-    pub generator: String,
+    pub(crate) generator: String,
     /// Seed of every random draw for this image.
-    pub seed: u64,
+    pub(crate) seed: u64,
     /// Width (pixels).
     pub width_px: usize,
     /// Height (pixels).
     pub height_px: usize,
     /// Pixel size (µm).
-    pub pixel_um: f64,
+    pub(crate) pixel_um: f64,
     /// Bits per sample.
     pub bits: u8,
     /// Pages in the file.
     pub pages: usize,
     /// z step between pages (µm).
-    pub z_step_um: f64,
+    pub(crate) z_step_um: f64,
     /// Defocus of each page (µm).
     pub page_z_um: Vec<f64>,
     /// The best-focused page (smallest |z|), 0-based.
     pub best_page: usize,
     /// TIFF compression (`none`, `lzw`, `deflate`; `png` for PNG files).
-    pub compression: String,
+    pub(crate) compression: String,
     /// Unit of the TIFF resolution tags and the ImageJ `unit=` (`cm`, `inch`,
     /// `imagej` = px/µm with ResolutionUnit none and `unit=micron`).
-    pub resolution_unit: String,
+    pub(crate) resolution_unit: String,
     /// Detector parameters.
-    pub camera: Camera,
+    pub(crate) camera: Camera,
     /// Optical parameters.
-    pub optics: Optics,
+    pub(crate) optics: Optics,
     /// Aggregates (doublets, rouleaux, simulated shapes).
     pub aggregates: Vec<AggregateTruth>,
     /// Lone cells (no interface).
     pub lone_cells: Vec<LoneCellTruth>,
     /// Debris blobs.
-    pub debris: Vec<DebrisTruth>,
+    pub(crate) debris: Vec<DebrisTruth>,
 }
 
 /// Measure an exact interface with the shared fit. `cells_um` are the two

@@ -95,7 +95,7 @@ fn fractions_panel(groups: &[GroupSummary]) -> Panel {
 }
 
 /// Write both plots (PNG + SVG) into `dir`.
-pub fn write_design_plots(dir: &Path, groups: &[GroupSummary]) -> Result<()> {
+pub(crate) fn write_design_plots(dir: &Path, groups: &[GroupSummary]) -> Result<()> {
     write_figure(
         &Figure::new(vec![amplitude_panel(groups)]),
         &dir.join("amplitude_vs_concentration"),

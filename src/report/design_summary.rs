@@ -16,30 +16,30 @@ use std::path::Path;
 
 /// One row of the design table.
 #[derive(Debug, Clone, PartialEq)]
-pub struct DesignRow {
+pub(crate) struct DesignRow {
     /// The image file (path or name).
-    pub file: String,
+    pub(crate) file: String,
     /// Aggregating agent (e.g. dextran 70 kDa, fibrinogen).
-    pub agent: String,
+    pub(crate) agent: String,
     /// Concentration (mg/ml).
-    pub concentration_mg_ml: f64,
+    pub(crate) concentration_mg_ml: f64,
     /// Cell state (e.g. discocyte, echinocyte).
-    pub cell_state: String,
+    pub(crate) cell_state: String,
     /// Extra columns, in header order.
-    pub extra: Vec<String>,
+    pub(crate) extra: Vec<String>,
 }
 
 /// A design table.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Design {
+pub(crate) struct Design {
     /// Names of the extra columns.
-    pub extra_columns: Vec<String>,
+    pub(crate) extra_columns: Vec<String>,
     /// Rows.
-    pub rows: Vec<DesignRow>,
+    pub(crate) rows: Vec<DesignRow>,
 }
 
 /// Read a design CSV.
-pub fn read_design(path: &Path) -> Result<Design> {
+pub(crate) fn read_design(path: &Path) -> Result<Design> {
     let err = |row: Option<usize>, m: String| Error::Input {
         path: path.to_path_buf(),
         row,
@@ -92,7 +92,7 @@ pub fn read_design(path: &Path) -> Result<Design> {
 }
 
 /// The design row of a result file, if any.
-pub fn match_row<'a>(design: &'a Design, file: &Path) -> Option<&'a DesignRow> {
+pub(crate) fn match_row<'a>(design: &'a Design, file: &Path) -> Option<&'a DesignRow> {
     let name = file.file_name();
     design
         .rows
@@ -109,29 +109,29 @@ pub fn match_row<'a>(design: &'a Design, file: &Path) -> Option<&'a DesignRow> {
 
 /// Summary of one group.
 #[derive(Debug, Clone, PartialEq)]
-pub struct GroupSummary {
+pub(crate) struct GroupSummary {
     /// Agent.
-    pub agent: String,
+    pub(crate) agent: String,
     /// Concentration (mg/ml).
-    pub concentration_mg_ml: f64,
+    pub(crate) concentration_mg_ml: f64,
     /// Cell state.
-    pub cell_state: String,
+    pub(crate) cell_state: String,
     /// Extra column values.
-    pub extra: Vec<String>,
+    pub(crate) extra: Vec<String>,
     /// Files of the design in this group that have results.
-    pub n_files: usize,
+    pub(crate) n_files: usize,
     /// Interfaces measured.
-    pub n: usize,
+    pub(crate) n: usize,
     /// Mean amplitude (µm).
-    pub mean_amplitude_um: f64,
+    pub(crate) mean_amplitude_um: f64,
     /// Standard error of the mean (µm); NaN for n < 2.
-    pub se_amplitude_um: f64,
+    pub(crate) se_amplitude_um: f64,
     /// Fractions of sigmoid, male-female, parachute, and of flat.
-    pub fractions: [f64; 4],
+    pub(crate) fractions: [f64; 4],
 }
 
 /// Group the measured interfaces of `reports` by (agent, concentration, cell state).
-pub fn summarize(design: &Design, reports: &[PageReport]) -> Vec<GroupSummary> {
+pub(crate) fn summarize(design: &Design, reports: &[PageReport]) -> Vec<GroupSummary> {
     type Key = (String, u64, String);
     type Measured = (f64, ShapeClass, bool);
     type Group<'a> = (Key, Vec<&'a DesignRow>, Vec<Measured>, Vec<&'a Path>);
@@ -220,7 +220,7 @@ pub fn summarize(design: &Design, reports: &[PageReport]) -> Vec<GroupSummary> {
 }
 
 /// The summary as CSV text.
-pub fn summary_csv(design: &Design, groups: &[GroupSummary]) -> Result<String> {
+pub(crate) fn summary_csv(design: &Design, groups: &[GroupSummary]) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let bad = |e: csv::Error| Error::output("summary.csv", e);
     let mut header: Vec<String> = ["agent", "concentration_mg_ml", "cell_state"]

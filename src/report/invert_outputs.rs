@@ -21,7 +21,7 @@ fn opt(v: Option<f64>) -> String {
 }
 
 /// The per-row table: one line per input row.
-pub fn rows_csv(report: &InvertReport) -> Result<String> {
+pub(crate) fn rows_csv(report: &InvertReport) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     let io = |e: csv::Error| Error::output("energies.csv", e);
     w.write_record([
@@ -73,7 +73,7 @@ pub fn rows_csv(report: &InvertReport) -> Result<String> {
 }
 
 /// The per-group table.
-pub fn groups_csv(report: &InvertReport) -> Result<String> {
+pub(crate) fn groups_csv(report: &InvertReport) -> Result<String> {
     let mut w = csv::Writer::from_writer(Vec::new());
     for g in &report.groups {
         w.serialize(g).map_err(|e| Error::output("groups.csv", e))?;
@@ -88,7 +88,7 @@ pub fn report_json(report: &InvertReport) -> Result<String> {
 }
 
 /// Write `energies.csv`-style rows to `path` and the groups beside it (`<stem>_groups.csv`).
-pub fn write_tables(report: &InvertReport, path: &Path) -> Result<[PathBuf; 2]> {
+pub(crate) fn write_tables(report: &InvertReport, path: &Path) -> Result<[PathBuf; 2]> {
     write_atomic(path, rows_csv(report)?.as_bytes())?;
     let stem = path
         .file_stem()
@@ -101,7 +101,7 @@ pub fn write_tables(report: &InvertReport, path: &Path) -> Result<[PathBuf; 2]> 
 
 /// The bell-curve plot per agent, with the paper's mapping beside it when
 /// `mapping` is for the same agent. Writes `eps_vs_concentration.{png,svg}`.
-pub fn write_bell_plot(
+pub(crate) fn write_bell_plot(
     report: &InvertReport,
     mapping: Option<&AgentMapping>,
     dir: &Path,

@@ -1,11 +1,11 @@
 //! Outputs for people and other tools: plots (PNG + SVG), tables and overlays.
 
-pub mod design_plots;
-pub mod design_summary;
+pub(crate) mod design_plots;
+pub(crate) mod design_summary;
 pub mod groups_table;
 pub mod invert_outputs;
-pub mod overlay;
-pub mod plot;
+pub(crate) mod overlay;
+pub(crate) mod plot;
 pub mod results_table;
 pub mod sim_plots;
 pub mod sweep_plot;

@@ -15,7 +15,7 @@ use imageproc::drawing::draw_line_segment_mut;
 use std::path::Path;
 
 /// The embedded font.
-pub static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
+pub(crate) static FONT_BYTES: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
 
 const SKELETON: Rgb<u8> = Rgb([60, 140, 255]);
 const INTERFACE: Rgb<u8> = Rgb([255, 220, 0]);
@@ -24,7 +24,11 @@ const JUNCTION: Rgb<u8> = Rgb([0, 230, 0]);
 const TEXT: Rgb<u8> = Rgb([255, 255, 255]);
 
 /// Draw the overlay of `analysis` on `page` (pixel size `pixel_um`).
-pub fn overlay_image(page: &Gray, analysis: &PageAnalysis, pixel_um: f64) -> Result<RgbImage> {
+pub(crate) fn overlay_image(
+    page: &Gray,
+    analysis: &PageAnalysis,
+    pixel_um: f64,
+) -> Result<RgbImage> {
     let font = FontRef::try_from_slice(FONT_BYTES)
         .map_err(|e| Error::output("overlay font", e.to_string()))?;
     let s = if page.width.max(page.height) < 400 {
@@ -152,7 +156,7 @@ fn percentiles(page: &Gray) -> (f32, f32) {
 
 /// Overlay file name for page `page` of `file`: the path's components
 /// joined by `__` (so equal names in different folders do not collide).
-pub fn overlay_name(file: &Path, label: &str) -> String {
+pub(crate) fn overlay_name(file: &Path, label: &str) -> String {
     let stem: Vec<String> = file
         .with_extension("")
         .components()
@@ -165,7 +169,7 @@ pub fn overlay_name(file: &Path, label: &str) -> String {
 }
 
 /// Draw and write the overlay PNG (atomically) to `dir`.
-pub fn write_overlay(
+pub(crate) fn write_overlay(
     dir: &Path,
     file: &Path,
     label: &str,

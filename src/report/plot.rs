@@ -18,7 +18,7 @@ static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSansMono.ttf");
 static REGISTER: Once = Once::new();
 
 /// Register the shipped font as plotters' "sans-serif" (idempotent).
-pub fn ensure_font() {
+pub(crate) fn ensure_font() {
     REGISTER.call_once(|| {
         // The font is compiled in; failure would be a build defect, and plots then lack text.
         let _ = plotters::style::register_font("sans-serif", FontStyle::Normal, FONT);
@@ -27,7 +27,7 @@ pub fn ensure_font() {
 
 /// How a series is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SeriesKind {
+pub(crate) enum SeriesKind {
     /// A solid line.
     Line,
     /// A dashed line.
@@ -40,22 +40,22 @@ pub enum SeriesKind {
 
 /// One named data series.
 #[derive(Debug, Clone)]
-pub struct Series {
+pub(crate) struct Series {
     /// Legend label.
     pub name: String,
     /// (x, y) points.
-    pub points: Vec<(f64, f64)>,
+    pub(crate) points: Vec<(f64, f64)>,
     /// Symmetric y error (same length as `points`), drawn as bars.
-    pub y_err: Option<Vec<f64>>,
+    pub(crate) y_err: Option<Vec<f64>>,
     /// Drawing style.
-    pub kind: SeriesKind,
+    pub(crate) kind: SeriesKind,
     /// Palette index (series with equal index share a colour).
-    pub color: usize,
+    pub(crate) color: usize,
 }
 
 impl Series {
     /// A solid line series with the next colour.
-    pub fn line(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
+    pub(crate) fn line(name: impl Into<String>, points: Vec<(f64, f64)>, color: usize) -> Self {
         Series {
             name: name.into(),
             points,
@@ -66,13 +66,13 @@ impl Series {
     }
 
     /// The same series drawn in another style.
-    pub fn with_kind(mut self, kind: SeriesKind) -> Self {
+    pub(crate) fn with_kind(mut self, kind: SeriesKind) -> Self {
         self.kind = kind;
         self
     }
 
     /// The same series with y error bars.
-    pub fn with_errors(mut self, err: Vec<f64>) -> Self {
+    pub(crate) fn with_errors(mut self, err: Vec<f64>) -> Self {
         self.y_err = Some(err);
         self
     }
@@ -80,35 +80,35 @@ impl Series {
 
 /// One set of axes.
 #[derive(Debug, Clone, Default)]
-pub struct Panel {
+pub(crate) struct Panel {
     /// Title above the axes.
-    pub title: String,
+    pub(crate) title: String,
     /// x-axis label.
-    pub x_label: String,
+    pub(crate) x_label: String,
     /// y-axis label.
-    pub y_label: String,
+    pub(crate) y_label: String,
     /// The data.
-    pub series: Vec<Series>,
+    pub(crate) series: Vec<Series>,
     /// Fixed x range; from the data when `None`.
-    pub x_range: Option<(f64, f64)>,
+    pub(crate) x_range: Option<(f64, f64)>,
     /// Fixed y range; from the data when `None`.
-    pub y_range: Option<(f64, f64)>,
+    pub(crate) y_range: Option<(f64, f64)>,
 }
 
 /// Panels laid out side by side.
 #[derive(Debug, Clone)]
-pub struct Figure {
+pub(crate) struct Figure {
     /// The panels, left to right.
-    pub panels: Vec<Panel>,
+    pub(crate) panels: Vec<Panel>,
     /// Width of one panel in pixels.
-    pub panel_width: u32,
+    pub(crate) panel_width: u32,
     /// Height in pixels.
-    pub height: u32,
+    pub(crate) height: u32,
 }
 
 impl Figure {
     /// A figure of the given panels at the default size (720 × 520 per panel).
-    pub fn new(panels: Vec<Panel>) -> Self {
+    pub(crate) fn new(panels: Vec<Panel>) -> Self {
         Figure {
             panels,
             panel_width: 720,
@@ -129,7 +129,7 @@ const PALETTE: [RGBColor; 8] = [
 ];
 
 /// Write `fig` to `<stem>.png` and `<stem>.svg`; returns both paths.
-pub fn write_figure(fig: &Figure, stem: &Path) -> Result<[PathBuf; 2]> {
+pub(crate) fn write_figure(fig: &Figure, stem: &Path) -> Result<[PathBuf; 2]> {
     ensure_font();
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");

@@ -40,7 +40,7 @@ struct CsvRow<'a> {
 }
 
 /// The CSV header, in order.
-pub fn csv_columns() -> Vec<String> {
+pub(crate) fn csv_columns() -> Vec<String> {
     let zone = ContactZone::from_amplitude(0.0);
     let origin = PageOrigin::unread(0.0, crate::io::pixel_size::PixelSizeSource::Default);
     columns_of(&CsvRow {
@@ -59,7 +59,7 @@ pub fn csv_columns() -> Vec<String> {
 }
 
 /// The CSV table of `reports` (floats with 6 decimals).
-pub fn to_csv(reports: &[PageReport]) -> Result<String> {
+pub(crate) fn to_csv(reports: &[PageReport]) -> Result<String> {
     let bad = |e: String| Error::output("results.csv", e);
     let mut table = RecordCsv::new(csv_columns(), Floats::Fixed(6)).map_err(bad)?;
     for r in reports {
@@ -109,7 +109,7 @@ pub fn to_csv(reports: &[PageReport]) -> Result<String> {
 /// Whether a page was analysed.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum PageStatus {
+pub(crate) enum PageStatus {
     /// Analysed (whether or not it held interfaces).
     Ok,
     /// The file or page could not be read or analysed.
@@ -118,52 +118,52 @@ pub enum PageStatus {
 
 /// JSON document: `{"files": [...]}`.
 #[derive(Debug, Serialize)]
-pub struct JsonResults<'a> {
+pub(crate) struct JsonResults<'a> {
     /// One entry per page report.
-    pub files: Vec<JsonFile<'a>>,
+    pub(crate) files: Vec<JsonFile<'a>>,
 }
 
 /// One analysed page (or unreadable file).
 #[derive(Debug, Serialize)]
-pub struct JsonFile<'a> {
+pub(crate) struct JsonFile<'a> {
     /// The file.
-    pub file: String,
+    pub(crate) file: String,
     /// Series, channel, page (null for an unreadable file), calibration, warnings.
     #[serde(flatten)]
-    pub origin: &'a PageOrigin,
+    pub(crate) origin: &'a PageOrigin,
     /// Whether the page was analysed.
-    pub status: PageStatus,
+    pub(crate) status: PageStatus,
     /// The reason of an error.
-    pub error: Option<&'a str>,
+    pub(crate) error: Option<&'a str>,
     /// Aggregates found.
-    pub aggregates: Vec<JsonAggregate<'a>>,
+    pub(crate) aggregates: Vec<JsonAggregate<'a>>,
 }
 
 /// One aggregate.
 #[derive(Debug, Serialize)]
-pub struct JsonAggregate<'a> {
+pub(crate) struct JsonAggregate<'a> {
     /// Number of cells.
-    pub cells: usize,
+    pub(crate) cells: usize,
     /// Whether it reaches the image edge.
-    pub touches_border: bool,
+    pub(crate) touches_border: bool,
     /// Interfaces, ordered from one tip.
-    pub interfaces: Vec<JsonInterface<'a>>,
+    pub(crate) interfaces: Vec<JsonInterface<'a>>,
 }
 
 /// One interface.
 #[derive(Debug, Serialize)]
-pub struct JsonInterface<'a> {
+pub(crate) struct JsonInterface<'a> {
     /// Position in the aggregate, 0 at a tip.
-    pub index: usize,
+    pub(crate) index: usize,
     /// The two junctions, [x, y] pixels.
-    pub junctions_px: [[f64; 2]; 2],
+    pub(crate) junctions_px: [[f64; 2]; 2],
     /// The measurement.
     #[serde(flatten)]
-    pub zone: &'a ContactZone,
+    pub(crate) zone: &'a ContactZone,
 }
 
 /// The JSON form of `reports`.
-pub fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
+pub(crate) fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
     JsonResults {
         files: reports
             .iter()
@@ -209,7 +209,7 @@ pub fn to_json(reports: &[PageReport]) -> Result<String> {
 }
 
 /// Write `reports` to `path`: JSON when it ends in `.json`, CSV otherwise (atomically).
-pub fn write_results(path: &Path, reports: &[PageReport]) -> Result<()> {
+pub(crate) fn write_results(path: &Path, reports: &[PageReport]) -> Result<()> {
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));

@@ -5,13 +5,16 @@
 //! Sign conventions are those of `geometry`: for a circle, −κX_ssss =
 //! −(κ/R³) n, an inward pull balanced by the tension.
 
-use super::geometry::{Curve, Geometry, Spectral};
+use super::geometry::Spectral;
+#[cfg(test)]
+use super::geometry::{Curve, Geometry};
 use nalgebra::DMatrix;
 use rustfft::num_complex::Complex;
 use std::f64::consts::PI;
 
 /// −κ X_ssss at the points, with the exact (local) arclength derivative.
-pub fn bending_force(
+#[cfg(test)]
+pub(crate) fn bending_force(
     curve: &Curve,
     sp: &Spectral,
     geom: &Geometry,
@@ -29,21 +32,16 @@ pub fn bending_force(
 
 /// The matrix of d⁴/ds⁴ for points equispaced in arclength on a curve of
 /// perimeter `perimeter` (symbol (2πk/L)⁴, circulant).
-pub fn d4_matrix(sp: &Spectral, perimeter: f64) -> DMatrix<f64> {
+pub(crate) fn d4_matrix(sp: &Spectral, perimeter: f64) -> DMatrix<f64> {
     let q = 2.0 * PI / perimeter;
     circulant(sp, |k| Complex::new((q * k as f64).powi(4), 0.0))
 }
 
 /// The dense circulant matrix of a Fourier multiplier.
-pub fn circulant(sp: &Spectral, symbol: impl Fn(i64) -> Complex<f64>) -> DMatrix<f64> {
+pub(crate) fn circulant(sp: &Spectral, symbol: impl Fn(i64) -> Complex<f64>) -> DMatrix<f64> {
     let n = sp.len();
     let col = sp.circulant_column(symbol);
     DMatrix::from_fn(n, n, |i, j| col[(i + n - j) % n])
-}
-
-/// Bending energy E_B = κ/2 ∮ c² ds (J/m in SI).
-pub fn bending_energy(curve: &Curve, kappa: f64) -> f64 {
-    curve.bending_energy(kappa)
 }
 
 #[cfg(test)]

@@ -30,7 +30,7 @@ pub struct InterfaceSummary {
 }
 
 /// Points of a curve (m) in µm.
-pub fn points_um(c: &Curve) -> Vec<[f64; 2]> {
+pub(crate) fn points_um(c: &Curve) -> Vec<[f64; 2]> {
     c.x.iter()
         .zip(&c.y)
         .map(|(x, y)| [x * 1e6, y * 1e6])
@@ -50,7 +50,7 @@ fn extent_along(cell: &[[f64; 2]], u: [f64; 2]) -> f64 {
 
 /// Find, order and measure the interfaces of `curves` (m). Interfaces that
 /// cannot be measured (too short) are left out.
-pub fn measure_interfaces(
+pub(crate) fn measure_interfaces(
     curves: &[Curve],
     contact: &ContactSettings,
     measure: &MeasureSettings,

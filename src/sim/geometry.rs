@@ -25,7 +25,7 @@ use std::sync::Arc;
 
 /// FFT plans and spectral operators for periodic signals of one length N.
 #[derive(Clone)]
-pub struct Spectral {
+pub(crate) struct Spectral {
     n: usize,
     fwd: Arc<dyn Fft<f64>>,
     inv: Arc<dyn Fft<f64>>,
@@ -39,7 +39,7 @@ impl std::fmt::Debug for Spectral {
 
 impl Spectral {
     /// Plans for length `n` (any n ≥ 1; FFT-friendly sizes are fastest).
-    pub fn new(n: usize) -> Self {
+    pub(crate) fn new(n: usize) -> Self {
         let mut planner = FftPlanner::new();
         Spectral {
             n,
@@ -49,17 +49,12 @@ impl Spectral {
     }
 
     /// The signal length N.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.n
     }
 
-    /// Always false (a plan has at least one point); here for clippy's sake.
-    pub fn is_empty(&self) -> bool {
-        self.n == 0
-    }
-
     /// Integer wavenumber of FFT bin `j`: 0, 1, …, N/2, −N/2+1, …, −1.
-    pub fn wavenumber(&self, j: usize) -> i64 {
+    pub(crate) fn wavenumber(&self, j: usize) -> i64 {
         let n = self.n as i64;
         let j = j as i64;
         if j <= n / 2 {
@@ -70,14 +65,14 @@ impl Spectral {
     }
 
     /// Unnormalised forward transform f̂_k = Σ_j f_j e^{−ikα_j}.
-    pub fn forward(&self, f: &[f64]) -> Vec<Complex<f64>> {
+    pub(crate) fn forward(&self, f: &[f64]) -> Vec<Complex<f64>> {
         let mut buf: Vec<Complex<f64>> = f.iter().map(|&v| Complex::new(v, 0.0)).collect();
         self.fwd.process(&mut buf);
         buf
     }
 
     /// Inverse of [`Spectral::forward`] (divides by N), real part.
-    pub fn inverse_real(&self, mut c: Vec<Complex<f64>>) -> Vec<f64> {
+    pub(crate) fn inverse_real(&self, mut c: Vec<Complex<f64>>) -> Vec<f64> {
         self.inv.process(&mut c);
         let s = 1.0 / self.n as f64;
         c.iter().map(|z| z.re * s).collect()
@@ -85,7 +80,7 @@ impl Spectral {
 
     /// Multiply the spectrum of `f` by `symbol(k)` (k the integer
     /// wavenumber) and transform back. The Nyquist bin gets `nyquist(k)`.
-    pub fn apply_symbol(&self, f: &[f64], symbol: impl Fn(i64) -> Complex<f64>) -> Vec<f64> {
+    pub(crate) fn apply_symbol(&self, f: &[f64], symbol: impl Fn(i64) -> Complex<f64>) -> Vec<f64> {
         let mut c = self.forward(f);
         for (j, z) in c.iter_mut().enumerate() {
             *z *= symbol(self.wavenumber(j));
@@ -95,7 +90,7 @@ impl Spectral {
 
     /// The `order`-th derivative d^p f/dα^p. For odd orders the Nyquist
     /// mode is dropped (its derivative is not real).
-    pub fn derivative(&self, f: &[f64], order: u32) -> Vec<f64> {
+    pub(crate) fn derivative(&self, f: &[f64], order: u32) -> Vec<f64> {
         let n = self.n as i64;
         self.apply_symbol(f, |k| {
             if order % 2 == 1 && 2 * k.abs() == n {
@@ -108,7 +103,7 @@ impl Spectral {
 
     /// First column of the circulant matrix of the operator with Fourier
     /// `symbol`: M_ij = col[(i − j) mod N].
-    pub fn circulant_column(&self, symbol: impl Fn(i64) -> Complex<f64>) -> Vec<f64> {
+    pub(crate) fn circulant_column(&self, symbol: impl Fn(i64) -> Complex<f64>) -> Vec<f64> {
         let mut e = vec![0.0; self.n];
         e[0] = 1.0;
         self.apply_symbol(&e, symbol)
@@ -117,7 +112,7 @@ impl Spectral {
 
 /// Trigonometric interpolation of `f` onto `m` equispaced points (m ≥ N:
 /// upsampling by zero padding; m < N: truncation of the spectrum).
-pub fn resample_periodic(f: &[f64], m: usize) -> Vec<f64> {
+pub(crate) fn resample_periodic(f: &[f64], m: usize) -> Vec<f64> {
     let n = f.len();
     if m == n {
         return f.to_vec();
@@ -150,13 +145,6 @@ pub fn resample_periodic(f: &[f64], m: usize) -> Vec<f64> {
         .collect()
 }
 
-/// Evaluate the trigonometric interpolant of the samples `f` at parameters `alpha`.
-pub fn interpolate_periodic(f: &[f64], alpha: &[f64]) -> Vec<f64> {
-    let sp = Spectral::new(f.len());
-    let c = sp.forward(f);
-    alpha.iter().map(|&a| fourier_eval(&sp, &c, a)).collect()
-}
-
 /// Value at α of the real trigonometric series with FFT coefficients `c`
 /// (Nyquist mode taken as cos(Nα/2)).
 fn fourier_eval(sp: &Spectral, c: &[Complex<f64>], alpha: f64) -> f64 {
@@ -185,28 +173,28 @@ pub struct Curve {
 
 /// Derived spectral quantities of a [`Curve`] at its points.
 #[derive(Debug, Clone)]
-pub struct Geometry {
+pub(crate) struct Geometry {
     /// dx/dα.
-    pub xa: Vec<f64>,
+    pub(crate) xa: Vec<f64>,
     /// dy/dα.
-    pub ya: Vec<f64>,
+    pub(crate) ya: Vec<f64>,
     /// |X_α| (ds/dα).
-    pub speed: Vec<f64>,
+    pub(crate) speed: Vec<f64>,
     /// Unit tangent, x component.
-    pub tx: Vec<f64>,
+    pub(crate) tx: Vec<f64>,
     /// Unit tangent, y component.
-    pub ty: Vec<f64>,
+    pub(crate) ty: Vec<f64>,
     /// Outward unit normal, x component (= t_y).
-    pub nx: Vec<f64>,
+    pub(crate) nx: Vec<f64>,
     /// Outward unit normal, y component (= −t_x).
-    pub ny: Vec<f64>,
+    pub(crate) ny: Vec<f64>,
     /// Signed curvature (+1/R on a circle).
-    pub curvature: Vec<f64>,
+    pub(crate) curvature: Vec<f64>,
 }
 
 impl Curve {
     /// A curve from coordinate vectors (same length).
-    pub fn new(x: Vec<f64>, y: Vec<f64>) -> Self {
+    pub(crate) fn new(x: Vec<f64>, y: Vec<f64>) -> Self {
         debug_assert_eq!(x.len(), y.len());
         Curve { x, y }
     }
@@ -222,13 +210,13 @@ impl Curve {
     }
 
     /// Tangent, normal, curvature at the points.
-    pub fn geometry(&self) -> Geometry {
+    pub(crate) fn geometry(&self) -> Geometry {
         let sp = Spectral::new(self.len());
         self.geometry_with(&sp)
     }
 
     /// [`Curve::geometry`] with given FFT plans.
-    pub fn geometry_with(&self, sp: &Spectral) -> Geometry {
+    pub(crate) fn geometry_with(&self, sp: &Spectral) -> Geometry {
         let xa = sp.derivative(&self.x, 1);
         let ya = sp.derivative(&self.y, 1);
         let xaa = sp.derivative(&self.x, 2);
@@ -257,7 +245,7 @@ impl Curve {
     }
 
     /// Enclosed area ½∮(x y_α − y x_α) dα (positive when counter-clockwise).
-    pub fn area(&self) -> f64 {
+    pub(crate) fn area(&self) -> f64 {
         let g = self.geometry();
         let h = 2.0 * PI / self.len() as f64;
         0.5 * h
@@ -267,19 +255,19 @@ impl Curve {
     }
 
     /// Perimeter ∮|X_α| dα.
-    pub fn perimeter(&self) -> f64 {
+    pub(crate) fn perimeter(&self) -> f64 {
         let g = self.geometry();
         2.0 * PI / self.len() as f64 * g.speed.iter().sum::<f64>()
     }
 
     /// Reduced area τ = 4πS/L².
-    pub fn reduced_area(&self) -> f64 {
+    pub(crate) fn reduced_area(&self) -> f64 {
         let l = self.perimeter();
         4.0 * PI * self.area() / (l * l)
     }
 
     /// Bending energy κ_B/2 ∮ c² ds (per unit length in z).
-    pub fn bending_energy(&self, kappa: f64) -> f64 {
+    pub(crate) fn bending_energy(&self, kappa: f64) -> f64 {
         let g = self.geometry();
         let h = 2.0 * PI / self.len() as f64;
         0.5 * kappa
@@ -290,12 +278,12 @@ impl Curve {
     }
 
     /// Reduced bending energy e = E_B L/κ_B (2π² for a circle).
-    pub fn reduced_bending_energy(&self) -> f64 {
+    pub(crate) fn reduced_bending_energy(&self) -> f64 {
         self.bending_energy(1.0) * self.perimeter()
     }
 
     /// Centroid of the enclosed region.
-    pub fn centroid(&self) -> [f64; 2] {
+    pub(crate) fn centroid(&self) -> [f64; 2] {
         // ∮ x² y_α /2 and −∮ y² x_α /2 are the first moments of area.
         let g = self.geometry();
         let h = 2.0 * PI / self.len() as f64;
@@ -306,12 +294,18 @@ impl Curve {
     }
 
     /// The same curve on `m` points by trigonometric interpolation in α.
-    pub fn resample(&self, m: usize) -> Curve {
+    pub(crate) fn resample(&self, m: usize) -> Curve {
         Curve::new(resample_periodic(&self.x, m), resample_periodic(&self.y, m))
     }
 
     /// Arclength derivative d/ds = |X_α|⁻¹ d/dα of a field `f` on the points.
-    pub fn arclength_derivative(&self, sp: &Spectral, geom: &Geometry, f: &[f64]) -> Vec<f64> {
+    #[cfg(test)]
+    pub(crate) fn arclength_derivative(
+        &self,
+        sp: &Spectral,
+        geom: &Geometry,
+        f: &[f64],
+    ) -> Vec<f64> {
         sp.derivative(f, 1)
             .iter()
             .zip(&geom.speed)
@@ -321,7 +315,7 @@ impl Curve {
 
     /// The same curve re-parametrised by `m` points equally spaced in
     /// arclength (spectral interpolation; Newton on s(α) = jL/m).
-    pub fn equal_arclength(&self, m: usize) -> Curve {
+    pub(crate) fn equal_arclength(&self, m: usize) -> Curve {
         let n = self.len();
         let sp = Spectral::new(n);
         let g = self.geometry_with(&sp);
@@ -363,7 +357,7 @@ impl Curve {
     }
 
     /// Translate by (dx, dy).
-    pub fn translated(&self, dx: f64, dy: f64) -> Curve {
+    pub(crate) fn translated(&self, dx: f64, dy: f64) -> Curve {
         Curve::new(
             self.x.iter().map(|v| v + dx).collect(),
             self.y.iter().map(|v| v + dy).collect(),
@@ -379,7 +373,7 @@ impl Curve {
     }
 
     /// Smallest and largest x and y: [xmin, xmax, ymin, ymax].
-    pub fn bounds(&self) -> [f64; 4] {
+    pub(crate) fn bounds(&self) -> [f64; 4] {
         let f =
             |v: &[f64], init: f64, op: fn(f64, f64) -> f64| v.iter().fold(init, |a, &b| op(a, b));
         [
@@ -391,13 +385,13 @@ impl Curve {
     }
 
     /// True when every coordinate is finite.
-    pub fn is_finite(&self) -> bool {
+    pub(crate) fn is_finite(&self) -> bool {
         self.x.iter().chain(&self.y).all(|v| v.is_finite())
     }
 }
 
 /// Whether `n` is an FFT-friendly size (2^a 3^b 5^c).
-pub fn is_fft_friendly(mut n: usize) -> bool {
+pub(crate) fn is_fft_friendly(mut n: usize) -> bool {
     if n == 0 {
         return false;
     }

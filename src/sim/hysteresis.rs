@@ -58,15 +58,15 @@ impl std::fmt::Display for Bifurcation {
 #[derive(Debug, Clone, Serialize)]
 pub struct BranchPair {
     /// ε_ad (µJ/m²).
-    pub eps_ad_uj_m2: f64,
+    pub(crate) eps_ad_uj_m2: f64,
     /// Energy of the up branch (J/m).
-    pub energy_up_j_m: f64,
+    pub(crate) energy_up_j_m: f64,
     /// Energy of the down branch (J/m).
-    pub energy_down_j_m: f64,
+    pub(crate) energy_down_j_m: f64,
     /// Amplitude on the up branch (µm).
-    pub amplitude_up_um: f64,
+    pub(crate) amplitude_up_um: f64,
     /// Amplitude on the down branch (µm).
-    pub amplitude_down_um: f64,
+    pub(crate) amplitude_down_um: f64,
     /// Which branch is lower.
     pub lower: Lower,
 }

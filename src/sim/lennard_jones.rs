@@ -15,46 +15,48 @@ use crate::model::D0Reading;
 use std::f64::consts::PI;
 
 /// d0/σ for the zero-force distance of two flat membranes: (231/160)^(1/6).
-pub fn zero_force_ratio() -> f64 {
+pub(crate) fn zero_force_ratio() -> f64 {
     (231.0_f64 / 160.0).powf(1.0 / 6.0)
 }
 
 /// r*/σ for the minimum of the pair potential: 2^(1/6).
-pub fn potential_minimum_ratio() -> f64 {
+pub(crate) fn potential_minimum_ratio() -> f64 {
     2.0_f64.powf(1.0 / 6.0)
 }
 
 /// ε_ad / (ε σ) = 48·5^(5/6)·6^(1/6) / (11·77^(5/6)) · π ≈ 1.89273.
-pub fn adhesion_factor() -> f64 {
+pub(crate) fn adhesion_factor() -> f64 {
     48.0 * 5.0_f64.powf(5.0 / 6.0) * 6.0_f64.powf(1.0 / 6.0) / (11.0 * 77.0_f64.powf(5.0 / 6.0))
         * PI
 }
 
 /// The pair potential φ(r) = 4ε[(σ/r)¹² − (σ/r)⁶].
-pub fn pair_potential(r: f64, epsilon: f64, sigma: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn pair_potential(r: f64, epsilon: f64, sigma: f64) -> f64 {
     let s6 = (sigma / r).powi(6);
     4.0 * epsilon * (s6 * s6 - s6)
 }
 
 /// dφ/dr.
-pub fn pair_potential_derivative(r: f64, epsilon: f64, sigma: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn pair_potential_derivative(r: f64, epsilon: f64, sigma: f64) -> f64 {
     let s6 = (sigma / r).powi(6);
     4.0 * epsilon * (-12.0 * s6 * s6 + 6.0 * s6) / r
 }
 
 /// The microscopic LJ parameters of one interaction, in SI.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LjParams {
+pub(crate) struct LjParams {
     /// ε in J/m³.
-    pub epsilon: f64,
+    pub(crate) epsilon: f64,
     /// σ in m.
-    pub sigma: f64,
+    pub(crate) sigma: f64,
 }
 
 impl LjParams {
     /// From the macroscopic adhesion energy ε_ad (J/m²) and the characteristic
     /// distance `d0_m` read as `reading`.
-    pub fn from_eps_ad(eps_ad_j_m2: f64, d0_m: f64, reading: D0Reading) -> Result<Self> {
+    pub(crate) fn from_eps_ad(eps_ad_j_m2: f64, d0_m: f64, reading: D0Reading) -> Result<Self> {
         if !(eps_ad_j_m2.is_finite() && eps_ad_j_m2 >= 0.0) {
             return Err(Error::invalid(
                 "eps_ad",
@@ -70,18 +72,20 @@ impl LjParams {
     }
 
     /// ε_ad (J/m²) of these parameters.
-    pub fn eps_ad(&self) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn eps_ad(&self) -> f64 {
         eps_ad_from_epsilon(self.epsilon, self.sigma)
     }
 
     /// Zero-force distance of two flat membranes (m).
-    pub fn d0_flat(&self) -> f64 {
+    #[cfg(test)]
+    pub(crate) fn d0_flat(&self) -> f64 {
         zero_force_ratio() * self.sigma
     }
 }
 
 /// σ (m) from the characteristic distance d0 (m) under the given reading.
-pub fn sigma_from_d0(d0_m: f64, reading: D0Reading) -> Result<f64> {
+pub(crate) fn sigma_from_d0(d0_m: f64, reading: D0Reading) -> Result<f64> {
     if !(d0_m.is_finite() && d0_m > 0.0) {
         return Err(Error::invalid("d0", d0_m, "must be a finite length > 0"));
     }
@@ -92,7 +96,8 @@ pub fn sigma_from_d0(d0_m: f64, reading: D0Reading) -> Result<f64> {
 }
 
 /// d0 (m) from σ (m) under the given reading.
-pub fn d0_from_sigma(sigma_m: f64, reading: D0Reading) -> f64 {
+#[cfg(test)]
+pub(crate) fn d0_from_sigma(sigma_m: f64, reading: D0Reading) -> f64 {
     match reading {
         D0Reading::ZeroForce => sigma_m * zero_force_ratio(),
         D0Reading::PotentialMinimum => sigma_m * potential_minimum_ratio(),
@@ -100,12 +105,13 @@ pub fn d0_from_sigma(sigma_m: f64, reading: D0Reading) -> f64 {
 }
 
 /// ε (J/m³) from ε_ad (J/m²) and σ (m).
-pub fn epsilon_from_eps_ad(eps_ad_j_m2: f64, sigma_m: f64) -> f64 {
+pub(crate) fn epsilon_from_eps_ad(eps_ad_j_m2: f64, sigma_m: f64) -> f64 {
     eps_ad_j_m2 / (adhesion_factor() * sigma_m)
 }
 
 /// ε_ad (J/m²) from ε (J/m³) and σ (m).
-pub fn eps_ad_from_epsilon(epsilon: f64, sigma_m: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn eps_ad_from_epsilon(epsilon: f64, sigma_m: f64) -> f64 {
     adhesion_factor() * epsilon * sigma_m
 }
 

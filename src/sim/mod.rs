@@ -4,18 +4,18 @@
 //! range-loop lint is off for the module for that reason.
 #![allow(clippy::needless_range_loop)]
 
-pub mod adhesion;
+pub(crate) mod adhesion;
 pub mod aggregate;
-pub mod bending;
-pub mod contact;
+pub(crate) mod bending;
+pub(crate) mod contact;
 pub mod equilibrium;
 pub mod geometry;
 pub mod hysteresis;
-pub mod lennard_jones;
+pub(crate) mod lennard_jones;
 pub mod shapes;
 pub mod simulate;
 pub mod stepper;
-pub mod stokes;
+pub(crate) mod stokes;
 pub mod stop;
 pub mod sweep;
-pub mod tension;
+pub(crate) mod tension;

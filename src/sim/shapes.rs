@@ -14,10 +14,10 @@ use crate::io::contours::CellContour;
 use std::f64::consts::PI;
 
 /// Smallest number of points per cell the simulator accepts.
-pub const MIN_POINTS: usize = 16;
+pub(crate) const MIN_POINTS: usize = 16;
 
 /// Check a point count: at least [`MIN_POINTS`], even, and FFT-friendly.
-pub fn check_points(n: usize) -> Result<()> {
+pub(crate) fn check_points(n: usize) -> Result<()> {
     if n < MIN_POINTS || n % 2 == 1 || !is_fft_friendly(n) {
         return Err(Error::invalid(
             "n",
@@ -138,7 +138,7 @@ fn discocyte_tau(aspect: f64) -> f64 {
 /// A discocyte-like (biconcave) outline of reduced area `tau`, effective
 /// radius `r0`, `n` points. Only τ within the family's window (about
 /// 0.35–0.8) is reachable; others are an error.
-pub fn discocyte(tau: f64, r0: f64, n: usize) -> Result<Curve> {
+pub(crate) fn discocyte(tau: f64, r0: f64, n: usize) -> Result<Curve> {
     check_tau(tau)?;
     check_points(n)?;
     // τ grows with the aspect b/a up to a maximum; scan, then bisect the rising part.
@@ -176,7 +176,7 @@ pub fn discocyte(tau: f64, r0: f64, n: usize) -> Result<Curve> {
 /// points. The polyline is first resampled by arclength and smoothed by a
 /// spectral low-pass (its corners are not physical), so its τ can differ from
 /// the polygon's by a little; the curve's own τ is what the run uses.
-pub fn from_contour(contour: &CellContour, n: usize, centre: bool) -> Result<Curve> {
+pub(crate) fn from_contour(contour: &CellContour, n: usize, centre: bool) -> Result<Curve> {
     check_points(n)?;
     let p = &contour.points_um;
     if p.len() < 3 {
@@ -225,7 +225,7 @@ pub fn from_contour(contour: &CellContour, n: usize, centre: bool) -> Result<Cur
 }
 
 /// Curve in metres → contour in µm for cell `cell`.
-pub fn to_contour(curve: &Curve, cell: usize) -> CellContour {
+pub(crate) fn to_contour(curve: &Curve, cell: usize) -> CellContour {
     CellContour {
         cell,
         points_um: curve

@@ -86,7 +86,7 @@ pub struct CellSummary {
     /// e = E_B L/κ_B (2π² for a circle).
     pub reduced_bending_energy: f64,
     /// Centroid (µm).
-    pub centroid_um: [f64; 2],
+    pub(crate) centroid_um: [f64; 2],
 }
 
 /// The JSON summary of a run.
@@ -103,13 +103,13 @@ pub struct SimulationSummary {
     /// Simulated time (s); 0 on the fast path.
     pub time_s: f64,
     /// Max |u| on the last step (m/s); null on the fast path (no dynamics).
-    pub velocity_norm: Option<f64>,
+    pub(crate) velocity_norm: Option<f64>,
     /// Largest relative area drift of a cell (final vs target).
     pub area_drift: f64,
     /// Largest relative perimeter drift of a cell (final vs target).
     pub perimeter_drift: f64,
     /// Stokes: largest per-step area/perimeter correction (the scheme's raw error).
-    pub max_step_correction: Option<f64>,
+    pub(crate) max_step_correction: Option<f64>,
     /// Reached the equilibrium criterion.
     pub converged: bool,
     /// What stopped the run.
@@ -144,7 +144,7 @@ fn tau_of(params: &SimulationParams, i: usize) -> Result<f64> {
 }
 
 /// The initial shapes (m), not yet placed.
-pub fn initial_shapes(model: &RbcModel, params: &SimulationParams) -> Result<Vec<Curve>> {
+pub(crate) fn initial_shapes(model: &RbcModel, params: &SimulationParams) -> Result<Vec<Curve>> {
     check_points(params.n)?;
     if params.cells == 0 {
         return Err(Error::invalid("cells", 0, "need at least one cell"));
@@ -169,7 +169,7 @@ pub fn initial_shapes(model: &RbcModel, params: &SimulationParams) -> Result<Vec
 }
 
 /// Stack centred cells along y with surface gap `gap` (m), centred on the origin.
-pub fn layout_side_by_side(curves: &[Curve], gap: f64) -> Vec<Curve> {
+pub(crate) fn layout_side_by_side(curves: &[Curve], gap: f64) -> Vec<Curve> {
     let centred: Vec<Curve> = curves
         .iter()
         .map(|c| {

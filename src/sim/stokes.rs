@@ -25,12 +25,12 @@ use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
 /// Targets closer than this many source spacings use the upsampled source.
-pub const NEAR_FIELD_SPACINGS: f64 = 5.0;
+pub(crate) const NEAR_FIELD_SPACINGS: f64 = 5.0;
 /// Upsampling factor of the near-field source.
-pub const NEAR_UPSAMPLE: usize = 4;
+pub(crate) const NEAR_UPSAMPLE: usize = 4;
 
 /// Kress weights R(d) for index distance d = (i − j) mod N, N even.
-pub fn kress_weights(npts: usize) -> Vec<f64> {
+pub(crate) fn kress_weights(npts: usize) -> Vec<f64> {
     let n = npts / 2;
     (0..npts)
         .map(|d| {
@@ -43,7 +43,7 @@ pub fn kress_weights(npts: usize) -> Vec<f64> {
 
 /// The self-interaction matrix S (2N × 2N), velocity = S · force density,
 /// unknowns ordered [f_x(0..N), f_y(0..N)], for viscosity `mu`.
-pub fn single_layer_matrix(curve: &Curve, geom: &Geometry, mu: f64) -> DMatrix<f64> {
+pub(crate) fn single_layer_matrix(curve: &Curve, geom: &Geometry, mu: f64) -> DMatrix<f64> {
     let n = curve.len();
     let w = kress_weights(n);
     let h = 2.0 * PI / n as f64;
@@ -82,7 +82,7 @@ pub fn single_layer_matrix(curve: &Curve, geom: &Geometry, mu: f64) -> DMatrix<f
 /// Velocity at `targets` (x, y) induced by force density (fx, fy) on the
 /// points of `source` (not containing the targets), trapezoid rule with the
 /// near-field upsampling described in the module header.
-pub fn single_layer_eval(
+pub(crate) fn single_layer_eval(
     source: &Curve,
     fx: &[f64],
     fy: &[f64],
@@ -152,7 +152,7 @@ impl Quadrature {
 }
 
 /// Apply S to (fx, fy).
-pub fn apply(s: &DMatrix<f64>, fx: &[f64], fy: &[f64]) -> (Vec<f64>, Vec<f64>) {
+pub(crate) fn apply(s: &DMatrix<f64>, fx: &[f64], fy: &[f64]) -> (Vec<f64>, Vec<f64>) {
     let n = fx.len();
     let f = nalgebra::DVector::from_iterator(2 * n, fx.iter().chain(fy).copied());
     let u = s * f;

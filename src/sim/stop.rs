@@ -10,13 +10,13 @@ use std::fmt;
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RoundInfo {
     /// Newton iterations over all rounds.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Reduced gradient at the end.
-    pub reduced_gradient: f64,
+    pub(crate) reduced_gradient: f64,
     /// Largest constraint residual at the end.
-    pub constraint_residual: f64,
+    pub(crate) constraint_residual: f64,
     /// Relative energy change over the last round (after the first).
-    pub energy_change: Option<f64>,
+    pub(crate) energy_change: Option<f64>,
 }
 
 /// Why a relaxation stopped.

@@ -13,7 +13,7 @@ use nalgebra::DMatrix;
 use rustfft::num_complex::Complex;
 
 /// The arclength-derivative matrix D_s = diag(1/|X_α|) D_α.
-pub fn ds_matrix(sp: &Spectral, geom: &Geometry) -> DMatrix<f64> {
+pub(crate) fn ds_matrix(sp: &Spectral, geom: &Geometry) -> DMatrix<f64> {
     let n = sp.len() as i64;
     let mut d = circulant(sp, |k| {
         if 2 * k.abs() == n {
@@ -30,7 +30,7 @@ pub fn ds_matrix(sp: &Spectral, geom: &Geometry) -> DMatrix<f64> {
 }
 
 /// T = [D_s diag(t_x); D_s diag(t_y)] (2N × N): the tension force of σ.
-pub fn tension_matrix(ds: &DMatrix<f64>, geom: &Geometry) -> DMatrix<f64> {
+pub(crate) fn tension_matrix(ds: &DMatrix<f64>, geom: &Geometry) -> DMatrix<f64> {
     let n = ds.nrows();
     let mut t = DMatrix::zeros(2 * n, n);
     for i in 0..n {
@@ -43,7 +43,7 @@ pub fn tension_matrix(ds: &DMatrix<f64>, geom: &Geometry) -> DMatrix<f64> {
 }
 
 /// Div = [diag(t_x) D_s, diag(t_y) D_s] (N × 2N): surface divergence of a velocity.
-pub fn divergence_matrix(ds: &DMatrix<f64>, geom: &Geometry) -> DMatrix<f64> {
+pub(crate) fn divergence_matrix(ds: &DMatrix<f64>, geom: &Geometry) -> DMatrix<f64> {
     let n = ds.nrows();
     let mut d = DMatrix::zeros(n, 2 * n);
     for i in 0..n {

@@ -16,14 +16,9 @@ use std::f64::consts::PI;
 /// Errors where the model has no threshold: τ ≥ 3/4 (the adhesion term then
 /// stabilises the flat contact: no buckling) and τ ≤ 1 − (8/9)² (the flat
 /// contact is unstable even without adhesion).
-///
-/// ```
-/// // The paper's check values (Supplementary, "Analytical model").
-/// assert!((rouleau::theory::beta_c(0.60).unwrap() - 2959.1).abs() < 0.1);
-/// assert!((rouleau::theory::beta_c(0.65).unwrap() - 4772.3).abs() < 0.1);
-/// assert!(rouleau::theory::beta_c(0.8).is_err());
-/// ```
-pub fn beta_c(tau: f64) -> Result<f64> {
+/// The paper's check values (Supplementary, "Analytical model") are
+/// β_c(0.60) = 2959.1 and β_c(0.65) = 4772.3; the unit tests hold them.
+pub(crate) fn beta_c(tau: f64) -> Result<f64> {
     crate::model::check_tau("tau", tau)?;
     let (c, b) = Order4::beta_parts(tau);
     let bc = -c.e2 / b.e2;
@@ -43,7 +38,8 @@ pub fn beta_c(tau: f64) -> Result<f64> {
 
 /// The paper's printed eq. (betac), kept verbatim to test against [`beta_c`]:
 /// 8π²(9√(1−τ) − 8) / (−2√(1−τ)τ + 3τ + 3√(1−τ) − 3).
-pub fn beta_c_paper(tau: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn beta_c_paper(tau: f64) -> f64 {
     let s = (1.0 - tau).sqrt();
     8.0 * PI * PI * (9.0 * s - 8.0) / (-2.0 * s * tau + 3.0 * tau + 3.0 * s - 3.0)
 }
@@ -51,7 +47,7 @@ pub fn beta_c_paper(tau: f64) -> f64 {
 /// The order-4 equilibrium amplitude: 0 below β_c, √(−E2/2E4) above it.
 /// Errors when the order-4 energy has no minimum (E4 ≤ 0 above β_c: the
 /// subcritical side, where the expansion is unbounded below).
-pub fn a_eq(beta: f64, tau: f64) -> Result<f64> {
+pub(crate) fn a_eq(beta: f64, tau: f64) -> Result<f64> {
     let bc = beta_c(tau)?;
     if beta <= bc {
         return Ok(0.0);
@@ -68,7 +64,8 @@ pub fn a_eq(beta: f64, tau: f64) -> Result<f64> {
 }
 
 /// The paper's printed eq. (Aeq) for β ≥ β_c, kept verbatim to test against [`a_eq`].
-pub fn a_eq_paper(beta: f64, tau: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn a_eq_paper(beta: f64, tau: f64) -> f64 {
     let s = (1.0 - tau).sqrt();
     let num = beta * (4.0 * s - 2.0) + 16.0 * PI * PI * (1.0 / (1.0 - s) - 8.0 / s);
     let den = (beta * tau * (-5.0 * s * tau - tau + 4.0 * s + 1.0)
@@ -78,7 +75,7 @@ pub fn a_eq_paper(beta: f64, tau: f64) -> f64 {
 }
 
 /// The saturation amplitude lim_{β→∞} A_eq = √(2s(2s − 1) / (π²(5s² + s − 1))).
-pub fn a_sat(tau: f64) -> Result<f64> {
+pub(crate) fn a_sat(tau: f64) -> Result<f64> {
     beta_c(tau)?;
     let (_, b) = Order4::beta_parts(tau);
     let a2 = -b.e2 / (2.0 * b.e4);
@@ -88,14 +85,14 @@ pub fn a_sat(tau: f64) -> Result<f64> {
 }
 
 /// The order-4 equilibrium energy E(A_eq) (the flat branch below β_c).
-pub fn e_eq(beta: f64, tau: f64) -> Result<f64> {
+pub(crate) fn e_eq(beta: f64, tau: f64) -> Result<f64> {
     Ok(Order4::new(beta, tau).energy(a_eq(beta, tau)?))
 }
 
 /// Nature of the bifurcation at β_c, from the sign of E4(β_c).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Criticality {
+pub(crate) enum Criticality {
     /// E4(β_c) > 0: forward bifurcation, A_eq grows continuously from 0.
     Supercritical,
     /// E4(β_c) < 0: backward bifurcation; the order-4 model has no small stable buckled state.
@@ -103,7 +100,7 @@ pub enum Criticality {
 }
 
 /// Whether the model's bifurcation is forward or backward at `tau`.
-pub fn criticality(tau: f64) -> Result<Criticality> {
+pub(crate) fn criticality(tau: f64) -> Result<Criticality> {
     let bc = beta_c(tau)?;
     Ok(if Order4::new(bc, tau).e4 > 0.0 {
         Criticality::Supercritical
@@ -127,7 +124,7 @@ fn max_amplitude(closure: Closure) -> f64 {
 /// the best node. With [`Closure::ExactSine`] this is the model with nothing
 /// truncated; with the paper's polynomials the higher orders they imply are
 /// strongly negative, and the minimum near the order-4 A_eq can disappear.
-pub fn a_eq_exact(beta: f64, tau: f64, closure: Closure) -> Result<f64> {
+pub(crate) fn a_eq_exact(beta: f64, tau: f64, closure: Closure) -> Result<f64> {
     crate::model::check_tau("tau", tau)?;
     const GRID: usize = 200;
     let hi = max_amplitude(closure);
@@ -169,7 +166,7 @@ impl CostFunction for ExactCost {
 /// How far E_eq(β) is from a straight line: the largest |E_eq − least-squares
 /// line| over β ∈ [0, k β_c], relative to the range of E_eq there. The paper
 /// says E_eq "decreases linearly with β".
-pub fn linearity_deviation(tau: f64, k: f64) -> Result<f64> {
+pub(crate) fn linearity_deviation(tau: f64, k: f64) -> Result<f64> {
     let bc = beta_c(tau)?;
     let pts = (0..=400)
         .map(|i| k * bc * i as f64 / 400.0)

@@ -5,7 +5,7 @@ use std::f64::consts::PI;
 
 /// How the contact zone's length and bending energy depend on A.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Closure {
+pub(crate) enum Closure {
     /// The paper's order-4 polynomials: ℓ = 1 + π²A² − ¾π⁴A⁴, b = 8π⁴A² − 20π⁶A⁴.
     #[default]
     PaperOrder4,
@@ -18,7 +18,7 @@ const SINE_QUADRATURE: usize = 96;
 
 impl Closure {
     /// Contact length per L1: (1/L1)∫√(1 + y'²) dx.
-    pub fn contact_length(&self, a: f64) -> f64 {
+    pub(crate) fn contact_length(&self, a: f64) -> f64 {
         let p2 = (PI * a).powi(2);
         match self {
             Closure::PaperOrder4 => 1.0 + p2 - 0.75 * p2 * p2,
@@ -27,7 +27,7 @@ impl Closure {
     }
 
     /// Contact-zone bending energy times L1: L1 ∫ C² ds.
-    pub fn bending(&self, a: f64) -> f64 {
+    pub(crate) fn bending(&self, a: f64) -> f64 {
         let p2 = (PI * a).powi(2);
         match self {
             Closure::PaperOrder4 => 8.0 * PI.powi(4) * a * a - 20.0 * PI.powi(6) * a.powi(4),
@@ -53,18 +53,18 @@ fn periodic_mean(f: impl Fn(f64) -> f64) -> f64 {
 
 /// Cap radius R and straight length L1 of one cell, in units of L.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Shape {
+pub(crate) struct Shape {
     /// Cap radius R/L.
-    pub r: f64,
+    pub(crate) r: f64,
     /// Straight length L1/L (also the contact zone's projected length).
-    pub l1: f64,
+    pub(crate) l1: f64,
 }
 
 /// Solve the constraints exactly for amplitude `a` at reduced area `tau`.
 ///
 /// With P = 1 + ℓ(A), eliminating L1 = (1 − 2πR)/P from the area constraint
 /// gives π(4 − P)R² − 2R + τP/4π = 0, whose smaller root is the cell's R.
-pub fn solve_shape(a: f64, tau: f64, closure: Closure) -> Result<Shape> {
+pub(crate) fn solve_shape(a: f64, tau: f64, closure: Closure) -> Result<Shape> {
     crate::model::check_tau("tau", tau)?;
     if !(a.is_finite() && a >= 0.0) {
         return Err(Error::invalid(
@@ -93,14 +93,16 @@ pub fn solve_shape(a: f64, tau: f64, closure: Closure) -> Result<Shape> {
 }
 
 /// The paper's order-4 expansion of R(A) (eq. Rexpr), with s = √(1 − τ).
-pub fn r_order4(a: f64, tau: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn r_order4(a: f64, tau: f64) -> f64 {
     let s = (1.0 - tau).sqrt();
     (1.0 - s) / (2.0 * PI) + 0.25 * a * a * PI * (1.0 - s)
         - PI.powi(3) * a.powi(4) * (1.0 - s) * (1.0 + 2.0 * s) / (16.0 * s)
 }
 
 /// The paper's order-4 expansion of L1(A) (eq. L1expr), with s = √(1 − τ).
-pub fn l1_order4(a: f64, tau: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn l1_order4(a: f64, tau: f64) -> f64 {
     let s = (1.0 - tau).sqrt();
     0.5 * s - PI * PI * a * a / 4.0 + a.powi(4) * PI.powi(4) * (s * s + 3.0 * s + 1.0) / (16.0 * s)
 }

@@ -6,7 +6,7 @@ use crate::error::Result;
 use std::f64::consts::PI;
 
 /// E* = −β L1 ℓ(A) + 2π/R + b(A)/L1 with R, L1 from the exact constraints.
-pub fn energy(a: f64, beta: f64, tau: f64, closure: Closure) -> Result<f64> {
+pub(crate) fn energy(a: f64, beta: f64, tau: f64, closure: Closure) -> Result<f64> {
     let sh = solve_shape(a, tau, closure)?;
     Ok(-beta * sh.l1 * closure.contact_length(a) + 2.0 * PI / sh.r + closure.bending(a) / sh.l1)
 }
@@ -23,18 +23,18 @@ pub fn energy(a: f64, beta: f64, tau: f64, closure: Closure) -> Result<f64> {
 /// β-independent A⁴ terms are garbled in print (a missing operator), which is
 /// why they are derived, not transcribed. Both closures share this expansion.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Order4 {
+pub(crate) struct Order4 {
     /// A⁰ coefficient.
-    pub e0: f64,
+    pub(crate) e0: f64,
     /// A² coefficient.
-    pub e2: f64,
+    pub(crate) e2: f64,
     /// A⁴ coefficient.
-    pub e4: f64,
+    pub(crate) e4: f64,
 }
 
 impl Order4 {
     /// The coefficients at (β, τ).
-    pub fn new(beta: f64, tau: f64) -> Self {
+    pub(crate) fn new(beta: f64, tau: f64) -> Self {
         let (b0, b1) = Self::beta_parts(tau);
         Order4 {
             e0: b0.e0 + beta * b1.e0,
@@ -45,7 +45,7 @@ impl Order4 {
 
     /// The coefficients split as (β-independent part, part per unit β):
     /// every coefficient is affine in β.
-    pub fn beta_parts(tau: f64) -> (Order4, Order4) {
+    pub(crate) fn beta_parts(tau: f64) -> (Order4, Order4) {
         let s = (1.0 - tau).sqrt();
         let (p2, p4, p6) = (PI * PI, PI.powi(4), PI.powi(6));
         let constant = Order4 {
@@ -62,13 +62,13 @@ impl Order4 {
     }
 
     /// E0 + E2 A² + E4 A⁴.
-    pub fn energy(&self, a: f64) -> f64 {
+    pub(crate) fn energy(&self, a: f64) -> f64 {
         let a2 = a * a;
         self.e0 + a2 * (self.e2 + a2 * self.e4)
     }
 
     /// The non-zero stationary amplitude √(−E2/2E4), if real.
-    pub fn stationary_amplitude(&self) -> Option<f64> {
+    pub(crate) fn stationary_amplitude(&self) -> Option<f64> {
         let a2 = -self.e2 / (2.0 * self.e4);
         (a2 > 0.0 && a2.is_finite()).then(|| a2.sqrt())
     }

@@ -31,10 +31,7 @@ mod energy;
 mod summary;
 pub mod units;
 
-pub use bifurcation::{
-    a_eq, a_eq_exact, a_eq_paper, a_sat, beta_c, beta_c_paper, criticality, e_eq,
-    linearity_deviation, Criticality,
-};
-pub use constraints::{l1_order4, r_order4, solve_shape, Closure, Shape};
-pub use energy::{energy, Order4};
+pub(crate) use bifurcation::{a_eq, a_eq_exact, beta_c, Criticality};
+pub(crate) use constraints::{solve_shape, Closure};
+pub(crate) use energy::{energy, Order4};
 pub use summary::{TheoryInputs, TheoryPoint, TheorySummary};

@@ -26,59 +26,59 @@ pub struct TheoryInputs {
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TheoryPoint {
     /// β = ε_ad L²/κ.
-    pub beta: f64,
+    pub(crate) beta: f64,
     /// ε_ad in µJ/m².
-    pub eps_uj_m2: f64,
+    pub(crate) eps_uj_m2: f64,
     /// Order-4 equilibrium amplitude A_eq (units of L1·L in y = A L1 sin); `None`
     /// where the order-4 energy has no minimum.
-    pub a_eq: Option<f64>,
+    pub(crate) a_eq: Option<f64>,
     /// Minimiser of the fully exact energy (exact constraints and sine integrals).
-    pub a_eq_exact: Option<f64>,
+    pub(crate) a_eq_exact: Option<f64>,
     /// Physical amplitude A_eq·L1·L in µm (the model's own y = A L1 sin).
-    pub amplitude_um: Option<f64>,
+    pub(crate) amplitude_um: Option<f64>,
     /// The paper's convention A_eq·L in µm.
-    pub amplitude_paper_um: Option<f64>,
+    pub(crate) amplitude_paper_um: Option<f64>,
     /// Order-4 equilibrium energy E* = E L/κ.
-    pub energy: Option<f64>,
+    pub(crate) energy: Option<f64>,
     /// Exact-constraint energy at `a_eq_exact`.
-    pub energy_exact: Option<f64>,
+    pub(crate) energy_exact: Option<f64>,
     /// Why a value is missing, if one is.
-    pub note: Option<String>,
+    pub(crate) note: Option<String>,
 }
 
 /// The model's threshold and saturation at one τ, plus any evaluated points.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct TheorySummary {
     /// Reduced area.
-    pub tau: f64,
+    pub(crate) tau: f64,
     /// Buckling threshold β_c.
-    pub beta_c: f64,
+    pub(crate) beta_c: f64,
     /// ε_c = κ β_c / L² in µJ/m² with κ as given (the paper's reading).
-    pub eps_c_uj_m2: f64,
+    pub(crate) eps_c_uj_m2: f64,
     /// ε_c with κ/2 — the model energy κ∮C² matched to the simulator's κ_B/2∮c².
-    pub eps_c_kappa_half_uj_m2: f64,
+    pub(crate) eps_c_kappa_half_uj_m2: f64,
     /// Perimeter L in µm.
-    pub perimeter_um: f64,
+    pub(crate) perimeter_um: f64,
     /// κ in J.
-    pub kappa_j: f64,
+    pub(crate) kappa_j: f64,
     /// Forward or backward bifurcation (sign of E4 at β_c).
-    pub criticality: Criticality,
+    pub(crate) criticality: Criticality,
     /// lim_{β→∞} A_eq (order 4).
-    pub a_sat: f64,
+    pub(crate) a_sat: f64,
     /// A_sat·L1(A_sat)·L in µm.
-    pub a_sat_um: f64,
+    pub(crate) a_sat_um: f64,
     /// A_sat·L in µm (the paper's "0.13 L = 3.1 µm").
-    pub a_sat_paper_um: f64,
+    pub(crate) a_sat_paper_um: f64,
     /// Largest deviation of E_eq(β) from a straight line over [0, 4β_c],
     /// relative to E_eq's range there (the paper: "decreases linearly").
     /// `None` where the order-4 energy has no minimum somewhere in that range (subcritical τ).
-    pub e_eq_linearity: Option<f64>,
+    pub(crate) e_eq_linearity: Option<f64>,
     /// Order-4 coefficients at β = 0 and per unit β: (E0, E2, E4) constant and slope.
-    pub order4_constant: [f64; 3],
+    pub(crate) order4_constant: [f64; 3],
     /// Slopes dE0/dβ, dE2/dβ, dE4/dβ.
-    pub order4_per_beta: [f64; 3],
+    pub(crate) order4_per_beta: [f64; 3],
     /// Evaluated adhesion strengths.
-    pub points: Vec<TheoryPoint>,
+    pub(crate) points: Vec<TheoryPoint>,
 }
 
 impl TheoryInputs {
@@ -101,7 +101,7 @@ impl TheoryInputs {
     }
 
     /// ε_ad in µJ/m² for β with these κ and L.
-    pub fn eps_of_beta(&self, beta: f64) -> f64 {
+    pub(crate) fn eps_of_beta(&self, beta: f64) -> f64 {
         eps_ad_from_beta(beta, self.kappa_j, self.perimeter_um * 1e-6) * UJ_PER_J
     }
 }

@@ -12,17 +12,17 @@ pub fn perimeter_from_r0(r0: f64, tau: f64) -> Result<f64> {
 }
 
 /// β = ε_ad L²/κ (all SI).
-pub fn beta_from_eps_ad(eps_ad_j_m2: f64, kappa_j: f64, perimeter_m: f64) -> f64 {
+pub(crate) fn beta_from_eps_ad(eps_ad_j_m2: f64, kappa_j: f64, perimeter_m: f64) -> f64 {
     eps_ad_j_m2 * perimeter_m * perimeter_m / kappa_j
 }
 
 /// ε_ad = κ β / L² (all SI).
-pub fn eps_ad_from_beta(beta: f64, kappa_j: f64, perimeter_m: f64) -> f64 {
+pub(crate) fn eps_ad_from_beta(beta: f64, kappa_j: f64, perimeter_m: f64) -> f64 {
     kappa_j * beta / (perimeter_m * perimeter_m)
 }
 
 /// J/m² → µJ/m².
-pub const UJ_PER_J: f64 = 1e6;
+pub(crate) const UJ_PER_J: f64 = 1e6;
 
 #[cfg(test)]
 mod tests {

@@ -111,3 +111,39 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         skipped: scan.skipped,
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::progress::Silent;
+
+    /// A folder with one rendered doublet and one file that is not an
+    /// image: the doublet's interface is measured and tabled, the broken
+    /// file is one failed report, and the job itself succeeds.
+    #[test]
+    fn a_bad_file_is_a_failed_report_and_the_rest_goes_on() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let dir = std::env::temp_dir().join(format!("rouleau-job-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::copy(root.join("fixtures/render/img_000.tif"), dir.join("a.tif")).unwrap();
+        std::fs::write(dir.join("b.tif"), b"not a tiff").unwrap();
+        let table = dir.join("out/results.csv");
+        let job = AnalyzeJob {
+            paths: vec![dir.clone()],
+            batch: BatchSettings::default(),
+            tables: vec![table.clone()],
+            overlay_dir: None,
+            design: None,
+            summary_dir: None,
+        };
+        let outcome = analyze(&job, &Silent).unwrap();
+        let text = std::fs::read_to_string(&table).unwrap();
+        std::fs::remove_dir_all(&dir).ok();
+        assert_eq!(outcome.summary.files, 2);
+        assert_eq!(outcome.summary.failed_files, 1);
+        assert_eq!(outcome.summary.interfaces, 1);
+        assert_eq!(outcome.failures().count(), 1);
+        assert_eq!(text.lines().count(), 3, "{text}");
+        assert!(text.contains("b.tif") && text.contains("error:"), "{text}");
+    }
+}

@@ -77,7 +77,7 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
 }
 
 /// ε_ad per concentration from a rendered set's `truth.csv`, when the folder has one.
-pub fn truth_by_concentration(dir: &Path) -> Vec<(f64, f64)> {
+pub(crate) fn truth_by_concentration(dir: &Path) -> Vec<(f64, f64)> {
     let Ok(mut rdr) = csv::Reader::from_path(dir.join("truth.csv")) else {
         return vec![];
     };

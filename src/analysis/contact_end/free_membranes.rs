@@ -26,7 +26,7 @@ const WINDOW_SLACK_PX: f64 = 1e-6;
 const PROFILE_LEN: usize = 2 * (PROFILE_PX / PROFILE_STEP_PX) as usize + 1;
 
 /// The cells' outlines on one image, with their pixels' measures filled in on demand.
-pub struct FreeMembranes<'a> {
+pub(crate) struct FreeMembranes<'a> {
     img: &'a Gray,
     background: f64,
     outlines: Vec<Outline<'a>>,
@@ -47,7 +47,7 @@ struct PixelMeasures {
 
 impl<'a> FreeMembranes<'a> {
     /// The outlines (pixels) of the cells on `img`, whose background level is `background`.
-    pub fn new(
+    pub(crate) fn new(
         img: &'a Gray,
         outlines: impl IntoIterator<Item = &'a [[f64; 2]]>,
         background: f64,
@@ -69,7 +69,7 @@ impl<'a> FreeMembranes<'a> {
 
     /// [`RidgeLevels::measure`] of `interface` between the cells `cells`
     /// (indices into the outlines given to [`Self::new`]).
-    pub fn levels(&self, interface: &[[f64; 2]], cells: &[usize]) -> Option<RidgeLevels> {
+    pub(crate) fn levels(&self, interface: &[[f64; 2]], cells: &[usize]) -> Option<RidgeLevels> {
         let n = interface.len();
         if n < 5 {
             return None;

@@ -58,11 +58,11 @@ use super::aggregate::{fit_line, MembraneCurve};
 use crate::raster::Gray;
 
 /// Half-width of the across-curve window searched for the ridge peak (pixels).
-pub const ACROSS_PX: f64 = 2.0;
+pub(crate) const ACROSS_PX: f64 = 2.0;
 /// Interface points this close to an end do not count towards the double level (pixels).
-pub const END_MARGIN_PX: f64 = 5.0;
+pub(crate) const END_MARGIN_PX: f64 = 5.0;
 /// Outline pixels this close to the interface do not count towards the single level (pixels).
-pub const FREE_CLEARANCE_PX: f64 = 5.0;
+pub(crate) const FREE_CLEARANCE_PX: f64 = 5.0;
 /// The profile must stay below the half level this far to count as the end (pixels).
 const BELOW_RUN_PX: f64 = 0.75;
 /// The double level must exceed the single one by this fraction of the
@@ -76,7 +76,7 @@ mod reference;
 mod sampling;
 mod slide;
 
-pub use free_membranes::FreeMembranes;
+pub(crate) use free_membranes::FreeMembranes;
 pub(crate) use slide::place_ends;
 
 /// Intensity at a sub-pixel position (pixels); `None` outside the image.
@@ -94,7 +94,7 @@ fn across(p: [f64; 2], n: [f64; 2], k: usize) -> [f64; 2] {
 }
 
 /// Largest bilinear sample of `img` on the segment `p ± ACROSS_PX·n` (pixels).
-pub fn ridge_peak(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
+pub(crate) fn ridge_peak(img: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
     let mut best: Option<f64> = None;
     sampling::along(
         img,
@@ -122,15 +122,15 @@ fn ridge_peak_of(sample: Sampler, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
 
 /// The ridge levels of an interface and its cells, and the blur.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct RidgeLevels {
+pub(crate) struct RidgeLevels {
     /// Median ridge peak along the interface's middle.
-    pub double: f64,
+    pub(crate) double: f64,
     /// Median ridge peak along the free membranes.
-    pub single: f64,
+    pub(crate) single: f64,
     /// Background level of the image.
-    pub background: f64,
+    pub(crate) background: f64,
     /// Gaussian σ of a single membrane's cross profile (pixels).
-    pub sigma_px: f64,
+    pub(crate) sigma_px: f64,
 }
 
 impl RidgeLevels {
@@ -138,7 +138,8 @@ impl RidgeLevels {
     /// polyline and `outlines` the two cells' outlines (pixels). `None`
     /// when either is too short, the blur cannot be measured, or the two
     /// levels are too close to tell apart.
-    pub fn measure(
+    #[cfg(test)]
+    pub(crate) fn measure(
         img: &Gray,
         interface: &[[f64; 2]],
         outlines: &[&[[f64; 2]]],
@@ -149,7 +150,7 @@ impl RidgeLevels {
     }
 
     /// The level whose crossing marks the end of the contact.
-    pub fn half(&self) -> f64 {
+    pub(crate) fn half(&self) -> f64 {
         0.5 * (self.double + self.single)
     }
 }
@@ -228,7 +229,7 @@ fn principal_normal(pts: &[[f64; 2]]) -> Option<[f64; 2]> {
 /// between samples. `curve` gives pixels; `s` is in pixels of arclength
 /// (approximately: the caller's parameter, sampled every `step` of it).
 /// `None` if the profile never falls, or starts below the level.
-pub fn end_along(
+pub(crate) fn end_along(
     img: &Gray,
     curve: &dyn Fn(f64) -> [f64; 2],
     s_in: f64,
@@ -319,7 +320,7 @@ fn erfc(x: f64) -> f64 {
 /// is measured exactly as the image is ([`crossing`]: same ridge window,
 /// same samples, same level), so the offset carries the measurement's own
 /// bias (0.8–1 σ for the angles of the tests below).
-pub fn crossing_offset(
+pub(crate) fn crossing_offset(
     levels: &RidgeLevels,
     leaving: &[[f64; 2]],
     reach: [f64; 2],
@@ -368,7 +369,7 @@ const LEAVING_PX: [f64; 2] = [2.0, 6.0];
 /// sine near its ends, and the sine's extrapolation there runs along the
 /// membrane that continues the interface.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct EndBound {
+pub(crate) struct EndBound {
     curve: MembraneCurve,
     /// Abscissa of the interface's end on the curve.
     t_end: f64,
@@ -382,7 +383,7 @@ impl EndBound {
     /// The meeting point at the first end of `poly` (pixels, ordered from
     /// that end), where the membranes `leaving` (fitted near the junction)
     /// leave; `None` unless two or more of them give a direction.
-    pub fn of(
+    pub(crate) fn of(
         image: &Gray,
         poly: &[[f64; 2]],
         levels: &RidgeLevels,
@@ -427,12 +428,12 @@ impl EndBound {
     }
 
     /// Whether `p` (pixels) lies beyond the bound.
-    pub fn beyond(&self, p: [f64; 2]) -> bool {
+    pub(crate) fn beyond(&self, p: [f64; 2]) -> bool {
         self.out * (self.curve.param(p) - self.t_end) > self.s_max + 1e-9
     }
 
     /// The bounding point itself (pixels).
-    pub fn point(&self) -> [f64; 2] {
+    pub(crate) fn point(&self) -> [f64; 2] {
         self.curve.at(self.t_end + self.out * self.s_max)
     }
 }

@@ -44,11 +44,11 @@ use nalgebra::DMatrix;
 pub struct AdhesionQuadrature {
     /// Upsampling factor f of the partner membrane (default 4: spacing
     /// ≈ 45 nm ≈ 0.1σ at N = 128).
-    pub upsample: usize,
+    pub(crate) upsample: usize,
     /// Start of the switch, in units of σ (default 5).
-    pub r_switch_sigma: f64,
+    pub(crate) r_switch_sigma: f64,
     /// Cut-off, in units of σ (default 6).
-    pub r_cut_sigma: f64,
+    pub(crate) r_cut_sigma: f64,
 }
 
 impl Default for AdhesionQuadrature {
@@ -63,21 +63,21 @@ impl Default for AdhesionQuadrature {
 
 /// The switched pair potential and its first two derivatives in r.
 #[derive(Debug, Clone, Copy)]
-pub struct SwitchedLj {
+pub(crate) struct SwitchedLj {
     /// ε (energy per length³ in the caller's units).
-    pub epsilon: f64,
+    pub(crate) epsilon: f64,
     /// σ (caller's length unit).
-    pub sigma: f64,
+    pub(crate) sigma: f64,
     /// Switch start.
-    pub r_switch: f64,
+    pub(crate) r_switch: f64,
     /// Cut-off.
-    pub r_cut: f64,
+    pub(crate) r_cut: f64,
 }
 
 impl SwitchedLj {
     /// From LJ parameters (SI) rescaled to lengths in `length_scale` (m) and
     /// energies (per length) in `energy_scale` (J/m): ε̃ = ε ℓ³/(E_unit ℓ).
-    pub fn new(
+    pub(crate) fn new(
         p: &LjParams,
         q: &AdhesionQuadrature,
         length_scale: f64,
@@ -96,7 +96,7 @@ impl SwitchedLj {
     /// division (the pair loop's hot path; [`SwitchedLj::eval`] is the
     /// plain form it is tested against).
     #[inline]
-    pub fn eval_r2(&self, r2: f64) -> (f64, f64, f64, f64, f64) {
+    pub(crate) fn eval_r2(&self, r2: f64) -> (f64, f64, f64, f64, f64) {
         let r = r2.sqrt();
         let inv_r2 = 1.0 / r2;
         let inv_r = r * inv_r2;
@@ -119,7 +119,7 @@ impl SwitchedLj {
     /// φ at r = √`r2` alone: the arithmetic of [`SwitchedLj::eval_r2`]'s
     /// φ, with the square root only where the switch needs r.
     #[inline]
-    pub fn energy_r2(&self, r2: f64) -> f64 {
+    pub(crate) fn energy_r2(&self, r2: f64) -> f64 {
         if r2 >= self.r_cut * self.r_cut {
             return 0.0;
         }
@@ -150,7 +150,8 @@ impl SwitchedLj {
     }
 
     /// (φ, φ', φ'') at r.
-    pub fn eval(&self, r: f64) -> (f64, f64, f64) {
+    #[cfg(test)]
+    pub(crate) fn eval(&self, r: f64) -> (f64, f64, f64) {
         if r >= self.r_cut {
             return (0.0, 0.0, 0.0);
         }
@@ -168,32 +169,32 @@ impl SwitchedLj {
 
 /// The vertices and weights of sub-point `p` of an n-gon upsampled f-fold
 /// along its sides: Z_p = (1 − t) X_k + t X_{k+1}, p = k f + j, t = j/f.
-pub fn sub_point_weights(n: usize, f: usize, p: usize) -> [(usize, f64); 2] {
+pub(crate) fn sub_point_weights(n: usize, f: usize, p: usize) -> [(usize, f64); 2] {
     let (k, j) = (p / f, p % f);
     let t = j as f64 / f as f64;
     [(k, 1.0 - t), ((k + 1) % n, t)]
 }
 
 /// LJ adhesion between all pairs of cells, as a [`PositionTerm`] of the fast path.
-pub struct LjAdhesion {
+pub(crate) struct LjAdhesion {
     /// The switched potential (assembly units).
-    pub lj: SwitchedLj,
+    pub(crate) lj: SwitchedLj,
     /// Upsampling factor.
-    pub upsample: usize,
+    pub(crate) upsample: usize,
     /// Side length (quadrature weight) of each cell, assembly units.
-    pub sides: Vec<f64>,
+    pub(crate) sides: Vec<f64>,
     /// Hessian of the convexified pair potential: each sub-point pair's
     /// 2×2 block with its negative eigenvalues set to zero (the attractive
     /// tail beyond the inflection r ≈ 1.24σ), so the Hessian is positive
     /// semi-definite and still translation invariant. For the Stokes
     /// path's implicit stiffness; off (the true Hessian) on the fast path.
-    pub psd_pairs: bool,
+    pub(crate) psd_pairs: bool,
 }
 
 impl LjAdhesion {
     /// A term for cells with side lengths `sides[i]` (the vertex counts are
     /// taken from the positions at evaluation).
-    pub fn new(lj: SwitchedLj, upsample: usize, sides: &[f64]) -> Self {
+    pub(crate) fn new(lj: SwitchedLj, upsample: usize, sides: &[f64]) -> Self {
         LjAdhesion {
             lj,
             upsample: upsample.max(1),
@@ -548,7 +549,7 @@ fn add_own_blocks(h: &mut DMatrix<f64>, d: &[[f64; 3]], n: usize, f: usize, o: u
 
 /// The positive semi-definite part of the symmetric 2×2 [a, b, c]
 /// (negative eigenvalues set to zero).
-pub fn psd_part([a, b, c]: [f64; 3]) -> [f64; 3] {
+pub(crate) fn psd_part([a, b, c]: [f64; 3]) -> [f64; 3] {
     let m = 0.5 * (a + c);
     let d = (0.25 * (a - c) * (a - c) + b * b).sqrt();
     let (l1, l2) = (m + d, m - d);
@@ -630,7 +631,7 @@ impl PositionTerm for LjAdhesion {
 }
 
 /// Adhesion energy (J/m) of curves (m) with vertices equispaced in arclength.
-pub fn adhesion_energy(curves: &[Curve], p: &LjParams, q: &AdhesionQuadrature) -> f64 {
+pub(crate) fn adhesion_energy(curves: &[Curve], p: &LjParams, q: &AdhesionQuadrature) -> f64 {
     let (term, pos) = si_term(curves, p, q);
     term.evaluate(&pos, None, None)
 }
@@ -638,7 +639,8 @@ pub fn adhesion_energy(curves: &[Curve], p: &LjParams, q: &AdhesionQuadrature) -
 /// Explicit adhesion force density (N/m², per unit length of membrane and
 /// of the invariant direction) at every vertex of every curve (m):
 /// f^φ = −(1/h) ∂E_adh/∂X, for the Stokes path (time step: [`lj_time_step`]).
-pub fn adhesion_force_density(
+#[cfg(test)]
+pub(crate) fn adhesion_force_density(
     curves: &[Curve],
     p: &LjParams,
     q: &AdhesionQuadrature,
@@ -654,7 +656,8 @@ pub fn adhesion_force_density(
 
 /// A stable explicit time step (s) for the LJ force on the Stokes path:
 /// dt = 0.2·µ·d0³/(ε_ad·h), see the module header. `h` is the point spacing (m).
-pub fn lj_time_step(eps_ad_j_m2: f64, d0_m: f64, viscosity_pa_s: f64, h: f64) -> f64 {
+#[cfg(test)]
+pub(crate) fn lj_time_step(eps_ad_j_m2: f64, d0_m: f64, viscosity_pa_s: f64, h: f64) -> f64 {
     if eps_ad_j_m2 <= 0.0 {
         return f64::INFINITY;
     }

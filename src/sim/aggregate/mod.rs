@@ -45,7 +45,7 @@ use serde::Serialize;
 use std::f64::consts::PI;
 
 /// Version of the aggregate physics and numerics (part of cache keys).
-pub const AGGREGATE_MODEL_VERSION: u32 = 2;
+pub(crate) const AGGREGATE_MODEL_VERSION: u32 = 2;
 
 /// Initial state of an aggregate.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
@@ -132,7 +132,7 @@ pub struct AggregateCell {
     /// Reduced area of the final polygon.
     pub tau: f64,
     /// κ_B (J).
-    pub kappa_j: f64,
+    pub(crate) kappa_j: f64,
     /// Perimeter (µm).
     pub perimeter_um: f64,
     /// Area (µm²).
@@ -140,14 +140,14 @@ pub struct AggregateCell {
     /// Bending energy (J/m).
     pub bending_energy_j_m: f64,
     /// Centroid (µm).
-    pub centroid_um: [f64; 2],
+    pub(crate) centroid_um: [f64; 2],
 }
 
 /// The relaxed aggregate.
 #[derive(Debug, Clone, Serialize)]
 pub struct AggregateResult {
     /// ε_ad (µJ/m²).
-    pub eps_ad_uj_m2: f64,
+    pub(crate) eps_ad_uj_m2: f64,
     /// Points per cell.
     pub n: usize,
     /// The cells.
@@ -207,7 +207,7 @@ fn targets(model: &RbcModel, p: &AggregateParams) -> Result<Vec<(f64, f64, f64)>
 }
 
 /// The initial shapes and positions (m).
-pub fn initial_state(model: &RbcModel, p: &AggregateParams) -> Result<Vec<Curve>> {
+pub(crate) fn initial_state(model: &RbcModel, p: &AggregateParams) -> Result<Vec<Curve>> {
     check_points(p.n)?;
     if p.cells == 0 {
         return Err(Error::invalid("cells", 0, "need at least one cell"));
@@ -252,7 +252,7 @@ pub fn initial_state(model: &RbcModel, p: &AggregateParams) -> Result<Vec<Curve>
 }
 
 /// The seeded asymmetric perturbation of the module header.
-pub fn perturbed(c: &Curve, max_disp: f64, seed: u64) -> Curve {
+pub(crate) fn perturbed(c: &Curve, max_disp: f64, seed: u64) -> Curve {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let modes: Vec<(f64, f64, f64)> = (2..=6)
         .map(|m| {
@@ -549,7 +549,7 @@ fn relax_apart(init: &[Curve], tg: &[(f64, f64, f64)], p: &AggregateParams) -> R
 }
 
 /// Area of the polygon through the vertices (m²).
-pub fn polygon_area(c: &Curve) -> f64 {
+pub(crate) fn polygon_area(c: &Curve) -> f64 {
     let n = c.len();
     0.5 * (0..n)
         .map(|k| {
@@ -560,7 +560,7 @@ pub fn polygon_area(c: &Curve) -> f64 {
 }
 
 /// Perimeter of the polygon through the vertices (m).
-pub fn polygon_perimeter(c: &Curve) -> f64 {
+pub(crate) fn polygon_perimeter(c: &Curve) -> f64 {
     let n = c.len();
     (0..n)
         .map(|k| {

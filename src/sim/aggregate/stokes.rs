@@ -62,13 +62,13 @@ use nalgebra::DMatrix;
 use std::f64::consts::PI;
 
 /// The LJ adhesion as the stepper's extra force, in its units.
-pub struct LjStokesForce {
+pub(crate) struct LjStokesForce {
     term: LjAdhesion,
 }
 
 impl LjStokesForce {
     /// For cells whose points sit `spacing[i]` apart (solver units).
-    pub fn new(lj: SwitchedLj, upsample: usize, spacing: &[f64]) -> Self {
+    pub(crate) fn new(lj: SwitchedLj, upsample: usize, spacing: &[f64]) -> Self {
         let mut term = LjAdhesion::new(lj, upsample, spacing);
         term.psd_pairs = true;
         LjStokesForce { term }
@@ -115,7 +115,7 @@ impl ExplicitForce for LjStokesForce {
 
 /// K = H/h on the coordinates whose rows of the position Hessian `h` are
 /// not zero (`pos` gives the cells' sizes, `spacing` their point spacings).
-pub fn touched_block(h: &DMatrix<f64>, pos: &[Vec<[f64; 2]>], spacing: &[f64]) -> Stiffness {
+pub(crate) fn touched_block(h: &DMatrix<f64>, pos: &[Vec<[f64; 2]>], spacing: &[f64]) -> Stiffness {
     let mut coords = Vec::new();
     let mut index = Vec::new();
     let mut o = 0;

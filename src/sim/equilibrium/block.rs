@@ -35,24 +35,19 @@ use std::ops::Range;
 /// involve its variables only; the last `global` (0 or 1) constraints may
 /// involve all variables.
 #[derive(Debug, Clone, PartialEq)]
-pub struct BlockStructure {
+pub(crate) struct BlockStructure {
     /// Variable range of each block.
-    pub vars: Vec<Range<usize>>,
+    pub(crate) vars: Vec<Range<usize>>,
     /// Constraint range of each block.
-    pub cons: Vec<Range<usize>>,
+    pub(crate) cons: Vec<Range<usize>>,
     /// Number of global constraints, after all the blocks' (0 or 1).
-    pub global: usize,
+    pub(crate) global: usize,
 }
 
 impl BlockStructure {
     /// Number of blocks.
-    pub fn len(&self) -> usize {
+    pub(crate) fn len(&self) -> usize {
         self.vars.len()
-    }
-
-    /// No blocks.
-    pub fn is_empty(&self) -> bool {
-        self.vars.is_empty()
     }
 }
 

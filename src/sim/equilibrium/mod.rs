@@ -16,50 +16,42 @@
 mod block;
 mod dense;
 mod envelope;
-pub mod polygon;
+pub(crate) mod polygon;
 mod pullback;
-pub mod sqp;
+pub(crate) mod sqp;
 
 use super::geometry::Curve;
 use crate::error::{Error, Result};
-pub use polygon::{angles_from_points, Assembly, Gauge, PolygonCell, PositionTerm};
-use rayon::prelude::*;
-pub use sqp::{minimise, ConstrainedProblem, SqpOptions, SqpResult};
+pub(crate) use polygon::{angles_from_points, Assembly, Gauge, PolygonCell, PositionTerm};
+pub(crate) use sqp::{minimise, SqpOptions, SqpResult};
 use std::f64::consts::PI;
 
 /// The result of relaxing one free cell on the fast path.
 #[derive(Debug, Clone)]
 pub struct FastCell {
     /// Final vertices (SI, counter-clockwise, centroid where the initial one was).
-    pub curve: Curve,
+    pub(crate) curve: Curve,
     /// Perimeter L (m), exact by construction.
-    pub perimeter: f64,
+    pub(crate) perimeter: f64,
     /// Area (m²), equal to the target to the constraint tolerance.
-    pub area: f64,
+    pub(crate) area: f64,
     /// Discrete (polygon) reduced bending energy e = E_B L/κ_B.
-    pub reduced_energy_polygon: f64,
-    /// e evaluated spectrally on the interpolant through the vertices.
-    pub reduced_energy_spectral: f64,
+    pub(crate) reduced_energy_polygon: f64,
     /// Richardson-extrapolated e, when computed (see the module header).
-    pub reduced_energy_extrapolated: Option<f64>,
+    pub(crate) reduced_energy_extrapolated: Option<f64>,
     /// Newton iterations.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Converged to a minimum within the tolerances.
-    pub converged: bool,
+    pub(crate) converged: bool,
     /// Why the solver stopped.
-    pub stop_reason: crate::sim::stop::StopReason,
+    pub(crate) stop_reason: crate::sim::stop::StopReason,
 }
 
 impl FastCell {
     /// The best estimate of e: extrapolated when available, else the polygon's.
-    pub fn reduced_energy(&self) -> f64 {
+    pub(crate) fn reduced_energy(&self) -> f64 {
         self.reduced_energy_extrapolated
             .unwrap_or(self.reduced_energy_polygon)
-    }
-
-    /// Bending energy E_B (J/m) for rigidity `kappa` (J), from [`FastCell::reduced_energy`].
-    pub fn bending_energy(&self, kappa: f64) -> f64 {
-        self.reduced_energy() * kappa / self.perimeter
     }
 }
 
@@ -67,9 +59,9 @@ impl FastCell {
 #[derive(Debug, Clone, Copy)]
 pub struct FastOptions {
     /// Newton tolerances and limits.
-    pub sqp: SqpOptions,
+    pub(crate) sqp: SqpOptions,
     /// Also solve at N/2 and Richardson-extrapolate e.
-    pub extrapolate: bool,
+    pub(crate) extrapolate: bool,
 }
 
 impl Default for FastOptions {
@@ -81,14 +73,7 @@ impl Default for FastOptions {
     }
 }
 
-/// Relax one free cell, starting from `initial` (any N ≥ 16 points,
-/// counter-clockwise), to the bending-energy minimum at the initial curve's
-/// perimeter and area. `cell` names the cell in errors.
-pub fn relax_free_cell(initial: &Curve, cell: usize, opts: &FastOptions) -> Result<FastCell> {
-    relax_free_cell_to(initial, initial.perimeter(), initial.area(), cell, opts)
-}
-
-/// [`relax_free_cell`] with explicit targets: perimeter `perimeter` (m) and
+/// Relax one free cell, with explicit targets: perimeter `perimeter` (m) and
 /// area `area` (m²); `initial` only seeds the shape.
 pub fn relax_free_cell_to(
     initial: &Curve,
@@ -118,39 +103,30 @@ pub fn relax_free_cell_to(
     Ok(out)
 }
 
-/// Relax several free cells independently (in parallel).
-pub fn relax_free_cells(initial: &[Curve], opts: &FastOptions) -> Result<Vec<FastCell>> {
-    initial
-        .par_iter()
-        .enumerate()
-        .map(|(i, c)| relax_free_cell(c, i, opts))
-        .collect()
-}
-
 /// A cell of a coupled minimisation ([`relax_cells`]).
 #[derive(Debug, Clone)]
-pub struct CellTarget {
+pub(crate) struct CellTarget {
     /// Starting shape (m), placed where it should start.
-    pub initial: Curve,
+    pub(crate) initial: Curve,
     /// Target perimeter (m).
-    pub perimeter: f64,
+    pub(crate) perimeter: f64,
     /// Target area (m²).
-    pub area: f64,
+    pub(crate) area: f64,
     /// Bending rigidity (J).
-    pub kappa: f64,
+    pub(crate) kappa: f64,
 }
 
 /// The result of [`relax_cells`].
 #[derive(Debug, Clone)]
-pub struct CoupledResult {
+pub(crate) struct CoupledResult {
     /// Final vertices of each cell (m).
-    pub curves: Vec<Curve>,
+    pub(crate) curves: Vec<Curve>,
     /// Discrete bending energy of each cell (J/m).
-    pub bending_energy: Vec<f64>,
+    pub(crate) bending_energy: Vec<f64>,
     /// Total energy, bending + terms (J/m).
-    pub total_energy: f64,
+    pub(crate) total_energy: f64,
     /// Solver outcome (iterations, convergence, reason).
-    pub solver: SqpResult,
+    pub(crate) solver: SqpResult,
 }
 
 /// Minimise the bending energy of several cells plus interaction `terms`
@@ -162,7 +138,7 @@ pub struct CoupledResult {
 /// no convergence). Internally lengths are in units of `length_scale` (m)
 /// and energies in units of `kappa_scale` (J); `terms` work in those units
 /// on [`Assembly::positions`]. This is the entry point for adhesion.
-pub fn relax_cells(
+pub(crate) fn relax_cells(
     cells: &[CellTarget],
     terms: Vec<Box<dyn PositionTerm>>,
     length_scale: f64,
@@ -284,7 +260,6 @@ fn solve_polygon(
     curve = curve.translated(centroid[0] - c[0], centroid[1] - c[1]);
     let e_poly = asm.bending_energy(&r.x, 0);
     Ok(FastCell {
-        reduced_energy_spectral: curve.reduced_bending_energy(),
         perimeter,
         area: asm.area(&r.x, 0) * perimeter * perimeter,
         curve,

@@ -31,22 +31,22 @@ use std::f64::consts::PI;
 
 /// One cell of an [`Assembly`].
 #[derive(Debug, Clone)]
-pub struct PolygonCell {
+pub(crate) struct PolygonCell {
     /// Number of sides N.
-    pub n: usize,
+    pub(crate) n: usize,
     /// Side length h = L/N (units of ℓ).
-    pub side: f64,
+    pub(crate) side: f64,
     /// Target enclosed area (units of ℓ²).
-    pub area_target: f64,
+    pub(crate) area_target: f64,
     /// Bending rigidity in units of κ_ref.
-    pub kappa: f64,
+    pub(crate) kappa: f64,
     /// When set, the vertex mean (1/N)Σ X_k is held here (translation gauge).
-    pub fixed_centre: Option<[f64; 2]>,
+    pub(crate) fixed_centre: Option<[f64; 2]>,
 }
 
 /// How the rotation symmetry is removed.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Gauge {
+pub(crate) enum Gauge {
     /// Each cell's mean side angle is fixed (right for non-interacting cells).
     PerCell,
     /// Only the mean side angle over all cells is fixed (interacting cells).
@@ -54,7 +54,7 @@ pub enum Gauge {
 }
 
 /// An interaction energy written in vertex positions.
-pub trait PositionTerm: Send + Sync {
+pub(crate) trait PositionTerm: Send + Sync {
     /// Energy of the vertex positions `pos[cell][k]`; when given, add ∂E/∂X
     /// to `grad[cell][k]` and the Hessian to `hess`, indexed by
     /// [`Assembly::position_index`].
@@ -74,17 +74,17 @@ pub trait PositionTerm: Send + Sync {
 }
 
 /// Several polygon cells, their constraints and interaction terms.
-pub struct Assembly {
+pub(crate) struct Assembly {
     /// The cells.
-    pub cells: Vec<PolygonCell>,
+    pub(crate) cells: Vec<PolygonCell>,
     /// Rotation gauge.
-    pub gauge: Gauge,
+    pub(crate) gauge: Gauge,
     /// Target mean angle(s) of the gauge: one per cell (PerCell) or one (Global).
-    pub gauge_targets: Vec<f64>,
+    pub(crate) gauge_targets: Vec<f64>,
     /// Interaction terms.
-    pub terms: Vec<Box<dyn PositionTerm>>,
+    pub(crate) terms: Vec<Box<dyn PositionTerm>>,
     /// Per cell: the unit ray direction u of the slide constraint.
-    pub rays: Vec<[f64; 2]>,
+    pub(crate) rays: Vec<[f64; 2]>,
     pub(super) var_offset: Vec<usize>,
     pub(super) pos_offset: Vec<usize>,
     /// The position-space Hessian's buffers, kept zero between evaluations.
@@ -93,7 +93,7 @@ pub struct Assembly {
 
 impl Assembly {
     /// An assembly; the gauge targets are taken from `x0` (see [`Assembly::gauge_from`]).
-    pub fn new(cells: Vec<PolygonCell>, gauge: Gauge) -> Self {
+    pub(crate) fn new(cells: Vec<PolygonCell>, gauge: Gauge) -> Self {
         let mut var_offset = Vec::new();
         let mut pos_offset = Vec::new();
         let (mut v, mut p) = (0, 0);
@@ -122,7 +122,7 @@ impl Assembly {
     }
 
     /// Set the gauge targets (mean angles, slide rays) from the state `x`.
-    pub fn gauge_from(&mut self, x: &[f64]) {
+    pub(crate) fn gauge_from(&mut self, x: &[f64]) {
         self.gauge_targets = self.gauge_values(x);
         for i in 0..self.cells.len() {
             let d = self.slide_vector(x, i);
@@ -148,25 +148,14 @@ impl Assembly {
     }
 
     /// The vertex mean M of cell `i`.
-    pub fn vertex_mean(&self, x: &[f64], i: usize) -> [f64; 2] {
+    pub(crate) fn vertex_mean(&self, x: &[f64], i: usize) -> [f64; 2] {
         let d = self.slide_vector(x, i);
         let t = self.base(x, i);
         [t[0] - d[0], t[1] - d[1]]
     }
 
-    /// Offset of cell `i`'s variables in the stacked vector.
-    pub fn var_offset(&self, i: usize) -> usize {
-        self.var_offset[i]
-    }
-
-    /// Index of coordinate `xy` (0 or 1) of vertex `k` of cell `i` in the
-    /// flattened position vector used by [`PositionTerm`] Hessians.
-    pub fn position_index(&self, i: usize, k: usize, xy: usize) -> usize {
-        self.pos_offset[i] + 2 * k + xy
-    }
-
     /// Total number of position coordinates.
-    pub fn n_positions(&self) -> usize {
+    pub(crate) fn n_positions(&self) -> usize {
         self.cells.iter().map(|c| 2 * c.n).sum()
     }
 
@@ -180,7 +169,7 @@ impl Assembly {
     }
 
     /// Vertex positions of every cell.
-    pub fn positions(&self, x: &[f64]) -> Vec<Vec<[f64; 2]>> {
+    pub(crate) fn positions(&self, x: &[f64]) -> Vec<Vec<[f64; 2]>> {
         (0..self.cells.len())
             .map(|i| self.cell_positions(x, i))
             .collect()
@@ -214,7 +203,7 @@ impl Assembly {
     }
 
     /// Discrete bending energy of cell `i` (units of κ_ref).
-    pub fn bending_energy(&self, x: &[f64], i: usize) -> f64 {
+    pub(crate) fn bending_energy(&self, x: &[f64], i: usize) -> f64 {
         let c = &self.cells[i];
         let th = self.angles(x, i);
         let s: f64 = (0..c.n).map(|k| turning(th, k).powi(2)).sum();
@@ -222,7 +211,7 @@ impl Assembly {
     }
 
     /// Signed area of cell `i`'s polygon (from its own vertices, closure not assumed).
-    pub fn area(&self, x: &[f64], i: usize) -> f64 {
+    pub(crate) fn area(&self, x: &[f64], i: usize) -> f64 {
         let c = &self.cells[i];
         let th = self.angles(x, i);
         let mut p = [0.0, 0.0];
@@ -472,7 +461,7 @@ fn partial_sums(th: &[f64], h: f64) -> (Vec<[f64; 2]>, Vec<[f64; 2]>) {
 /// Side angles (unwrapped, counter-clockwise) of the polygon through the
 /// points of a closed curve; the sides are generally not all equal, the
 /// solver's constraints take care of that.
-pub fn angles_from_points(x: &[f64], y: &[f64]) -> Vec<f64> {
+pub(crate) fn angles_from_points(x: &[f64], y: &[f64]) -> Vec<f64> {
     let n = x.len();
     let mut th = Vec::with_capacity(n);
     let mut prev = 0.0;

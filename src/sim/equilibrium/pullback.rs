@@ -19,7 +19,7 @@ use nalgebra::{DMatrix, DVector};
 
 /// The position-space Hessian and (H_X J)ᵀ of [`Assembly`]'s pull-back,
 /// all zero between evaluations.
-pub struct PullScratch {
+pub(crate) struct PullScratch {
     hpos: DMatrix<f64>,
     mt: DMatrix<f64>,
 }

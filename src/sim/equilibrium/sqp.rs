@@ -33,13 +33,13 @@
 //! unconstrained).
 
 use super::block::BlockAlgebra;
-pub use super::block::BlockStructure;
+pub(crate) use super::block::BlockStructure;
 use super::dense::DenseAlgebra;
 use crate::sim::stop::StopReason;
 use nalgebra::{DMatrix, DVector};
 
 /// A smooth objective with equality constraints c(x) = 0.
-pub trait ConstrainedProblem {
+pub(crate) trait ConstrainedProblem {
     /// Number of variables n.
     fn dim(&self) -> usize;
     /// Number of constraints m.
@@ -107,13 +107,13 @@ pub(super) struct Setup<A> {
 #[derive(Debug, Clone, Copy)]
 pub struct SqpOptions {
     /// Stop when the reduced gradient's max-norm is below this.
-    pub grad_tol: f64,
+    pub(crate) grad_tol: f64,
     /// … and the constraint violation's max-norm is below this.
-    pub constraint_tol: f64,
+    pub(crate) constraint_tol: f64,
     /// Iteration limit.
-    pub max_iter: usize,
+    pub(crate) max_iter: usize,
     /// Largest allowed max-norm of one step.
-    pub max_step: f64,
+    pub(crate) max_step: f64,
 }
 
 impl Default for SqpOptions {
@@ -129,23 +129,21 @@ impl Default for SqpOptions {
 
 /// Outcome of [`minimise`].
 #[derive(Debug, Clone)]
-pub struct SqpResult {
+pub(crate) struct SqpResult {
     /// Final variables.
-    pub x: Vec<f64>,
-    /// Final Lagrange multipliers (L = f + λ·c).
-    pub lambda: Vec<f64>,
+    pub(crate) x: Vec<f64>,
     /// Final objective value.
-    pub value: f64,
+    pub(crate) value: f64,
     /// Newton iterations taken.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// True when the tolerances were met at a point with positive-definite reduced Hessian.
-    pub converged: bool,
+    pub(crate) converged: bool,
     /// Final reduced-gradient max-norm.
-    pub reduced_gradient: f64,
+    pub(crate) reduced_gradient: f64,
     /// Final constraint-violation max-norm.
-    pub constraint_violation: f64,
+    pub(crate) constraint_violation: f64,
     /// Why it stopped.
-    pub stop_reason: StopReason,
+    pub(crate) stop_reason: StopReason,
 }
 
 /// Largest |diagonal entry| of `m` (at least 1e-300): the damping's scale.
@@ -210,7 +208,7 @@ fn algebra(
 
 /// Minimise `p` from `x0`. Never panics on a bad problem: non-finite values
 /// end the iteration with `converged = false` and the reason.
-pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> SqpResult {
+pub(crate) fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> SqpResult {
     let n = p.dim();
     let m = p.n_constraints();
     let mut x = x0.to_vec();
@@ -237,15 +235,15 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
         cv = max_abs(&c);
         if !(value.is_finite() && rg.is_finite() && cv.is_finite()) {
             let why = StopReason::NonFinite;
-            return finish(x, lambda, value, it, false, rg, cv, why);
+            return finish(x, value, it, false, rg, cv, why);
         }
         if !alg.range_ok() {
             let why = StopReason::DegenerateConstraints;
-            return finish(x, lambda, value, it, false, rg, cv, why);
+            return finish(x, value, it, false, rg, cv, why);
         }
         let stationary = rg < opts.grad_tol && cv < opts.constraint_tol;
         if stationary && alg.is_minimum() {
-            return finish(x, lambda, value, it, true, rg, cv, StopReason::Converged);
+            return finish(x, value, it, true, rg, cv, StopReason::Converged);
         }
         let step = Step {
             p,
@@ -273,13 +271,12 @@ pub fn minimise(p: &dyn ConstrainedProblem, x0: &[f64], opts: &SqpOptions) -> Sq
                     StopReason::NoDescent
                 };
                 let ok = cv < opts.constraint_tol.max(1e-10) && rg < 1e3 * opts.grad_tol;
-                return finish(x, lambda, value, it, ok, rg, cv, why);
+                return finish(x, value, it, ok, rg, cv, why);
             }
         }
     }
     finish(
         x,
-        lambda,
         value,
         opts.max_iter,
         false,
@@ -444,7 +441,6 @@ impl Step<'_> {
 #[allow(clippy::too_many_arguments)]
 fn finish(
     x: Vec<f64>,
-    lambda: Vec<f64>,
     value: f64,
     iterations: usize,
     converged: bool,
@@ -454,7 +450,6 @@ fn finish(
 ) -> SqpResult {
     SqpResult {
         x,
-        lambda,
         value,
         iterations,
         converged,

@@ -126,7 +126,7 @@ fn free_cell_matches_shooting_reference() {
         let e = f.reduced_energy();
         eprintln!(
             "tau {tau}: fast e = {e:.6} (polygon {:.6}, spectral {:.6}) reference {e_ref:.6} [{} it]",
-            f.reduced_energy_polygon, f.reduced_energy_spectral, f.iterations
+            f.reduced_energy_polygon, f.curve.reduced_bending_energy(), f.iterations
         );
         assert!(
             (e - e_ref).abs() < 1e-4 * e_ref,

@@ -29,27 +29,27 @@ use nalgebra::DVector;
 use rayon::prelude::*;
 
 /// GMRES iterations allowed per step before the step is retried shorter.
-pub const MAX_COUPLING_ITERATIONS: usize = 60;
+pub(crate) const MAX_COUPLING_ITERATIONS: usize = 60;
 
 /// The coupled solve's tolerance: residual over right-hand side (the right
 /// -hand side holds the positions, O(1) in the solver's units).
-pub const COUPLING_TOL: f64 = 1e-11;
+pub(crate) const COUPLING_TOL: f64 = 1e-11;
 
 /// A cell's force density during a step, on the curve it was exerted from.
 #[derive(Clone)]
-pub struct Source {
+pub(crate) struct Source {
     curve: Curve,
     force: ForceDensity,
 }
 
 /// A coupled step's solution.
-pub struct CoupledStep {
+pub(crate) struct CoupledStep {
     /// Each cell's X^{n+1}, σ^{n+1} and implicit force.
-    pub outcomes: Vec<StepOutcome>,
+    pub(crate) outcomes: Vec<StepOutcome>,
     /// The forces the cells exerted (the next step's first guess).
-    pub sources: Vec<Option<Source>>,
+    pub(crate) sources: Vec<Option<Source>>,
     /// GMRES iterations taken.
-    pub iterations: usize,
+    pub(crate) iterations: usize,
 }
 
 /// The pieces of one step: factored systems, the adhesion coupling and
@@ -67,7 +67,7 @@ struct Step<'a> {
 
 /// One step of all cells (see the module header); `None` when the coupled
 /// solve did not converge at this `dt`.
-pub fn coupled_step(
+pub(crate) fn coupled_step(
     curves: &[Curve],
     kap: &[f64],
     dt: f64,

@@ -28,12 +28,12 @@ use rayon::prelude::*;
 
 /// A stiffness K on some point coordinates: f(X + δ) ≈ f(X) − K δ.
 #[derive(Debug, Clone)]
-pub struct Stiffness {
+pub(crate) struct Stiffness {
     /// The coordinates K acts on: (cell, point, axis 0 = x / 1 = y).
-    pub coords: Vec<(usize, usize, usize)>,
+    pub(crate) coords: Vec<(usize, usize, usize)>,
     /// K on those coordinates (R × R, force density per displacement, in
     /// the solver's units).
-    pub matrix: DMatrix<f64>,
+    pub(crate) matrix: DMatrix<f64>,
 }
 
 /// The Woodbury correction of one step (see the module header).

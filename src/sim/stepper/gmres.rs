@@ -23,20 +23,20 @@ use nalgebra::{DMatrix, DVector};
 
 /// The outcome of [`gmres`].
 #[derive(Debug, Clone)]
-pub struct GmresResult {
+pub(crate) struct GmresResult {
     /// The approximate solution.
-    pub x: DVector<f64>,
+    pub(crate) x: DVector<f64>,
     /// Iterations (applications of the operator, not counting the initial residual).
-    pub iterations: usize,
+    pub(crate) iterations: usize,
     /// Final residual norm over the right-hand side's norm.
-    pub relative_residual: f64,
+    pub(crate) relative_residual: f64,
     /// Reached the tolerance.
-    pub converged: bool,
+    pub(crate) converged: bool,
 }
 
 /// Solve A x = b from the guess `x0`, with `apply(v)` = A v, to a residual
 /// below `tol`·|b| in at most `max_iter` iterations.
-pub fn gmres(
+pub(crate) fn gmres(
     apply: impl Fn(&DVector<f64>) -> DVector<f64>,
     b: &DVector<f64>,
     x0: DVector<f64>,

@@ -53,13 +53,13 @@
 //! energies in its κ_B, time in µℓ³/κ_B, tension in κ_B/ℓ², velocity in
 //! κ_B/(µℓ²); the public API takes and returns SI.
 
-use super::bending::{bending_force, d4_matrix};
+use super::bending::d4_matrix;
 use super::geometry::{Curve, Spectral};
 use super::stokes::single_layer_matrix;
 use super::tension::{divergence_matrix, ds_matrix, tension_matrix};
 use crate::error::{Error, Result};
 use crate::sim::stop::StopReason;
-pub use coupling::Stiffness;
+pub(crate) use coupling::Stiffness;
 use nalgebra::{DMatrix, DVector};
 use rustfft::num_complex::Complex;
 use std::f64::consts::PI;
@@ -137,7 +137,7 @@ pub struct Progress {
 #[derive(Debug, Clone)]
 pub struct StokesRun {
     /// Final shapes (m).
-    pub curves: Vec<Curve>,
+    pub(crate) curves: Vec<Curve>,
     /// Accepted steps.
     pub steps: usize,
     /// Rejected steps.
@@ -147,18 +147,18 @@ pub struct StokesRun {
     /// Max |u| on the last step (m/s).
     pub velocity_norm: f64,
     /// Largest relative area drift of a cell, final vs initial.
-    pub area_drift: f64,
+    pub(crate) area_drift: f64,
     /// Largest relative perimeter drift of a cell, final vs initial.
-    pub perimeter_drift: f64,
+    pub(crate) perimeter_drift: f64,
     /// Largest per-step relative area/perimeter correction applied.
     pub max_step_correction: f64,
     /// GMRES iterations of the cells' coupled solves (module `coupled`),
     /// summed over the accepted steps (0 for one cell).
     pub coupling_iterations: usize,
     /// Reached the equilibrium criterion.
-    pub converged: bool,
+    pub(crate) converged: bool,
     /// Why the run stopped.
-    pub stop_reason: StopReason,
+    pub(crate) stop_reason: StopReason,
     /// (time s, total bending energy J/m) after each accepted step, starting at t = 0.
     pub energy_history: Vec<(f64, f64)>,
     /// Snapshots (step, time s, shapes) every `snapshot_every` steps.
@@ -195,14 +195,14 @@ pub fn relax_stokes(
 
 /// The solver's length unit ℓ (m): R0 = √(S/π) of the first cell. An
 /// [`ExplicitForce`] sees lengths in ℓ and energies in κ_B of the first cell.
-pub fn solver_length_unit(initial: &[Curve]) -> f64 {
+pub(crate) fn solver_length_unit(initial: &[Curve]) -> f64 {
     (initial[0].area() / PI).sqrt()
 }
 
 /// An extra membrane force treated explicitly (the Lennard-Jones adhesion,
 /// `aggregate::stokes`), in the solver's nondimensional units (see
 /// the module header): lengths in ℓ = R0 of cell 0, energies in its κ_B.
-pub trait ExplicitForce: Sync {
+pub(crate) trait ExplicitForce: Sync {
     /// Force density on every point of every cell for the shapes `curves`,
     /// and the energy it derives from (added to the energy budget).
     fn evaluate(&self, curves: &[Curve]) -> (Vec<ForceDensity>, f64);
@@ -223,11 +223,11 @@ pub trait ExplicitForce: Sync {
 }
 
 /// A force density (f_x, f_y) at a cell's points.
-pub type ForceDensity = (Vec<f64>, Vec<f64>);
+pub(crate) type ForceDensity = (Vec<f64>, Vec<f64>);
 
 /// [`relax_stokes`] with an extra explicit force: each cell's velocity gains
 /// S_ii f_extra,i, and the other cells see f_extra,i as part of its force.
-pub fn relax_stokes_with_force(
+pub(crate) fn relax_stokes_with_force(
     initial: &[Curve],
     kappa: &[f64],
     mu: f64,
@@ -447,32 +447,17 @@ fn to_si(curves: &[Curve], length: f64) -> Vec<Curve> {
     curves.iter().map(|c| c.scaled(length)).collect()
 }
 
-/// f = −κ X_ssss + (σ X_s)_s at the points.
-pub fn membrane_force(curve: &Curve, kappa: f64, sigma: &[f64]) -> (Vec<f64>, Vec<f64>) {
-    let sp = Spectral::new(curve.len());
-    let g = curve.geometry_with(&sp);
-    let (mut fx, mut fy) = bending_force(curve, &sp, &g, kappa);
-    let sx: Vec<f64> = (0..curve.len()).map(|k| sigma[k] * g.tx[k]).collect();
-    let sy: Vec<f64> = (0..curve.len()).map(|k| sigma[k] * g.ty[k]).collect();
-    let dx = curve.arclength_derivative(&sp, &g, &sx);
-    let dy = curve.arclength_derivative(&sp, &g, &sy);
-    for k in 0..curve.len() {
-        fx[k] += dx[k];
-        fy[k] += dy[k];
-    }
-    (fx, fy)
-}
-
 /// The result of one cell's implicit solve.
 #[derive(Debug, Clone)]
 pub struct StepOutcome {
     /// X^{n+1}, on the parameter points of X^n.
-    pub curve: Curve,
-    /// σ^{n+1}.
-    pub sigma: Vec<f64>,
+    pub(crate) curve: Curve,
+    /// σ^{n+1} (read by the coupled-step test against the dense system).
+    #[cfg_attr(not(test), allow(dead_code))]
+    pub(crate) sigma: Vec<f64>,
     /// The implicit membrane force −κ B^n X^{n+1} + T^n σ^{n+1} at the points
     /// of X^n, plus the implicit part −K (X^{n+1} − X^n) of an extra force.
-    pub force: (Vec<f64>, Vec<f64>),
+    pub(crate) force: (Vec<f64>, Vec<f64>),
 }
 
 /// One cell's factored 3N × 3N system for one step (nondimensional, µ = 1).
@@ -572,7 +557,7 @@ impl CellSystem {
 
     /// Solve with the external velocity `uext` and an explicit extra force
     /// density on this cell (its own velocity S·f_extra joins the right-hand side).
-    pub fn solve_with_force(
+    pub(crate) fn solve_with_force(
         &self,
         uext: &(Vec<f64>, Vec<f64>),
         extra: Option<&(Vec<f64>, Vec<f64>)>,
@@ -695,6 +680,6 @@ mod coupling;
 mod gmres;
 use coupled::{coupled_step, Source};
 mod reparametrise;
-pub use reparametrise::{onto_targets, reparametrise_and_correct};
+pub(crate) use reparametrise::{onto_targets, reparametrise_and_correct};
 #[cfg(test)]
 mod tests;

@@ -11,7 +11,7 @@ use std::f64::consts::PI;
 /// Each curve reparametrised and corrected onto its (perimeter, area)
 /// target exactly, as a run starts: a sampled initial shape misses its
 /// targets by its resolution.
-pub fn onto_targets(curves: &[Curve], targets: &[(f64, f64)]) -> Result<Vec<Curve>> {
+pub(crate) fn onto_targets(curves: &[Curve], targets: &[(f64, f64)]) -> Result<Vec<Curve>> {
     curves
         .iter()
         .zip(targets)
@@ -32,7 +32,7 @@ pub fn onto_targets(curves: &[Curve], targets: &[(f64, f64)]) -> Result<Vec<Curv
 /// area/perimeter correction to `a0`, `l0` (any length unit); returns the
 /// curve and the relative size of the correction. Errors say why (blow-up,
 /// non-positive area).
-pub fn reparametrise_and_correct(
+pub(crate) fn reparametrise_and_correct(
     c: &Curve,
     a0: f64,
     l0: f64,

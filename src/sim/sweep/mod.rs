@@ -48,7 +48,7 @@ pub enum Branch {
 
 impl Branch {
     /// The name in tables and plots.
-    pub fn as_str(&self) -> &'static str {
+    pub(crate) fn as_str(&self) -> &'static str {
         match self {
             Branch::Independent => "independent",
             Branch::Up => "up",
@@ -67,34 +67,38 @@ impl std::fmt::Display for Branch {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SweepRow {
     /// τ of the first cell.
-    pub tau1: f64,
+    pub(crate) tau1: f64,
     /// τ of the second cell.
-    pub tau2: f64,
+    pub(crate) tau2: f64,
     /// κ_B / model κ_B (first cell's).
-    pub kappa_scale: f64,
+    pub(crate) kappa_scale: f64,
     /// ε_ad (µJ/m²).
-    pub eps_ad_uj_m2: f64,
+    pub(crate) eps_ad_uj_m2: f64,
     /// Branch.
-    pub branch: Branch,
+    pub(crate) branch: Branch,
     /// Interface index from one tip.
-    pub interface: usize,
+    pub(crate) interface: usize,
     /// Total energy (J/m).
-    pub energy_j_m: f64,
+    pub(crate) energy_j_m: f64,
     /// Adhesion energy (J/m).
-    pub adhesion_energy_j_m: f64,
+    pub(crate) adhesion_energy_j_m: f64,
     /// The interface's measurement.
     #[serde(flatten)]
-    pub zone: ContactZone,
+    pub(crate) zone: ContactZone,
     /// Mean gap (µm).
-    pub gap_um: f64,
+    pub(crate) gap_um: f64,
     /// Solver converged.
     pub converged: bool,
     /// Points per cell.
-    pub n: usize,
+    pub(crate) n: usize,
 }
 
 /// Rows of one relaxed aggregate.
-pub fn rows_of(base: &AggregateParams, r: &AggregateResult, branch: Branch) -> Vec<SweepRow> {
+pub(crate) fn rows_of(
+    base: &AggregateParams,
+    r: &AggregateResult,
+    branch: Branch,
+) -> Vec<SweepRow> {
     let tau = |i: usize| *base.tau.get(i).or(base.tau.first()).unwrap_or(&f64::NAN);
     r.interfaces
         .iter()
@@ -237,7 +241,7 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
 }
 
 /// Read a sweep CSV.
-pub fn read_csv(path: &Path) -> Result<Vec<SweepRow>> {
+pub(crate) fn read_csv(path: &Path) -> Result<Vec<SweepRow>> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     csv::Reader::from_reader(file)
         .deserialize()
