@@ -8,7 +8,9 @@
 //! - [`model`]: versioned physical parameter sets (`models/*.toml`);
 //! - [`theory`]: the paper's analytical buckling model (Supplementary, "Analytical model");
 //! - [`sim`]: the 2D vesicle simulator (spectral geometry, fast equilibrium path, Stokes relaxation; Lennard-Jones conversions);
-//! - [`render`]: synthetic confocal images of doublets and rouleaux with known truth;
+//! - [`render`]: synthetic confocal images of doublets and rouleaux with known truth,
+//!   and top views of sedimented cells ([`render::top_view`]);
+//! - [`topview`]: top views of sedimented cells → the microscopic aggregation index;
 //! - [`report`]: plots and tables written for people and other tools;
 //! - [`error`]: the library error type.
 #![warn(missing_docs)]
@@ -26,5 +28,6 @@ pub mod render;
 pub mod report;
 pub mod sim;
 pub mod theory;
+pub mod topview;
 
 pub use error::{Error, Result};

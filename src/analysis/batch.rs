@@ -233,7 +233,7 @@ pub fn analyze_file(
 }
 
 /// The message of an error without the file name (the row already has it).
-fn error_text(e: &Error) -> String {
+pub(crate) fn error_text(e: &Error) -> String {
     match e {
         Error::Image { message, .. } => message.clone(),
         Error::Io { source, .. } => source.to_string(),

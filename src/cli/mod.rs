@@ -5,8 +5,10 @@ use clap::{Parser, Subcommand};
 
 mod analyze;
 mod invert;
+mod mai;
 mod progress;
 mod render;
+mod render_top_view;
 mod run;
 mod simulate;
 mod sweep;
@@ -37,6 +39,8 @@ enum Command {
     Invert(invert::InvertArgs),
     /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
     Render(Box<render::RenderArgs>),
+    /// Top views of sedimented cells → microscopic aggregation index per image and group.
+    Mai(mai::MaiArgs),
 }
 
 /// Parse the command line and run the chosen subcommand.
@@ -50,5 +54,6 @@ pub fn run() -> anyhow::Result<()> {
         Command::Render(args) => render::run(*args),
         Command::Simulate(args) => simulate::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::Mai(args) => mai::run(args),
     }
 }

@@ -3,7 +3,10 @@
 //! - `rouleau render --shape doublet --class sigmoid --amplitude-um 1.2 --out a.tif`
 //!   (one image + `a.json`);
 //! - `rouleau render --contours shape.csv --out b.tif` (simulated contours);
-//! - `rouleau render --set DIR --count N --seed S` (a seeded test set with `truth.csv`).
+//! - `rouleau render --set DIR --count N --seed S` (a seeded test set with `truth.csv`);
+//! - `rouleau render --mai-set DIR --count N --seed S --size 576`, `--mai-series DIR`
+//!   and `--top-view --out f.tif`: top views of sedimented cells for `rouleau mai`
+//!   (`render_top_view.rs`).
 
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
@@ -92,6 +95,22 @@ pub struct RenderArgs {
     /// Variant of the mapping (`text`: 6.9 µJ/m² max; `caption`: 22.5).
     #[arg(long, default_value = "text")]
     pub variant: String,
+    /// Write a seeded set of top-view fields of sedimented cells with truth (`rouleau mai`).
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "design_set", "contours", "out"])]
+    pub mai_set: Option<PathBuf>,
+    /// Write the top-view concentration series with a design.csv (MAI a bell over
+    /// dextran, rising with fibrinogen), `--per-group` fields per concentration.
+    #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "design_set", "mai_set", "contours", "out"])]
+    pub mai_series: Option<PathBuf>,
+    /// With --out: one top-view field of sedimented cells instead of a side view.
+    #[arg(long)]
+    pub top_view: bool,
+    /// Target cells per mm² of a top view (the paper's almost covered bottom: ≈ 2.9e4).
+    #[arg(long, default_value_t = 2.0e4)]
+    pub density_per_mm2: f64,
+    /// Target fraction of a top view's cells in clusters and rouleaux.
+    #[arg(long, default_value_t = 0.5)]
+    pub aggregated: f64,
     /// Render cell contours from a simulation (`cell,x_um,y_um` CSV).
     #[arg(long, value_name = "CSV")]
     pub contours: Option<PathBuf>,
@@ -194,6 +213,9 @@ pub struct RenderArgs {
 
 /// Run `rouleau render`.
 pub fn run(args: RenderArgs) -> anyhow::Result<()> {
+    if args.mai_set.is_some() || args.mai_series.is_some() || args.top_view {
+        return super::render_top_view::run(&args);
+    }
     if let Some(dir) = &args.design_set {
         return run_design_set(dir, &args);
     }

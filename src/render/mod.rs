@@ -8,7 +8,8 @@
 //! - [`camera`]: placement, background, Poisson + read noise, quantisation;
 //! - [`compose`]: one image or stack from placed objects, and its truth;
 //! - [`truth`]: the JSON sidecar;
-//! - [`set`]: a whole seeded test set with a `truth.csv` index.
+//! - [`set`]: a whole seeded test set with a `truth.csv` index;
+//! - [`top_view`]: top views of sedimented cells for the aggregation index.
 
 pub mod camera;
 pub mod compose;
@@ -16,6 +17,7 @@ pub mod design_set;
 pub mod optics;
 pub mod set;
 pub mod shapes;
+pub mod top_view;
 pub mod truth;
 
 pub use camera::{Camera, Placement};

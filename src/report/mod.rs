@@ -3,6 +3,9 @@
 pub mod design_plots;
 pub mod design_summary;
 pub mod invert_outputs;
+pub mod mai_overlay;
+pub mod mai_plot;
+pub mod mai_tables;
 pub mod overlay;
 pub mod plot;
 pub mod results_table;

@@ -109,7 +109,7 @@ pub fn overlay_image(page: &Gray, analysis: &PageAnalysis, pixel_um: f64) -> Res
 }
 
 /// Draw `text` in white with its top-left corner at (x, y), blending by coverage.
-fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text: &str) {
+pub(crate) fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text: &str) {
     let scale = PxScale::from(size);
     let scaled = font.as_scaled(scale);
     let mut caret = point(x, y + scaled.ascent());
@@ -133,7 +133,7 @@ fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text
     }
 }
 
-fn percentiles(page: &Gray) -> (f32, f32) {
+pub(crate) fn percentiles(page: &Gray) -> (f32, f32) {
     let mut v: Vec<f32> = page
         .data
         .iter()
