@@ -11,12 +11,13 @@
 //! of pixels the profile across is sampled on the page smoothed by
 //! `profile_sigma_um` (background removed): along the line through the
 //! two pixels, centred between them, every 0.5 px over ±
-//! `peak_window_um`, each sample the mean of five bilinear samples spread
-//! ± 1 px across that line (noise is averaged along the membranes, never
-//! across them). The membranes are one line there unless the profile shows
-//! a dip of at least `min_dip` of the fainter peak
-//! ([`super::criterion::profile_dip`]) that also exceeds 2.5 × the noise of
-//! a profile sample (a dip within the noise is no evidence of a gap).
+//! `peak_window_um`, each sample the mean of nine bilinear samples spread
+//! ± 2 px across that line (noise is averaged along the membranes, never
+//! across them; a membrane of a cell bends by < 0.1 px over ± 2 px). The
+//! membranes are one line there unless the profile shows a dip of at least
+//! `min_dip` of the fainter peak ([`super::criterion::profile_dip`]) that
+//! also exceeds `min_dip_snr` × the noise of a profile sample (a dip within
+//! the noise is no evidence of a gap).
 //!
 //! On each cell's side, one-line boundary pixels at most 2 px apart (one
 //! missed pixel on a straight line) make one stretch; a stretch measures
@@ -45,7 +46,7 @@ pub struct Boundary {
 /// Samples along a profile per side of the boundary step (0.5 px).
 const PROFILE_STEP_PX: f64 = 0.5;
 /// Offsets along the boundary averaged into one profile sample (px).
-const ALONG_PX: [f64; 5] = [-1.0, -0.5, 0.0, 0.5, 1.0];
+const ALONG_PX: [f64; 9] = [-2.0, -1.5, -1.0, -0.5, 0.0, 0.5, 1.0, 1.5, 2.0];
 
 /// Bilinear sample of `g` at (x, y) pixels, edges clamped.
 fn bilinear(g: &Gray, x: f64, y: f64) -> f64 {
@@ -172,7 +173,7 @@ pub fn boundaries(seg: &Segmentation, p: &Prepared, c: &ContactCriterion) -> Vec
             }
             let (dip, depth) = profile_dip(&profile, peak_half, valley_half, peak_half);
             let noise = p.profile_unit * p.sigma_at(f.pixel);
-            if !(dip >= c.min_dip && depth >= 2.5 * noise) {
+            if !(dip >= c.min_dip && depth >= c.min_dip_snr * noise) {
                 one_line[side].push(f.from);
             }
         }

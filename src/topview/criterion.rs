@@ -47,6 +47,10 @@ pub struct ContactCriterion {
     pub peak_window_um: f64,
     /// Gaussian smoothing of the page the profiles are sampled from (µm).
     pub profile_sigma_um: f64,
+    /// On a page, a dip counts only when it also exceeds this many times
+    /// the noise of a profile sample (a dip within the noise is no
+    /// evidence of a gap). Not used on noise-free profiles.
+    pub min_dip_snr: f64,
 }
 
 impl Default for ContactCriterion {
@@ -57,6 +61,7 @@ impl Default for ContactCriterion {
             valley_window_um: 0.5,
             peak_window_um: 1.0,
             profile_sigma_um: 0.12,
+            min_dip_snr: 2.0,
         }
     }
 }
@@ -79,6 +84,13 @@ impl ContactCriterion {
                 "valley/peak window",
                 format!("{}/{}", self.valley_window_um, self.peak_window_um),
                 "need 0 < valley window ≤ peak window (µm)",
+            ));
+        }
+        if !(self.min_dip_snr.is_finite() && self.min_dip_snr >= 0.0) {
+            return Err(Error::invalid(
+                "min_dip_snr",
+                self.min_dip_snr,
+                "must be ≥ 0",
             ));
         }
         if !(self.profile_sigma_um.is_finite() && self.profile_sigma_um >= 0.0) {

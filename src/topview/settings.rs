@@ -43,7 +43,7 @@ impl Default for MaiSettings {
             guard_um: 4.0,
             smooth_sigma_um: 0.25,
             ridge_high: 4.0,
-            ridge_low: 2.0,
+            ridge_low: 1.5,
             min_inside_um2: 1.0,
             max_inside_um2: 70.0,
             min_solidity: 0.84,

@@ -97,6 +97,20 @@ impl Default for FieldSpec {
 }
 
 impl FieldSpec {
+    /// The same field with what lets it reach the paper's ≈ 2.9 × 10⁴
+    /// cells/mm² (flat cells of 6.8–8.4 µm fill a bottom at ≈ 2 × 10⁴):
+    /// cells of 6.2–7.6 µm, half of them tilted, three quarters of the
+    /// aggregated ones in rouleaux on their side, 0.9 µm between objects.
+    pub fn dense(self) -> Self {
+        FieldSpec {
+            diameter_um: [6.2, 7.6],
+            tilted_fraction: 0.5,
+            rouleau_share: self.rouleau_share.max(0.75),
+            clearance_um: 0.9,
+            ..self
+        }
+    }
+
     /// Reject impossible specifications.
     pub fn validate(&self) -> Result<()> {
         if !(self.density_per_mm2.is_finite() && (0.0..=6.0e4).contains(&self.density_per_mm2)) {
@@ -724,34 +738,41 @@ mod tests {
     #[test]
     fn dense_field_keeps_clearance_and_contacts() {
         let spec = FieldSpec {
-            density_per_mm2: 2.5e4,
-            aggregated_fraction: 0.6,
+            density_per_mm2: 2.9e4,
+            aggregated_fraction: 0.8,
             ..FieldSpec::default()
-        };
+        }
+        .dense();
         let mut rng = ChaCha8Rng::seed_from_u64(5);
         let scene = generate_field(&spec, [60.0, 60.0], &mut rng).unwrap();
         let cells = &scene.cells;
         let area = 72.0 * 72.0 * 1e-6;
         let density = cells.len() as f64 / area;
-        assert!(density > 1.8e4, "density {density}");
+        assert!(density > 2.3e4, "density {density}");
         // Cells of different objects keep 0.9 × the clearance.
         for i in 0..cells.len() {
             for j in i + 1..cells.len() {
                 if cells[i].particle != cells[j].particle {
                     let d = outline_distance(&cells[i].outline_um, &cells[j].outline_um, 1.0);
-                    assert!(d >= 0.9 - 1e-9, "{i} {j} {d}");
+                    assert!(d >= 0.9 * spec.clearance_um - 1e-9, "{i} {j} {d}");
                 }
             }
         }
-        // Flattened contacts share a chord: the outlines touch without crossing.
-        for p in scene
+        // Flattened contacts share a chord: the outlines touch without
+        // crossing (but where a third contact's flattening cuts into it).
+        let shared: Vec<f64> = scene
             .designed
             .iter()
             .filter(|p| p.intent == PairIntent::SharedLine)
-        {
-            let (a, b) = (&cells[p.cells[0]].outline_um, &cells[p.cells[1]].outline_um);
-            assert!(outline_distance(a, b, 1.0) < 1e-6);
-            assert!(p.length_um >= 1.2, "{}", p.length_um);
-        }
+            .map(|p| {
+                assert!(p.length_um >= 1.2, "{}", p.length_um);
+                let (a, b) = (&cells[p.cells[0]].outline_um, &cells[p.cells[1]].outline_um);
+                outline_distance(a, b, 1.0)
+            })
+            .collect();
+        assert!(shared.len() >= 5, "{}", shared.len());
+        let apart = shared.iter().filter(|&&d| d > 1e-6).count();
+        assert!(apart * 10 <= shared.len(), "{apart} of {}", shared.len());
+        assert!(shared.iter().all(|&d| d < 0.5), "{shared:?}");
     }
 }

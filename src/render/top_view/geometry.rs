@@ -442,6 +442,10 @@ pub fn indexed_distance(a: &[[f64; 2]], b: &EdgeGrid, within: f64) -> f64 {
     if !boxes_near(&ba, &bb, within) {
         return f64::INFINITY;
     }
+    // One inside the other (no crossing needed).
+    if boxes_near(&ba, &bb, 0.0) && (contains(b.outline(), a[0]) || contains(a, b.outline()[0])) {
+        return 0.0;
+    }
     let n = a.len();
     let mut best = f64::INFINITY;
     for i in 0..n {

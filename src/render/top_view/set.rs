@@ -4,8 +4,8 @@
 //! `rouleau render --mai-set DIR --count N --seed S`: N fields, field k
 //! drawn from stream k of `ChaCha8Rng::seed_from_u64(S)` (independent of
 //! N and of the thread count): target density 0.6–2.9 × 10⁴ cells/mm²
-//! (above 2.2 × 10⁴ with cells of 6.2–7.6 µm, 40 % tilted, at least half
-//! of the aggregated ones in rouleaux: only so do such densities fit),
+//! (above 2.2 × 10⁴ with [`FieldSpec::dense`]: only smaller, often tilted
+//! cells and rouleaux on their side fit such densities),
 //! target aggregated fraction 0.05–0.9, rouleau share 0–0.6, near-miss
 //! share 0.1–0.4; PSF σ 0.18–0.30 µm, membrane photons log-uniform 15–120
 //! over a background of 1–8 photons with a gradient, read noise, 8 or 16
@@ -15,7 +15,8 @@
 //!
 //! `rouleau render --mai-series DIR --seed S`: the design series at the
 //! paper's 4 px/µm, 576 × 576 px (144 µm), `per_group` fields per agent
-//! and concentration. The targets follow the paper's observations: for
+//! and concentration (by default dextran 10, 50 and 120 mg/ml and
+//! fibrinogen 2 and 12 mg/ml, a minimal bell and a rise). The targets follow the paper's observations: for
 //! dextran a bell, f(c) = 0.06 + 0.70 exp(−((c − 50)/28)²) (maximum near
 //! 50 mg/ml, almost none at 120), more rouleaux (share 0.5); for
 //! fibrinogen a monotonous rise, f(c) = 0.06 + 0.75 c/(c + 5) mg/ml, with
@@ -116,7 +117,8 @@ pub struct TopViewTruth {
     pub summary: MaiSummary,
     /// Cells whose outline reaches into the image.
     pub cells: Vec<CellTruth>,
-    /// Close pairs among them, with their one-line lengths.
+    /// Pairs among them that are one line somewhere or were placed on
+    /// purpose, with their one-line lengths.
     pub contacts: Vec<ContactTruth>,
 }
 
@@ -187,10 +189,12 @@ impl TopViewPlan {
                 .into_iter()
                 .filter(|c| visible[c.record.cell - 1])
                 .collect(),
+            // Pairs whose membranes are one line somewhere, or that were placed on purpose.
             contacts: m
                 .contacts
                 .into_iter()
                 .filter(|c| visible[c.record.cells[0] - 1] || visible[c.record.cells[1] - 1])
+                .filter(|c| c.record.one_line_um > 0.0 || c.intent.is_some())
                 .collect(),
         }
     }
@@ -284,20 +288,20 @@ pub fn plan_mai_set(s: &MaiSetSettings) -> Result<Vec<TopViewPlan>> {
         .map(|k| {
             let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
             rng.set_stream(k as u64);
-            let mut field = FieldSpec {
+            let field = FieldSpec {
                 density_per_mm2: uniform(&mut rng, 0.6e4, 2.9e4),
                 aggregated_fraction: uniform(&mut rng, 0.05, 0.9),
                 rouleau_share: uniform(&mut rng, 0.0, 0.6),
                 near_miss_fraction: uniform(&mut rng, 0.1, 0.4),
                 ..FieldSpec::default()
             };
-            if field.density_per_mm2 > 2.2e4 {
-                // Only smaller, more often tilted cells and rouleaux on their
-                // side fit the paper's densities (see `field`).
-                field.diameter_um = [6.2, 7.6];
-                field.tilted_fraction = 0.4;
-                field.rouleau_share = field.rouleau_share.max(0.5);
-            }
+            // Only smaller, more often tilted cells and rouleaux on their
+            // side fit the paper's densities.
+            let field = if field.density_per_mm2 > 2.2e4 {
+                field.dense()
+            } else {
+                field
+            };
             let pixel_um = s
                 .pixel_um
                 .unwrap_or_else(|| (200.0 + 5.0 * rng.random_range(0..=20u32) as f64) / 1000.0);
@@ -347,8 +351,8 @@ pub struct MaiSeriesSettings {
 impl Default for MaiSeriesSettings {
     fn default() -> Self {
         MaiSeriesSettings {
-            dextran_mg_ml: vec![10.0, 30.0, 50.0, 80.0, 120.0],
-            fibrinogen_mg_ml: vec![2.0, 4.0, 8.0, 12.0],
+            dextran_mg_ml: vec![10.0, 50.0, 120.0],
+            fibrinogen_mg_ml: vec![2.0, 12.0],
             per_group: 2,
             seed: 21,
             size_px: 576,
@@ -446,7 +450,8 @@ pub fn write_plan(dir: &Path, plan: &TopViewPlan) -> Result<TopViewTruth> {
     )?;
     let truth = plan.truth(&job);
     let json_path = path.with_extension("json");
-    let text = serde_json::to_string_pretty(&truth).map_err(|e| Error::output(&json_path, e))?;
+    // One line: a dense field's sidecar holds hundreds of cells and pairs.
+    let text = serde_json::to_string(&truth).map_err(|e| Error::output(&json_path, e))?;
     write_atomic(&json_path, format!("{text}\n").as_bytes())?;
     Ok(truth)
 }
