@@ -274,7 +274,8 @@ fn committed_series_is_reproduced() {
         write_plan(&dir, plan).unwrap();
         for name in [plan.file.clone(), plan.file.replace(".tif", ".json")] {
             assert!(
-                std::fs::read(dir.join(&name)).unwrap() == std::fs::read(fixtures().join(&name)).unwrap(),
+                std::fs::read(dir.join(&name)).unwrap()
+                    == std::fs::read(fixtures().join(&name)).unwrap(),
                 "{name} differs from the committed fixture: regenerate (fixtures/PROVENANCE.md)"
             );
         }

@@ -294,16 +294,7 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         0
     };
     let (lone_cells, debris) = place_distractors(&mut occ, rng, n_lone, n_debris, photons);
-    let compression = match rng.random_range(0..10u32) {
-        0 => TiffCompression::None,
-        1..=3 => TiffCompression::Lzw,
-        _ => TiffCompression::Deflate,
-    };
-    let resolution_unit = match rng.random_range(0..10u32) {
-        0..=4 => ResUnit::Centimeter,
-        5..=7 => ResUnit::ImageJ,
-        _ => ResUnit::Inch,
-    };
+    let (compression, resolution_unit) = random_format(rng);
     let job = RenderJob {
         aggregates,
         lone_cells,
@@ -321,6 +312,23 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
         compression,
         resolution_unit,
     })
+}
+
+/// A file format drawn for a set's image: TIFF uncompressed (1 in 10), LZW
+/// (3 in 10) or Deflate; resolution in px/cm (5 in 10), ImageJ px/µm (3 in
+/// 10) or px/inch.
+pub(crate) fn random_format(rng: &mut ChaCha8Rng) -> (TiffCompression, ResUnit) {
+    let compression = match rng.random_range(0..10u32) {
+        0 => TiffCompression::None,
+        1..=3 => TiffCompression::Lzw,
+        _ => TiffCompression::Deflate,
+    };
+    let resolution_unit = match rng.random_range(0..10u32) {
+        0..=4 => ResUnit::Centimeter,
+        5..=7 => ResUnit::ImageJ,
+        _ => ResUnit::Inch,
+    };
+    (compression, resolution_unit)
 }
 
 /// Place up to `n_lone` lone cells (2.5 µm clear of everything) and

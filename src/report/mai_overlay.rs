@@ -5,7 +5,7 @@
 //! stretch drawn in red, the counting frame in white, and the numbers
 //! written in the corner.
 
-use super::overlay::{draw_text, overlay_name, percentiles, FONT_BYTES};
+use super::overlay::{draw_text, overlay_name, percentiles, write_png, FONT_BYTES};
 use crate::analysis::raster::Gray;
 use crate::error::{Error, Result};
 use crate::topview::field::FieldAnalysis;
@@ -134,12 +134,8 @@ pub fn write_mai_overlay(
     guard_um: f64,
 ) -> Result<()> {
     let img = mai_overlay_image(page, seg, a, pixel_um, guard_um)?;
-    let path = dir.join(overlay_name(file, 0).replace("_p0.png", ".png"));
-    let mut bytes = Vec::new();
-    img.write_to(
-        &mut std::io::Cursor::new(&mut bytes),
-        image::ImageFormat::Png,
+    write_png(
+        &dir.join(overlay_name(file, 0).replace("_p0.png", ".png")),
+        &img,
     )
-    .map_err(|e| Error::output(&path, e))?;
-    crate::io::atomic::write_atomic(&path, &bytes)
 }

@@ -12,20 +12,12 @@
 
 use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
+use crate::io::csv_text::csv_text;
 use crate::topview::batch::MaiFileReport;
 use crate::topview::groups::MaiGroup;
 use crate::topview::mai::{CellRecord, ContactRecord, MaiSummary};
 use serde::Serialize;
 use std::path::Path;
-
-fn csv_text(name: &str, rows: &[Vec<String>]) -> Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.write_record(r).map_err(|e| Error::output(name, e))?;
-    }
-    let bytes = w.into_inner().map_err(|e| Error::output(name, e))?;
-    String::from_utf8(bytes).map_err(|e| Error::output(name, e))
-}
 
 fn num(v: f64, digits: usize) -> String {
     if v.is_finite() {

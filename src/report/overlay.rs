@@ -174,12 +174,16 @@ pub fn write_overlay(
     pixel_um: f64,
 ) -> Result<()> {
     let img = overlay_image(gray, analysis, pixel_um)?;
-    let path = dir.join(overlay_name(file, page));
+    write_png(&dir.join(overlay_name(file, page)), &img)
+}
+
+/// Encode `img` as PNG and write it to `path` (atomically).
+pub(crate) fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| Error::output(&path, e))?;
-    crate::io::atomic::write_atomic(&path, &bytes)
+    .map_err(|e| Error::output(path, e))?;
+    crate::io::atomic::write_atomic(path, &bytes)
 }

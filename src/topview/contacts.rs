@@ -37,8 +37,6 @@ pub struct Boundary {
     pub cells: [u32; 2],
     /// Longest one-line stretch (µm).
     pub one_line_um: f64,
-    /// Boundary pixels facing each other, per side (µm).
-    pub shared_um: f64,
     /// The longest one-line stretch's two ends (pixels), when there is one.
     pub line_px: Option<[[f64; 2]; 2]>,
 }
@@ -185,7 +183,6 @@ pub fn boundaries(seg: &Segmentation, p: &Prepared, c: &ContactCriterion) -> Vec
         out.push(Boundary {
             cells: pair,
             one_line_um: stretches.iter().map(|s| s.0).sum::<f64>() * px / n_sides,
-            shared_um: (end - start) as f64 * px / n_sides,
             line_px: stretches
                 .iter()
                 .filter(|s| s.1.is_some())

@@ -9,8 +9,11 @@
 //! no dip between them of at least `min_dip` (20 %) of the fainter
 //! membrane's peak. Two membranes at separation s, each blurred by a
 //! Gaussian of σ, show a dip only for s > 2σ (the Sparrow limit), of 20 %
-//! at s ≈ 2.66σ: at σ = 0.28 µm (a 0.22 µm PSF, the pixel and the
-//! profile's own sampling) two membranes closer than ≈ 0.75 µm are one line.
+//! at s ≈ 2.66σ: at σ ≈ 0.26 µm (a 0.22 µm PSF with the membrane's and the
+//! pixel's width, and the profile's own smoothing) two equally bright
+//! membranes closer than ≈ 0.7 µm are one line; a fainter partner is
+//! swallowed by a brighter one's flank further out (to ≈ 3.2σ at a
+//! brightness ratio of 0.4), and the glow inside the cells deepens the dip.
 //! [`profile_dip`] measures the dip on a sampled profile: over the points v
 //! near the boundary (within `valley_window_um`), the deepest notch
 //! min(max left of v, max right of v) − I(v), the two maxima sought within

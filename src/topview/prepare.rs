@@ -60,8 +60,6 @@ pub struct Prepared {
     /// Standard deviation of one profile sample (see `contacts`) on unit
     /// white noise after the profile smoothing.
     pub profile_unit: f64,
-    /// Standard deviation of unit white noise after the segmentation smoothing.
-    pub smooth_unit: f64,
     /// Smoothing σ of `smooth` (pixels).
     pub smooth_sigma_px: f64,
     /// Pixel size (µm).
@@ -92,8 +90,7 @@ pub fn prepare(page: &Gray, pixel_um: f64, s: &MaiSettings) -> Prepared {
     let mut profile = free;
     gaussian_blur(&mut profile, s.criterion.profile_sigma_um / pixel_um);
     let noise = noise_model(page, &smooth, &background);
-    let (ridge_unit, profile_unit, smooth_unit) =
-        calibrate(smooth_sigma_px, &s.criterion, pixel_um);
+    let (ridge_unit, profile_unit) = calibrate(smooth_sigma_px, &s.criterion, pixel_um);
     Prepared {
         background,
         smooth,
@@ -101,7 +98,6 @@ pub fn prepare(page: &Gray, pixel_um: f64, s: &MaiSettings) -> Prepared {
         noise,
         ridge_unit,
         profile_unit,
-        smooth_unit,
         smooth_sigma_px,
         pixel_um,
     }
@@ -205,8 +201,8 @@ fn noise_model(page: &Gray, smooth: &Gray, background: &Gray) -> NoiseModel {
 /// Side of the white-noise calibration image.
 const CALIBRATION_PX: usize = 128;
 
-/// RMS ridge strength, profile-sample σ and smoothed σ of unit white noise.
-fn calibrate(smooth_sigma_px: f64, c: &ContactCriterion, pixel_um: f64) -> (f64, f64, f64) {
+/// RMS ridge strength and profile-sample σ of unit white noise.
+fn calibrate(smooth_sigma_px: f64, c: &ContactCriterion, pixel_um: f64) -> (f64, f64) {
     let n = CALIBRATION_PX;
     let mut rng = ChaCha8Rng::seed_from_u64(0x5eed);
     let normal = Normal::new(0.0, 1.0).expect("unit normal");
@@ -225,14 +221,6 @@ fn calibrate(smooth_sigma_px: f64, c: &ContactCriterion, pixel_um: f64) -> (f64,
         }
     }
     let ridge_unit = (sum / count.max(1) as f64).sqrt().max(1e-9);
-    let inner: Vec<f64> = (8..n - 8)
-        .flat_map(|y| (8..n - 8).map(move |x| (x, y)))
-        .map(|(x, y)| s.data[y * n + x] as f64)
-        .collect();
-    let sm = inner.iter().sum::<f64>() / inner.len() as f64;
-    let smooth_unit = (inner.iter().map(|v| (v - sm).powi(2)).sum::<f64>() / inner.len() as f64)
-        .sqrt()
-        .max(1e-9);
     let mut p = g;
     gaussian_blur(&mut p, c.profile_sigma_um / pixel_um);
     let vals: Vec<f64> = (0..2000)
@@ -247,7 +235,7 @@ fn calibrate(smooth_sigma_px: f64, c: &ContactCriterion, pixel_um: f64) -> (f64,
         .collect();
     let m = vals.iter().sum::<f64>() / vals.len() as f64;
     let var = vals.iter().map(|v| (v - m).powi(2)).sum::<f64>() / (vals.len() - 1) as f64;
-    (ridge_unit, var.sqrt().max(1e-9), smooth_unit)
+    (ridge_unit, var.sqrt().max(1e-9))
 }
 
 #[cfg(test)]

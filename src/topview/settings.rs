@@ -26,11 +26,13 @@ pub struct MaiSettings {
     /// Smallest area of a cell's inside (µm²; a rouleau cell on its side
     /// shows ≈ 3–8 µm² inside its membrane).
     pub min_inside_um2: f64,
-    /// Largest area of one inside (µm²; two insides merged through a faint
-    /// shared line are split first).
+    /// Largest area of one inside (µm²; an RBC of 9 µm holds ≈ 55 µm²
+    /// inside its membrane; two insides joined through a faint shared line
+    /// are cut apart first).
     pub max_inside_um2: f64,
-    /// Smallest solidity (area / convex hull) of a cell's inside: gaps
-    /// between cells are bounded by arcs bulging into them and fall below.
+    /// Smallest solidity (area / convex hull) of a flat cell's inside
+    /// (`segment::is_inside`): gaps between cells are bounded by arcs
+    /// bulging into them and fall below.
     pub min_solidity: f64,
     /// Side of the tiles of the background estimate (µm).
     pub background_tile_um: f64,

@@ -33,21 +33,9 @@ pub fn boxes_near(a: &[f64; 4], b: &[f64; 4], gap: f64) -> bool {
     a[0] - gap <= b[2] && b[0] - gap <= a[2] && a[1] - gap <= b[3] && b[1] - gap <= a[3]
 }
 
-/// Signed area (positive for counter-clockwise in a y-up frame).
-pub fn signed_area(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % n]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        * 0.5
-}
-
 /// Area enclosed (µm²).
 pub fn area(p: &[[f64; 2]]) -> f64 {
-    signed_area(p).abs()
+    crate::render::shapes::signed_area(p).abs()
 }
 
 /// Centroid of the enclosed region.

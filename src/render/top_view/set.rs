@@ -35,6 +35,7 @@ use super::field::{generate_field, FieldSpec};
 use super::truth::{measure, CellTruth, ContactTruth};
 use crate::error::{Error, Result};
 use crate::io::atomic::{write_atomic, write_text_atomic};
+use crate::io::csv_text::csv_text;
 use crate::io::tiff_write::{write_image, Pages, ResUnit, TiffCompression, TiffMeta};
 use crate::render::camera::Camera;
 use crate::render::optics::{Blob, Optics};
@@ -307,16 +308,7 @@ pub fn plan_mai_set(s: &MaiSetSettings) -> Result<Vec<TopViewPlan>> {
                 .unwrap_or_else(|| (200.0 + 5.0 * rng.random_range(0..=20u32) as f64) / 1000.0);
             let (optics, camera) =
                 imaging(&mut rng, s.size_px, pixel_um, [0.18, 0.30], [15.0, 120.0]);
-            let compression = match rng.random_range(0..10u32) {
-                0 => TiffCompression::None,
-                1..=3 => TiffCompression::Lzw,
-                _ => TiffCompression::Deflate,
-            };
-            let resolution_unit = match rng.random_range(0..10u32) {
-                0..=4 => ResUnit::Centimeter,
-                5..=7 => ResUnit::ImageJ,
-                _ => ResUnit::Inch,
-            };
+            let (compression, resolution_unit) = crate::render::set::random_format(&mut rng);
             TopViewPlan {
                 file: format!("field_{k:03}.tif"),
                 field,
@@ -480,15 +472,6 @@ pub fn write_plans(dir: &Path, plans: &[TopViewPlan]) -> Result<Vec<TopViewTruth
     Ok(truths)
 }
 
-fn csv_text(name: &str, rows: Vec<Vec<String>>) -> Result<String> {
-    let mut w = csv::Writer::from_writer(Vec::new());
-    for r in rows {
-        w.write_record(&r).map_err(|e| Error::output(name, e))?;
-    }
-    let bytes = w.into_inner().map_err(|e| Error::output(name, e))?;
-    String::from_utf8(bytes).map_err(|e| Error::output(name, e))
-}
-
 /// `truth.csv`: one row per image, the columns of `mai.csv` then what made it.
 pub fn truth_csv(truths: &[TopViewTruth]) -> Result<String> {
     let head = [
@@ -537,7 +520,7 @@ pub fn truth_csv(truths: &[TopViewTruth]) -> Result<String> {
             format!("{:.3}", t.camera.background_photons),
         ]);
     }
-    csv_text("truth.csv", rows)
+    csv_text("truth.csv", &rows)
 }
 
 /// `truth_cells.csv`: one row per cell reaching into an image.
@@ -577,5 +560,5 @@ pub fn truth_cells_csv(truths: &[TopViewTruth]) -> Result<String> {
             ]);
         }
     }
-    csv_text("truth_cells.csv", rows)
+    csv_text("truth_cells.csv", &rows)
 }
