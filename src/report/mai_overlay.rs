@@ -1,6 +1,6 @@
 //! Overlay of a top view for checking `rouleau mai` by eye: the page
 //! (contrast-stretched gray), each cell tinted by its cluster (single
-//! cells blue-grey, each cluster its own hue; cells outside the counting
+//! cells light grey, each cluster its own hue; cells outside the counting
 //! frame faintly), the cells' edges brighter, every contact's one-line
 //! stretch drawn in red, the counting frame in white, and the numbers
 //! written in the corner.
@@ -17,7 +17,7 @@ use imageproc::drawing::{draw_hollow_rect_mut, draw_line_segment_mut};
 use imageproc::rect::Rect;
 use std::path::Path;
 
-const SINGLE: [f32; 3] = [90.0, 140.0, 230.0];
+const SINGLE: [f32; 3] = [200.0, 200.0, 200.0];
 const CONTACT: Rgb<u8> = Rgb([255, 40, 40]);
 const FRAME: Rgb<u8> = Rgb([255, 255, 255]);
 
