@@ -302,28 +302,7 @@ fn parametric_spec(args: &RenderArgs) -> anyhow::Result<AggregateSpec> {
 }
 
 fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<RenderJob> {
-    if args.gradient.len() != 2 {
-        bail!(
-            "invalid --gradient: give two numbers gx,gy (got {})",
-            args.gradient.len()
-        );
-    }
-    let peak = 2.0 * args.photons + args.background;
-    let camera = Camera {
-        width_px: args.size,
-        height_px: args.size,
-        pixel_um: args.pixel_um,
-        bits: args.bits,
-        background_photons: args.background,
-        gradient: [args.gradient[0], args.gradient[1]],
-        gain_adu_per_photon: args
-            .gain
-            .unwrap_or(if args.bits == 16 { 3000.0 } else { 180.0 } / peak),
-        offset_adu: if args.bits == 16 { 100.0 } else { 4.0 },
-        read_noise_adu: args.read_noise,
-        noise: args.noise == NoiseKind::Poisson,
-    };
-    camera.validate()?;
+    let camera = camera_from_args(args, 2.0 * args.photons + args.background, [180.0, 3000.0])?;
     let optics = Optics {
         psf_sigma_um: args.psf_um,
         line_width_um: args.line_width_um,
@@ -378,6 +357,41 @@ fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<Re
         },
         resolution_unit: res_unit(args.resolution_unit).as_str().into(),
     })
+}
+
+/// The detector the command line describes; without `--gain`, `peak_photons`
+/// map to `full_adu` ADU (8 bit, 16 bit).
+pub(super) fn camera_from_args(
+    args: &RenderArgs,
+    peak_photons: f64,
+    full_adu: [f64; 2],
+) -> anyhow::Result<Camera> {
+    if args.gradient.len() != 2 {
+        bail!(
+            "invalid --gradient: give two numbers gx,gy (got {})",
+            args.gradient.len()
+        );
+    }
+    let camera = Camera {
+        width_px: args.size,
+        height_px: args.size,
+        pixel_um: args.pixel_um,
+        bits: args.bits,
+        background_photons: args.background,
+        gradient: [args.gradient[0], args.gradient[1]],
+        gain_adu_per_photon: args.gain.unwrap_or(
+            if args.bits == 16 {
+                full_adu[1]
+            } else {
+                full_adu[0]
+            } / peak_photons,
+        ),
+        offset_adu: if args.bits == 16 { 100.0 } else { 4.0 },
+        read_noise_adu: args.read_noise,
+        noise: args.noise == NoiseKind::Poisson,
+    };
+    camera.validate()?;
+    Ok(camera)
 }
 
 fn is_png(out: Option<&std::path::Path>) -> bool {

@@ -1,7 +1,7 @@
 //! The top-view part of `rouleau render`: `--mai-set`, `--mai-series` and
 //! `--top-view --out FILE` (library: `rouleau::render::top_view`).
 
-use super::render::{NoiseKind, RenderArgs, UnitArg};
+use super::render::{camera_from_args, RenderArgs, UnitArg};
 use anyhow::{bail, Context};
 use rouleau::io::tiff_write::{ResUnit, TiffCompression};
 use rouleau::render::top_view::field::FieldSpec;
@@ -9,7 +9,7 @@ use rouleau::render::top_view::set::{
     plan_mai_series, plan_mai_set, write_plan, write_plans, MaiSeriesSettings, MaiSetSettings,
     TopViewPlan,
 };
-use rouleau::render::{Camera, Optics};
+use rouleau::render::Optics;
 
 /// Run the top-view renders.
 pub fn run(args: &RenderArgs) -> anyhow::Result<()> {
@@ -49,24 +49,8 @@ fn single(args: &RenderArgs) -> anyhow::Result<()> {
     let Some(out) = args.out.clone() else {
         bail!("--top-view needs --out FILE (or use --mai-set DIR / --mai-series DIR)");
     };
-    let peak = 2.6 * args.photons + args.background;
-    let camera = Camera {
-        width_px: args.size,
-        height_px: args.size,
-        pixel_um: args.pixel_um,
-        bits: args.bits,
-        background_photons: args.background,
-        gradient: match args.gradient.as_slice() {
-            [gx, gy] => [*gx, *gy],
-            _ => bail!("invalid --gradient: give two numbers gx,gy"),
-        },
-        gain_adu_per_photon: args
-            .gain
-            .unwrap_or(if args.bits == 16 { 3500.0 } else { 200.0 } / peak),
-        offset_adu: if args.bits == 16 { 100.0 } else { 4.0 },
-        read_noise_adu: args.read_noise,
-        noise: args.noise == NoiseKind::Poisson,
-    };
+    // A shared line of two bright cells maps to ≈ 200 (8 bit) or 3500 (16 bit) ADU.
+    let camera = camera_from_args(args, 2.6 * args.photons + args.background, [200.0, 3500.0])?;
     let optics = Optics {
         psf_sigma_um: args.psf_um,
         line_width_um: args.line_width_um,

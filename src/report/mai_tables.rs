@@ -15,7 +15,7 @@ use crate::io::atomic::write_text_atomic;
 use crate::io::csv_text::csv_text;
 use crate::topview::batch::MaiFileReport;
 use crate::topview::groups::MaiGroup;
-use crate::topview::mai::{CellRecord, ContactRecord, MaiSummary};
+use crate::topview::mai::{CellRecord, ContactRecord, MaiSummary, MAI_COLUMNS};
 use serde::Serialize;
 use std::path::Path;
 
@@ -33,18 +33,13 @@ fn header(cols: &[&str]) -> Vec<String> {
 
 /// `mai.csv`.
 pub fn mai_csv(reports: &[MaiFileReport]) -> Result<String> {
-    let mut rows = vec![header(&[
-        "file",
-        "n_cells",
-        "n_aggregated_cells",
-        "mai",
-        "n_clusters",
-        "density_per_mm2",
-        "page",
-        "pixel_um",
-        "pixel_size_source",
-        "error",
-    ])];
+    let mut rows = vec![header(
+        &[
+            &MAI_COLUMNS[..],
+            &["page", "pixel_um", "pixel_size_source", "error"],
+        ]
+        .concat(),
+    )];
     for r in reports {
         let mut row = vec![r.file.display().to_string()];
         match &r.outcome {

@@ -47,6 +47,16 @@ pub struct ContactRecord {
     pub line_px: Option<[[f64; 2]; 2]>,
 }
 
+/// The per-image columns of `mai.csv` (and of a rendered set's `truth.csv`).
+pub const MAI_COLUMNS: [&str; 6] = [
+    "file",
+    "n_cells",
+    "n_aggregated_cells",
+    "mai",
+    "n_clusters",
+    "density_per_mm2",
+];
+
 /// The per-image numbers (the columns of `mai.csv`).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct MaiSummary {

@@ -40,7 +40,7 @@ use crate::io::tiff_write::{write_image, Pages, ResUnit, TiffCompression, TiffMe
 use crate::render::camera::Camera;
 use crate::render::optics::{Blob, Optics};
 use crate::topview::criterion::ContactCriterion;
-use crate::topview::mai::MaiSummary;
+use crate::topview::mai::{MaiSummary, MAI_COLUMNS};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rayon::prelude::*;
@@ -474,13 +474,7 @@ pub fn write_plans(dir: &Path, plans: &[TopViewPlan]) -> Result<Vec<TopViewTruth
 
 /// `truth.csv`: one row per image, the columns of `mai.csv` then what made it.
 pub fn truth_csv(truths: &[TopViewTruth]) -> Result<String> {
-    let head = [
-        "file",
-        "n_cells",
-        "n_aggregated_cells",
-        "mai",
-        "n_clusters",
-        "density_per_mm2",
+    let more = [
         "agent",
         "concentration_mg_ml",
         "target_density_per_mm2",
@@ -494,7 +488,11 @@ pub fn truth_csv(truths: &[TopViewTruth]) -> Result<String> {
         "membrane_photons",
         "background_photons",
     ];
-    let mut rows = vec![head.iter().map(|s| s.to_string()).collect::<Vec<_>>()];
+    let mut rows = vec![MAI_COLUMNS
+        .iter()
+        .chain(more.iter())
+        .map(|s| s.to_string())
+        .collect::<Vec<_>>()];
     for t in truths {
         let s = &t.summary;
         rows.push(vec![
