@@ -474,3 +474,61 @@ fn h_maxima(d2: &[u32], inside: &[bool], bw: usize, h: f32) -> Vec<Vec<usize>> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Two discs of radius 12 px whose centres are 20 px apart: one region
+    /// with a waist.
+    fn two_discs(w: usize, h: usize) -> Vec<u32> {
+        (0..w * h)
+            .filter(|&i| {
+                let (x, y) = ((i % w) as f64, (i / w) as f64);
+                (x - 20.0).hypot(y - 20.0) <= 12.0 || (x - 40.0).hypot(y - 20.0) <= 12.0
+            })
+            .map(|i| i as u32)
+            .collect()
+    }
+
+    fn squared_distances(region: &[u32], w: usize, h: usize) -> Vec<u32> {
+        let mut walls = image::GrayImage::from_pixel(w as u32, h as u32, image::Luma([255]));
+        for &i in region {
+            walls.put_pixel(
+                (i as usize % w) as u32,
+                (i as usize / w) as u32,
+                image::Luma([0]),
+            );
+        }
+        imageproc::distance_transform::euclidean_squared_distance_transform(&walls)
+            .into_raw()
+            .into_iter()
+            .map(|v| v as u32)
+            .collect()
+    }
+
+    #[test]
+    fn a_waist_is_cut_and_a_disc_is_not() {
+        let (w, h) = (60, 40);
+        let region = two_discs(w, h);
+        let parts = split(&region, &squared_distances(&region, w, h), w, 1.5);
+        assert_eq!(parts.len(), 2);
+        assert_eq!(parts.iter().map(Vec::len).sum::<usize>(), region.len());
+        for p in &parts {
+            // Each half holds one centre and about half the pixels.
+            let share = p.len() as f64 / region.len() as f64;
+            assert!((share - 0.5).abs() < 0.05, "{share}");
+        }
+        let disc: Vec<u32> = region
+            .iter()
+            .copied()
+            .filter(|&i| {
+                ((i as usize % w) as f64 - 20.0).hypot((i as usize / w) as f64 - 20.0) <= 12.0
+            })
+            .collect();
+        assert_eq!(
+            split(&disc, &squared_distances(&disc, w, h), w, 1.5).len(),
+            1
+        );
+    }
+}
