@@ -107,17 +107,17 @@ impl PageReport {
 
 /// The files a scan found, and what it passed over.
 #[derive(Debug, Clone, Default, PartialEq)]
-pub(crate) struct FileScan {
+pub struct FileScan {
     /// Image files, sorted, without duplicates.
-    pub(crate) files: Vec<PathBuf>,
+    pub files: Vec<PathBuf>,
     /// Files in the folders searched that are not images by their name.
-    pub(crate) skipped: Vec<PathBuf>,
+    pub skipped: Vec<PathBuf>,
 }
 
 /// Image files under `paths`: files as given, folders searched recursively
 /// for .lif, .lsm, .tif/.tiff (OME-TIFF included) and .png (any case);
 /// sorted, duplicates removed. Other files found in folders are listed as skipped.
-pub(crate) fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
+pub fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
     let mut scan = FileScan::default();
     for p in paths {
         let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
@@ -381,7 +381,7 @@ fn channel_scores(src: &mut ImageSource, s: &Series) -> Vec<f64> {
 }
 
 /// The message of an error without the file name (the row already has it).
-fn error_text(e: &Error) -> String {
+pub(crate) fn error_text(e: &Error) -> String {
     match e {
         Error::Image { message, .. } => message.clone(),
         Error::Io { source, .. } => source.to_string(),

@@ -8,6 +8,7 @@
 
 pub mod atomic;
 pub mod contours;
+pub(crate) mod csv_text;
 pub mod image_read;
 pub(crate) mod imagej;
 pub(crate) mod lif;

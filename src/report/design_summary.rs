@@ -31,7 +31,7 @@ pub(crate) struct DesignRow {
 
 /// A design table.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Design {
+pub struct Design {
     /// Names of the extra columns.
     pub(crate) extra_columns: Vec<String>,
     /// Rows.
@@ -39,7 +39,7 @@ pub(crate) struct Design {
 }
 
 /// Read a design CSV.
-pub(crate) fn read_design(path: &Path) -> Result<Design> {
+pub fn read_design(path: &Path) -> Result<Design> {
     let err = |row: Option<usize>, m: String| Error::Input {
         path: path.to_path_buf(),
         row,

@@ -113,7 +113,7 @@ pub(crate) fn overlay_image(
 }
 
 /// Draw `text` in white with its top-left corner at (x, y), blending by coverage.
-fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text: &str) {
+pub(crate) fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text: &str) {
     let scale = PxScale::from(size);
     let scaled = font.as_scaled(scale);
     let mut caret = point(x, y + scaled.ascent());
@@ -137,7 +137,7 @@ fn draw_text(img: &mut RgbImage, font: &FontRef, x: f32, y: f32, size: f32, text
     }
 }
 
-fn percentiles(page: &Gray) -> (f32, f32) {
+pub(crate) fn percentiles(page: &Gray) -> (f32, f32) {
     let mut v: Vec<f32> = page
         .data
         .iter()
@@ -157,6 +157,12 @@ fn percentiles(page: &Gray) -> (f32, f32) {
 /// Overlay file name for page `page` of `file`: the path's components
 /// joined by `__` (so equal names in different folders do not collide).
 pub(crate) fn overlay_name(file: &Path, label: &str) -> String {
+    format!("{}_{label}.png", overlay_stem(file))
+}
+
+/// The file's path components joined by `__` (without its extension), so
+/// files of the same name in different folders get different overlays.
+pub(crate) fn overlay_stem(file: &Path) -> String {
     let stem: Vec<String> = file
         .with_extension("")
         .components()
@@ -165,7 +171,7 @@ pub(crate) fn overlay_name(file: &Path, label: &str) -> String {
             _ => None,
         })
         .collect();
-    format!("{}_{label}.png", stem.join("__"))
+    stem.join("__")
 }
 
 /// Draw and write the overlay PNG (atomically) to `dir`.
@@ -178,12 +184,16 @@ pub(crate) fn write_overlay(
     pixel_um: f64,
 ) -> Result<()> {
     let img = overlay_image(gray, analysis, pixel_um)?;
-    let path = dir.join(overlay_name(file, label));
+    write_png(&dir.join(overlay_name(file, label)), &img)
+}
+
+/// Encode `img` as PNG and write it to `path` (atomically).
+pub(crate) fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
     let mut bytes = Vec::new();
     img.write_to(
         &mut std::io::Cursor::new(&mut bytes),
         image::ImageFormat::Png,
     )
-    .map_err(|e| Error::output(&path, e))?;
-    crate::io::atomic::write_atomic(&path, &bytes)
+    .map_err(|e| Error::output(path, e))?;
+    crate::io::atomic::write_atomic(path, &bytes)
 }
