@@ -197,11 +197,28 @@ fn run_near(
     if len < settings.min_points.max(2) {
         return None;
     }
-    let idx = (0..len).map(|k| (start + k) % a.len());
-    Some((
-        idx.clone().map(|i| a[i]).collect(),
-        idx.map(|i| near[i]).collect(),
-    ))
+    let n = a.len();
+    let idx = (0..len).map(|k| (start + k) % n);
+    let mut points: Vec<[f64; 2]> = idx.clone().map(|i| a[i]).collect();
+    let gaps: Vec<f64> = idx.map(|i| near[i]).collect();
+    if len < n {
+        // The run's ends where the distance crosses the cut-off, between
+        // the last vertex inside and the first outside (linear in the
+        // distance): without them the zone's ends jump by a whole polygon
+        // side as the shape changes smoothly, and every fit on the zone
+        // jumps with them (±2% in amplitude between neighbouring ε_ad at
+        // N = 128, see docs/inverse.md).
+        let cross = |inside: usize, outside: usize| {
+            let (di, d_out) = (near[inside], near[outside]);
+            let t = ((settings.cutoff_um - di) / (d_out - di)).clamp(0.0, 1.0);
+            let (p, q) = (a[inside], a[outside]);
+            [p[0] + t * (q[0] - p[0]), p[1] + t * (q[1] - p[1])]
+        };
+        let last = (start + len - 1) % n;
+        points.insert(0, cross(start, (start + n - 1) % n));
+        points.push(cross(last, (last + 1) % n));
+    }
+    Some((points, gaps))
 }
 
 /// `m` points equally spaced in arclength along an open polyline.
