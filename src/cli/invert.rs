@@ -3,8 +3,12 @@
 //! With `--curve tables` (the default) each row is bracketed on the
 //! amplitude tables and refined on the fast doublet simulator
 //! (`inverse::refine`), every equilibrium cached on disk (`--cache-dir`);
-//! `--no-simulate` answers from the tables alone.
+//! `--no-simulate` answers from the tables alone. That is `--method roots`;
+//! the default, `--method posterior`, weighs every row's likelihood over
+//! (ε_ad, τ1, τ2) on the forward table and reports group posteriors
+//! (`rouleau::inverse::bayes`, docs/inverse.md).
 
+use super::posterior_args::{posterior_job, print_posterior, MethodArg, PosteriorArgs};
 use super::progress::Bars;
 use super::shipped::shipped;
 use super::values::parse_list;
@@ -19,6 +23,7 @@ use rouleau::report::invert_outputs::report_json;
 use rouleau::workflow::invert::{
     invert, read_curve_tables, Curves, InvertJob, InvertOutcome, Refine,
 };
+use rouleau::workflow::posterior::{read_models, run_posterior, PosteriorJob};
 use std::path::PathBuf;
 
 /// Where A(ε_ad) comes from.
@@ -98,11 +103,17 @@ pub struct InvertArgs {
     /// No progress bar.
     #[arg(long)]
     pub quiet: bool,
+    /// The posterior inversion's options (the default method).
+    #[command(flatten)]
+    pub posterior: PosteriorArgs,
 }
 
 /// Run `rouleau invert`.
 pub fn run(args: InvertArgs) -> anyhow::Result<()> {
     let model = RbcModel::load_or_default(args.model.as_deref())?;
+    if args.posterior.method == MethodArg::Posterior {
+        return run_posterior_method(&args, &model);
+    }
     let job = job(&args, &model)?;
     // The tables first: a wrong --tables is reported before anything about the input.
     let tables = read_curve_tables(&job.curves, job.measure)
@@ -128,14 +139,55 @@ pub fn run(args: InvertArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// The inversion the arguments describe (outputs included).
-pub fn job(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertJob> {
-    let measure = AmplitudeMeasure::parse(&args.measure).with_context(|| {
+/// `rouleau invert --method posterior` (the default).
+fn run_posterior_method(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<()> {
+    let job = posterior(args, model)?;
+    let models = read_models(&job).context("reading the forward table and calibration")?;
+    let rows = read_measurements(&args.input, job.measure, args.design.as_deref())?;
+    let report = run_posterior(&job, &models, &rows, &Bars::new(args.quiet))?;
+    print_posterior(&report, &[]);
+    if args.json {
+        println!("{}", serde_json::to_string_pretty(&report)?);
+    }
+    let failed = report.cells.iter().filter(|c| c.error.is_some()).count();
+    if failed > 0 {
+        bail!(
+            "{failed} of {} rows could not be inverted",
+            report.cells.len()
+        );
+    }
+    Ok(())
+}
+
+/// The posterior job the arguments describe (outputs included).
+pub fn posterior(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<PosteriorJob> {
+    let measure = measure(args)?;
+    let mapping = match &args.mapping {
+        Some(p) => Some(AgentMapping::load(p)?),
+        None => None,
+    };
+    posterior_job(
+        &args.posterior,
+        model,
+        measure,
+        args.out.clone(),
+        args.plot.clone(),
+        mapping,
+    )
+}
+
+fn measure(args: &InvertArgs) -> anyhow::Result<AmplitudeMeasure> {
+    AmplitudeMeasure::parse(&args.measure).with_context(|| {
         format!(
             "--measure `{}`: use amplitude, amplitude-fixed or sagitta",
             args.measure
         )
-    })?;
+    })
+}
+
+/// The inversion the arguments describe (outputs included).
+pub fn job(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertJob> {
+    let measure = measure(args)?;
     let curves = match args.curve {
         CurveArg::Tables => Curves::Tables {
             dir: match &args.tables {

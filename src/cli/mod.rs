@@ -4,14 +4,18 @@
 use clap::{Parser, Subcommand};
 
 mod analyze;
+mod calibrate;
+mod forward_table;
 mod invert;
 mod mai;
+mod posterior_args;
 mod progress;
 mod render;
 mod render_top_view;
 mod run;
 mod shipped;
 mod simulate;
+mod slurm_args;
 mod sweep;
 mod sweep_slurm;
 mod theory;
@@ -37,6 +41,10 @@ enum Command {
     Simulate(simulate::SimulateArgs),
     /// Adhering aggregates over a range of ε_ad (amplitude tables, hysteresis).
     Sweep(sweep::SweepArgs),
+    /// The forward model over asymmetric doublets A(ε_ad, τ1, τ2): a table of simulated pairs.
+    ForwardTable(forward_table::ForwardTableArgs),
+    /// The image-error model from rendered design sets (bias and spread of the measure).
+    Calibrate(calibrate::CalibrateArgs),
     /// Interaction energies ε_ad from measured contact-zone amplitudes.
     Invert(invert::InvertArgs),
     /// Synthetic confocal images of doublets, rouleaux or simulated contours, with truth.
@@ -56,6 +64,8 @@ pub fn run() -> anyhow::Result<()> {
         Command::Render(args) => render::run(*args),
         Command::Simulate(args) => simulate::run(args),
         Command::Sweep(args) => sweep::run(args),
+        Command::ForwardTable(args) => forward_table::run(args),
+        Command::Calibrate(args) => calibrate::run(args),
         Command::Mai(args) => mai::run(args),
     }
 }

@@ -9,6 +9,7 @@
 
 use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
 use super::invert::{self, CurveArg, InvertArgs};
+use super::posterior_args::{print_posterior, MethodArg, PosteriorArgs};
 use super::progress::Bars;
 use super::shipped::shipped;
 use clap::Args;
@@ -50,6 +51,9 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The posterior inversion's options (the default method).
+    #[command(flatten)]
+    pub posterior: PosteriorArgs,
 }
 
 /// Run the whole job.
@@ -85,23 +89,30 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         mapping: None,
         seed: 1,
         quiet: args.quiet,
+        posterior: args.posterior.clone(),
     };
     let job = RunJob {
         dir: dir.clone(),
         out: args.out.clone(),
         batch: analyze::batch_settings(&analyze_args(&args, &dir), &model)?,
         invert: invert::job(&inv, &model)?,
+        posterior: match args.posterior.method {
+            MethodArg::Posterior => Some(invert::posterior(&inv, &model)?),
+            MethodArg::Roots => None,
+        },
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
     // A failed image is reported and left out of the inversion; the job goes on.
     if let Err(e) = analyze::report(&outcome.analysis, args.quiet) {
         eprintln!("analyze: {e:#}");
     }
-    invert::print_summary(&outcome.inversion);
-    print!(
-        "{}",
-        groups_table(&outcome.inversion.report, &outcome.truth)
-    );
+    if let Some(inv) = &outcome.inversion {
+        invert::print_summary(inv);
+        print!("{}", groups_table(&inv.report, &outcome.truth));
+    }
+    if let Some(p) = &outcome.posterior {
+        print_posterior(p, &outcome.truth);
+    }
     println!("outputs in {}", args.out.display());
     Ok(())
 }

@@ -75,44 +75,9 @@ pub struct SweepArgs {
     /// command resubmits only missing or failed shards. See docs/cluster.md.
     #[arg(long, value_name = "DIR", conflicts_with_all = ["shard", "merge"], help_heading = "Slurm")]
     pub slurm: Option<PathBuf>,
-    /// Number of array tasks (default: one per ε_ad value, at most 1000).
-    #[arg(long, value_name = "K", requires = "slurm", help_heading = "Slurm")]
-    pub shards: Option<usize>,
-    /// Submit with sbatch and print the job ids (default: print how to submit).
-    #[arg(long, requires = "slurm", help_heading = "Slurm")]
-    pub submit: bool,
-    /// Slurm partition of the jobs (default: the cluster's).
-    #[arg(long, value_name = "P", requires = "slurm", help_heading = "Slurm")]
-    pub partition: Option<String>,
-    /// Time limit of each task and of the merge (default: the partition's).
-    #[arg(
-        long,
-        value_name = "HH:MM:SS",
-        requires = "slurm",
-        help_heading = "Slurm"
-    )]
-    pub time: Option<String>,
-    /// CPUs of each task; the shard runs that many threads (SLURM_CPUS_PER_TASK).
-    #[arg(
-        long,
-        value_name = "C",
-        default_value_t = 1,
-        requires = "slurm",
-        help_heading = "Slurm"
-    )]
-    pub cpus_per_task: u32,
-    /// Another sbatch option for both scripts, e.g. --sbatch-arg=--account=lab (repeatable).
-    #[arg(
-        long,
-        value_name = "ARG",
-        allow_hyphen_values = true,
-        requires = "slurm",
-        help_heading = "Slurm"
-    )]
-    pub sbatch_arg: Vec<String>,
-    /// Reuse DIR even if it holds another sweep: delete its shards and start over.
-    #[arg(long, requires = "slurm", help_heading = "Slurm")]
-    pub force: bool,
+    /// Scheduler options of `--slurm`.
+    #[command(flatten)]
+    pub cluster: super::slurm_args::SlurmArgs,
 }
 
 /// Run `rouleau sweep`.

@@ -1,5 +1,6 @@
 //! Measured amplitudes to invert: `rouleau analyze` output (CSV or JSON) or
-//! a plain CSV with an `amplitude_um` column and optional `tau1`, `tau2`,
+//! a plain CSV with an `amplitude_um` column and optional `tau1`, `tau2`
+//! (with `tau1_err`, `tau2_err`),
 //! `kappa_scale`, `group`, `flat`, `amplitude_min_um`, `amplitude_max_um`
 //! and design columns (`agent`, `concentration_mg_ml`, `cell_state`), or a
 //! separate design CSV joined on `file`.
@@ -44,6 +45,8 @@ pub struct Measurement {
     pub flat: bool,
     /// Per-row reduced areas, if given.
     pub tau: Option<(f64, f64)>,
+    /// Standard errors of the per-row reduced areas (`tau1_err`, `tau2_err`), if given.
+    pub tau_err: Option<(f64, f64)>,
     /// Per-row κ scale, if given.
     pub kappa_scale: Option<f64>,
     /// Group of the row.
@@ -64,6 +67,7 @@ impl Measurement {
             amplitude_high_um: None,
             flat: false,
             tau: None,
+            tau_err: None,
             kappa_scale: None,
             group,
             error: None,
@@ -125,6 +129,7 @@ pub(crate) fn from_reports(
             amplitude_high_um: zone.filter(|_| windowed).map(|z| z.amplitude_max_um),
             flat: zone.is_some_and(|z| z.flat),
             tau: None,
+            tau_err: None,
             kappa_scale: None,
             group: GroupKey::default(),
             error: error.or_else(|| {
@@ -290,6 +295,11 @@ fn parse_csv(
             (Some(a), None) | (None, Some(a)) => Some((a, a)),
             _ => None,
         };
+        let tau_err = match (num("tau1_err"), num("tau2_err")) {
+            (Some(a), Some(b)) => Some((a, b)),
+            (Some(a), None) | (None, Some(a)) => Some((a, a)),
+            _ => None,
+        };
         out.push(Measurement {
             row,
             file: get("file").map(str::to_string),
@@ -306,6 +316,7 @@ fn parse_csv(
             },
             flat: get("flat").is_some_and(|s| matches!(s, "true" | "1" | "yes")),
             tau,
+            tau_err: tau.and(tau_err),
             kappa_scale: num("kappa_scale"),
             group: GroupKey {
                 agent: get("agent").map(str::to_string),
@@ -346,6 +357,7 @@ fn parse_analyze_json(
                 amplitude_high_um: None,
                 flat: false,
                 tau: None,
+                tau_err: None,
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error: Some(format!("analysis status `{status}`: {reason}")),
@@ -377,6 +389,7 @@ fn parse_analyze_json(
                 amplitude_high_um: num("amplitude_max_um"),
                 flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
                 tau: None,
+                tau_err: None,
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error,

@@ -11,11 +11,16 @@
 //! and per-group means and medians (the paper's Fig. 3 turned into an energy
 //! scale).
 
+pub mod bayes;
 pub(crate) mod cache;
+pub mod calibration;
 pub mod curve;
 pub mod doublet_simulator;
+pub mod forward;
 pub(crate) mod groups;
 pub(crate) mod input;
+pub mod likelihood;
+pub mod posterior;
 pub(crate) mod refine;
 pub(crate) mod run;
 pub(crate) mod simulated;

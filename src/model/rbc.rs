@@ -139,6 +139,11 @@ impl RbcModel {
         Ok(model)
     }
 
+    /// The population's reduced-area range (`ranges.tau`).
+    pub fn tau_range(&self) -> (f64, f64) {
+        (self.ranges.tau[0], self.ranges.tau[1])
+    }
+
     /// Load `path` if given, else the built-in default.
     pub fn load_or_default(path: Option<&Path>) -> Result<Self> {
         match path {

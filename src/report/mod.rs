@@ -9,6 +9,7 @@ pub mod mai_plot;
 pub mod mai_tables;
 pub(crate) mod overlay;
 pub(crate) mod plot;
+pub(crate) mod posterior_outputs;
 pub mod results_table;
 pub mod sim_plots;
 pub mod sweep_plot;

@@ -8,4 +8,5 @@
 
 pub mod analyze;
 pub mod invert;
+pub mod posterior;
 pub mod run;

@@ -7,8 +7,10 @@
 
 use super::analyze::{analyze, AnalyzeJob, AnalyzeOutcome};
 use super::invert::{invert, read_curve_tables, InvertJob, InvertOutcome};
+use super::posterior::{read_models, run_posterior, PosteriorJob};
 use crate::analysis::batch::BatchSettings;
 use crate::error::{Error, Result};
+use crate::inverse::bayes::PosteriorReport;
 use crate::inverse::input::from_reports;
 use crate::model::RbcModel;
 use crate::progress::Progress;
@@ -25,6 +27,9 @@ pub struct RunJob {
     pub batch: BatchSettings,
     /// The inversion; its output paths are set by the run (inside `out`).
     pub invert: InvertJob,
+    /// The posterior inversion (the default method); when given, it runs
+    /// instead of `invert`, its outputs inside `out` as well.
+    pub posterior: Option<PosteriorJob>,
 }
 
 /// What a run gave.
@@ -32,8 +37,10 @@ pub struct RunJob {
 pub struct RunOutcome {
     /// The analysis.
     pub analysis: AnalyzeOutcome,
-    /// The inversion.
-    pub inversion: InvertOutcome,
+    /// The per-row roots inversion (`--method roots`).
+    pub inversion: Option<InvertOutcome>,
+    /// The posterior inversion (the default).
+    pub posterior: Option<PosteriorReport>,
     /// ε_ad per concentration from the folder's `truth.csv` (rendered sets), else empty.
     pub truth: Vec<(f64, f64)>,
 }
@@ -49,7 +56,14 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
             "has no design.csv (columns file, agent, concentration_mg_ml, cell_state)",
         ));
     }
-    let tables = read_curve_tables(&job.invert.curves, job.invert.measure)?;
+    let models = match &job.posterior {
+        Some(p) => Some(read_models(p)?),
+        None => None,
+    };
+    let tables = match models {
+        Some(_) => vec![],
+        None => read_curve_tables(&job.invert.curves, job.invert.measure)?,
+    };
     std::fs::create_dir_all(&job.out).map_err(|e| Error::io(&job.out, e))?;
     let analysis = analyze(
         &AnalyzeJob {
@@ -63,15 +77,29 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
         progress,
     )?;
     let rows = from_reports(&analysis.reports, job.invert.measure, Some(&design))?;
-    let invert_job = InvertJob {
-        table: Some(job.out.join("energies.csv")),
-        plot_dir: Some(job.out.clone()),
-        ..job.invert.clone()
-    };
-    let inversion = invert(&invert_job, model, tables, &rows, progress)?;
+    let (mut inversion, mut posterior) = (None, None);
+    match (&job.posterior, &models) {
+        (Some(p), Some(m)) => {
+            let p = PosteriorJob {
+                table: Some(job.out.join("energies.csv")),
+                plot_dir: Some(job.out.clone()),
+                ..p.clone()
+            };
+            posterior = Some(run_posterior(&p, m, &rows, progress)?);
+        }
+        _ => {
+            let invert_job = InvertJob {
+                table: Some(job.out.join("energies.csv")),
+                plot_dir: Some(job.out.clone()),
+                ..job.invert.clone()
+            };
+            inversion = Some(invert(&invert_job, model, tables, &rows, progress)?);
+        }
+    }
     Ok(RunOutcome {
         analysis,
         inversion,
+        posterior,
         truth: truth_by_concentration(&job.dir),
     })
 }

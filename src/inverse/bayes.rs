@@ -1,0 +1,314 @@
+//! The default inversion: every interface's likelihood of ε_ad
+//! (`inverse::likelihood`) and posterior, and every group's posterior, the
+//! product of its cells' likelihoods under a flat prior on [0, ε_max]
+//! (`inverse::posterior`). No row is thrown away: a flat contact or a
+//! saturated amplitude weighs in with the ε_ad it allows, so a group's
+//! estimate is not biased by which rows gave a root.
+//!
+//! τ per cell: the row's `tau1`/`tau2` with `tau1_err`/`tau2_err` (or
+//! [`BayesSettings::tau_err_default`] when a τ comes without an error), else
+//! the population prior, uniform on [`BayesSettings::tau_prior`].
+
+use super::calibration::ImageErrorModel;
+use super::forward::ForwardModel;
+use super::input::{GroupKey, Measurement};
+use super::likelihood::{CellObservation, LikelihoodModel, TauPrior};
+use super::posterior::{GridPosterior, PosteriorKind, PosteriorSummary};
+use crate::error::{Error, Result};
+use rayon::prelude::*;
+use serde::Serialize;
+use std::path::Path;
+
+/// Settings of the posterior inversion.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BayesSettings {
+    /// Population τ range (uniform prior of a cell whose τ is not measured),
+    /// cut to the forward table's range.
+    pub tau_prior: (f64, f64),
+    /// Standard error of a τ given without one.
+    pub tau_err_default: f64,
+    /// Step of the ε_ad grid (µJ/m²).
+    pub eps_step_uj_m2: f64,
+}
+
+impl Default for BayesSettings {
+    fn default() -> Self {
+        BayesSettings {
+            tau_prior: (0.40, 0.65),
+            tau_err_default: 0.01,
+            eps_step_uj_m2: 0.025,
+        }
+    }
+}
+
+/// Where a cell pair's τ came from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum TauSource {
+    /// The row's measured τ.
+    Measured,
+    /// The population prior.
+    Prior,
+}
+
+impl TauSource {
+    /// The name in tables.
+    pub(crate) fn as_str(&self) -> &'static str {
+        match self {
+            TauSource::Measured => "measured",
+            TauSource::Prior => "prior",
+        }
+    }
+}
+
+/// One interface's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct CellPosterior {
+    /// 1-based input row.
+    pub row: usize,
+    /// Source image, if known.
+    pub file: Option<String>,
+    /// Group of the row.
+    pub group: GroupKey,
+    /// The measured value (µm).
+    pub amplitude_um: Option<f64>,
+    /// τ used (the measured value, or the prior's middle).
+    pub tau1: Option<f64>,
+    /// τ used for the second cell.
+    pub tau2: Option<f64>,
+    /// Where τ came from.
+    pub tau_source: TauSource,
+    /// The posterior's summary.
+    pub summary: PosteriorSummary,
+    /// Why the row has no posterior.
+    pub error: Option<String>,
+    /// ln L(ε) on the grid (empty for an error row).
+    #[serde(skip)]
+    pub log_likelihood: Vec<f64>,
+}
+
+/// One group's result.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct GroupPosterior {
+    /// The group.
+    pub group: GroupKey,
+    /// Interfaces weighed.
+    pub n_cells: usize,
+    /// The summary.
+    pub summary: PosteriorSummary,
+    /// The posterior on the grid.
+    pub posterior: GridPosterior,
+}
+
+/// Everything the posterior inversion produces.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct PosteriorReport {
+    /// The ε_ad grid (µJ/m²).
+    pub eps_grid_uj_m2: Vec<f64>,
+    /// The τ prior used for unmeasured cells.
+    pub tau_prior: (f64, f64),
+    /// The forward model's error carried (µm).
+    pub model_error_um: f64,
+    /// One result per input row, in input order.
+    pub cells: Vec<CellPosterior>,
+    /// One result per group, sorted by agent and concentration.
+    pub groups: Vec<GroupPosterior>,
+}
+
+const ERROR_SUMMARY: PosteriorSummary = PosteriorSummary {
+    kind: PosteriorKind::Error,
+    median: None,
+    mean: None,
+    ci68: (None, None),
+    ci95: (None, None),
+    central68: (f64::NAN, f64::NAN),
+    central95: (f64::NAN, f64::NAN),
+};
+
+/// The posterior inversion of `rows`; `on_row` after every row.
+pub fn invert_posterior(
+    rows: &[Measurement],
+    forward: &ForwardModel,
+    errors: &ImageErrorModel,
+    s: &BayesSettings,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<PosteriorReport> {
+    let (tlo, thi) = forward.tau_range();
+    let prior = (s.tau_prior.0.max(tlo), s.tau_prior.1.min(thi));
+    if !(prior.0 <= prior.1) {
+        return Err(Error::invalid(
+            "tau prior",
+            format!("{}:{}", s.tau_prior.0, s.tau_prior.1),
+            format!("does not overlap the forward table's tau range {tlo}:{thi}"),
+        ));
+    }
+    if !(s.eps_step_uj_m2 > 0.0) {
+        return Err(Error::invalid("eps step", s.eps_step_uj_m2, "must be > 0"));
+    }
+    let (elo, ehi) = forward.eps_range();
+    let n = ((ehi - elo) / s.eps_step_uj_m2).round().max(1.0) as usize;
+    let grid: Vec<f64> = (0..=n)
+        .map(|i| elo + (ehi - elo) * i as f64 / n as f64)
+        .collect();
+    let model = LikelihoodModel {
+        forward,
+        errors,
+        eps_grid: grid.clone(),
+    };
+    let cells: Vec<CellPosterior> = rows
+        .par_iter()
+        .map(|m| {
+            let c = cell(m, &model, prior, s);
+            on_row();
+            c
+        })
+        .collect();
+    let mut keys: Vec<GroupKey> = cells.iter().map(|c| c.group.clone()).collect();
+    keys.sort_by(|a, b| a.partial_cmp(b).unwrap_or(std::cmp::Ordering::Equal));
+    keys.dedup();
+    let groups = keys
+        .into_iter()
+        .filter_map(|g| {
+            let members: Vec<&CellPosterior> = cells
+                .iter()
+                .filter(|c| c.group == g && c.error.is_none())
+                .collect();
+            if members.is_empty() {
+                return None;
+            }
+            let mut sum = vec![0.0; grid.len()];
+            for c in &members {
+                for (s, l) in sum.iter_mut().zip(&c.log_likelihood) {
+                    *s += l;
+                }
+            }
+            let posterior = GridPosterior::from_log(&grid, &sum);
+            Some(GroupPosterior {
+                group: g,
+                n_cells: members.len(),
+                summary: posterior.summary(),
+                posterior,
+            })
+        })
+        .collect();
+    Ok(PosteriorReport {
+        eps_grid_uj_m2: grid,
+        tau_prior: prior,
+        model_error_um: forward.model_error_um(),
+        cells,
+        groups,
+    })
+}
+
+fn cell(
+    m: &Measurement,
+    model: &LikelihoodModel<'_>,
+    prior: (f64, f64),
+    s: &BayesSettings,
+) -> CellPosterior {
+    let (tau1, tau2, source) = match m.tau {
+        Some((a, b)) => {
+            let (ea, eb) = m.tau_err.unwrap_or((s.tau_err_default, s.tau_err_default));
+            (
+                TauPrior::Measured { tau: a, err: ea },
+                TauPrior::Measured { tau: b, err: eb },
+                TauSource::Measured,
+            )
+        }
+        None => {
+            let u = TauPrior::Uniform {
+                lo: prior.0,
+                hi: prior.1,
+            };
+            (u, u, TauSource::Prior)
+        }
+    };
+    let mut out = CellPosterior {
+        row: m.row,
+        file: m.file.clone(),
+        group: m.group.clone(),
+        amplitude_um: m.amplitude_um,
+        tau1: Some(tau1.center()),
+        tau2: Some(tau2.center()),
+        tau_source: source,
+        summary: ERROR_SUMMARY,
+        error: m.error.clone(),
+        log_likelihood: vec![],
+    };
+    let Some(a) = m.amplitude_um.filter(|_| m.error.is_none()) else {
+        out.error.get_or_insert_with(|| "no amplitude".into());
+        return out;
+    };
+    let ll = model.log_likelihood(&CellObservation {
+        amplitude_um: a,
+        fit_err_um: 0.0,
+        tau1,
+        tau2,
+    });
+    out.summary = GridPosterior::from_log(&model.eps_grid, &ll).summary();
+    out.log_likelihood = ll;
+    out
+}
+
+/// Set `tau`/`tau_err` of rows from a CSV joined on the file name: columns
+/// `file` and `tau1` (or `tau`) and `tau2`, optionally `tau1_err`, `tau2_err`
+/// (e.g. a rendered set's `truth.csv`, or τ measured by another tool).
+/// Rows whose file is not in the table keep what they had.
+pub fn join_tau(rows: &mut [Measurement], path: &Path) -> Result<usize> {
+    let bad = |row: Option<usize>, m: String| Error::Input {
+        path: path.to_path_buf(),
+        row,
+        message: m,
+    };
+    let mut rdr = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_path(path)
+        .map_err(|e| bad(None, e.to_string()))?;
+    let headers = rdr.headers().map_err(|e| bad(None, e.to_string()))?.clone();
+    let col = |n: &str| headers.iter().position(|h| h == n);
+    let file = col("file").ok_or_else(|| bad(None, "needs a `file` column".into()))?;
+    let t1 = col("tau1")
+        .or(col("tau"))
+        .ok_or_else(|| bad(None, "needs a `tau1` (or `tau`) column".into()))?;
+    let t2 = col("tau2").unwrap_or(t1);
+    let (e1, e2) = (col("tau1_err"), col("tau2_err"));
+    let mut table = std::collections::BTreeMap::new();
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| bad(Some(k + 1), e.to_string()))?;
+        let num = |i: Option<usize>| -> Result<Option<f64>> {
+            match i.and_then(|i| rec.get(i)).filter(|s| !s.is_empty()) {
+                None => Ok(None),
+                Some(s) => s
+                    .parse::<f64>()
+                    .map(Some)
+                    .map_err(|_| bad(Some(k + 1), format!("`{s}` is not a number"))),
+            }
+        };
+        let (Some(a), Some(b)) = (num(Some(t1))?, num(Some(t2))?) else {
+            continue;
+        };
+        let err = match (num(e1)?, num(e2)?) {
+            (Some(x), Some(y)) => Some((x, y)),
+            _ => None,
+        };
+        let name = Path::new(rec.get(file).unwrap_or(""))
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        table.insert(name, ((a, b), err));
+    }
+    let mut joined = 0;
+    for r in rows {
+        let name = r
+            .file
+            .as_deref()
+            .and_then(|f| Path::new(f).file_name())
+            .map(|n| n.to_string_lossy().into_owned());
+        if let Some((tau, err)) = name.and_then(|n| table.get(&n)) {
+            r.tau = Some(*tau);
+            r.tau_err = *err;
+            joined += 1;
+        }
+    }
+    Ok(joined)
+}

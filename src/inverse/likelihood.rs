@@ -1,0 +1,172 @@
+//! Per-cell likelihood of ε_ad: a measured contact-zone value a of one
+//! doublet interface, the forward model A(ε_ad, τ1, τ2)
+//! (`inverse::forward`), the image-error model (`inverse::calibration`) and
+//! the two cells' reduced areas, each measured (τ ± τ_err, a normal prior
+//! cut to the table) or unknown (the population prior, uniform):
+//!
+//! L(ε) = ∫∫ p(a | A(ε, τ1, τ2)) p(τ1) p(τ2) dτ1 dτ2,
+//! p(a | A) = (1 − f)·N(a; A + b(A), s²) + f/a_max, s² = σ_fit² + spread(A)² + σ_model²,
+//!
+//! with b, spread and the outlier fraction f from the calibration, σ_fit
+//! the row's own error where it states one, σ_model the surrogate's
+//! residual (only without a calibration: the calibration's residuals are
+//! taken against the surrogate, so its spread holds σ_model already), and
+//! a_max the range of the outlier component. The τ integral
+//! is a product rule: the midpoints of `TAU_NODES` equal slices of a uniform
+//! prior, or Gauss–Hermite-like equally spaced nodes over ±2.5 τ_err with
+//! normal weights for a measured τ. Values are kept as logarithms (a
+//! group's product of many cells underflows otherwise).
+
+use super::calibration::ImageErrorModel;
+use super::forward::ForwardModel;
+
+/// Nodes of a uniform τ prior in the τ integral.
+pub const TAU_NODES: usize = 12;
+
+/// Nodes of a measured τ (normal) in the τ integral.
+const MEASURED_TAU_NODES: usize = 9;
+
+/// Range of the outlier component (µm): any amplitude a doublet can show.
+const OUTLIER_RANGE_UM: f64 = 3.0;
+
+/// What is known of one cell's τ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TauPrior {
+    /// Measured from the cell's outline: τ ± its standard error.
+    Measured {
+        /// τ.
+        tau: f64,
+        /// Standard error (> 0).
+        err: f64,
+    },
+    /// Unknown: uniform over the population range.
+    Uniform {
+        /// Lowest τ.
+        lo: f64,
+        /// Highest τ.
+        hi: f64,
+    },
+}
+
+impl TauPrior {
+    /// Quadrature nodes (τ, weight), weights summing to 1.
+    pub(crate) fn nodes(&self) -> Vec<(f64, f64)> {
+        match *self {
+            TauPrior::Uniform { lo, hi } => {
+                let m = if hi > lo { TAU_NODES } else { 1 };
+                (0..m)
+                    .map(|i| (lo + (hi - lo) * (i as f64 + 0.5) / m as f64, 1.0 / m as f64))
+                    .collect()
+            }
+            TauPrior::Measured { tau, err } => {
+                if !(err > 0.0) {
+                    return vec![(tau, 1.0)];
+                }
+                let m = MEASURED_TAU_NODES;
+                let z = |i: usize| -2.5 + 5.0 * i as f64 / (m - 1) as f64;
+                let w: Vec<f64> = (0..m).map(|i| (-0.5 * z(i) * z(i)).exp()).collect();
+                let total: f64 = w.iter().sum();
+                (0..m).map(|i| (tau + err * z(i), w[i] / total)).collect()
+            }
+        }
+    }
+
+    /// The central value (for tables): τ, or the middle of the range.
+    pub(crate) fn center(&self) -> f64 {
+        match *self {
+            TauPrior::Measured { tau, .. } => tau,
+            TauPrior::Uniform { lo, hi } => 0.5 * (lo + hi),
+        }
+    }
+}
+
+/// One interface to weigh.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellObservation {
+    /// The measured value (µm).
+    pub amplitude_um: f64,
+    /// The row's own fit error (µm; 0 when the row states none).
+    pub fit_err_um: f64,
+    /// First cell's τ.
+    pub tau1: TauPrior,
+    /// Second cell's τ.
+    pub tau2: TauPrior,
+}
+
+/// The pieces every cell's likelihood uses.
+#[derive(Debug, Clone)]
+pub struct LikelihoodModel<'a> {
+    /// The forward model.
+    pub forward: &'a ForwardModel,
+    /// The image-error model.
+    pub errors: &'a ImageErrorModel,
+    /// The ε_ad grid (µJ/m²), ascending: the posterior's support.
+    pub eps_grid: Vec<f64>,
+}
+
+impl LikelihoodModel<'_> {
+    /// ln L(ε) on the grid.
+    pub fn log_likelihood(&self, c: &CellObservation) -> Vec<f64> {
+        let n = self.eps_grid.len();
+        // A calibration measured against the surrogate holds its residual already.
+        let model_var = if self.errors.includes_model_error {
+            0.0
+        } else {
+            self.forward.model_error_um().powi(2)
+        };
+        let mut l = vec![0.0; n];
+        let n1 = c.tau1.nodes();
+        let n2 = c.tau2.nodes();
+        for &(t1, w1) in &n1 {
+            for &(t2, w2) in &n2 {
+                let w = w1 * w2;
+                let curve = self.forward.curve_on(&self.eps_grid, t1, t2);
+                for (lk, &a) in l.iter_mut().zip(&curve) {
+                    *lk += w * density(c, a, self.errors, model_var);
+                }
+            }
+        }
+        l.into_iter()
+            .map(|x| x.max(f64::MIN_POSITIVE).ln())
+            .collect()
+    }
+}
+
+/// p(a | A) of the module header.
+fn density(c: &CellObservation, a_model: f64, errors: &ImageErrorModel, model_var: f64) -> f64 {
+    let (bias, spread, f) = errors.at(a_model);
+    let var = c.fit_err_um * c.fit_err_um + spread * spread + model_var;
+    let r = c.amplitude_um - a_model - bias;
+    let normal = (-0.5 * r * r / var).exp() / (std::f64::consts::TAU * var).sqrt();
+    (1.0 - f) * normal + f / OUTLIER_RANGE_UM
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn tau_nodes_integrate_their_prior() {
+        let u = TauPrior::Uniform { lo: 0.5, hi: 0.7 }.nodes();
+        assert_eq!(u.len(), TAU_NODES);
+        let mean: f64 = u.iter().map(|(t, w)| t * w).sum();
+        let var: f64 = u.iter().map(|(t, w)| (t - 0.6).powi(2) * w).sum();
+        assert!((mean - 0.6).abs() < 1e-12);
+        // Uniform variance (0.2)²/12 = 3.33e-3; the midpoint rule has (1 − 1/m²) of it.
+        assert!((var - 0.04 / 12.0 * (1.0 - 1.0 / 144.0)).abs() < 1e-12);
+        let m = TauPrior::Measured {
+            tau: 0.62,
+            err: 0.01,
+        }
+        .nodes();
+        let mean: f64 = m.iter().map(|(t, w)| t * w).sum();
+        let sd = m
+            .iter()
+            .map(|(t, w)| (t - 0.62).powi(2) * w)
+            .sum::<f64>()
+            .sqrt();
+        assert!((mean - 0.62).abs() < 1e-12);
+        // Nine nodes over ±2.5σ: the standard deviation within 5% of σ.
+        assert!((sd - 0.01).abs() < 5e-4, "{sd}");
+    }
+}
