@@ -1,13 +1,15 @@
-//! `rouleau invert` end to end on the analytical curve: values, bounds,
-//! per-row errors, groups, files.
+//! `rouleau invert --method roots` end to end on the analytical curve:
+//! values, bounds, per-row errors, groups, files.
 
 use std::process::Command;
 
 fn rouleau(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_rouleau"))
-        .args(args)
-        .output()
-        .expect("run rouleau")
+    let mut cmd = Command::new(env!("CARGO_BIN_EXE_rouleau"));
+    cmd.args(args);
+    if args.first() == Some(&"invert") {
+        cmd.args(["--method", "roots"]);
+    }
+    cmd.output().expect("run rouleau")
 }
 
 #[test]

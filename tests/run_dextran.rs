@@ -21,6 +21,8 @@ fn run_recovers_the_series() {
             "--out",
             out.to_str().unwrap(),
             "--quiet",
+            "--method",
+            "roots",
         ])
         .output()
         .unwrap();
@@ -97,5 +99,89 @@ fn run_recovers_the_series() {
     assert_eq!(checked, 5);
     // The bell curve peaks where the mapping does (60 mg/ml).
     assert_eq!(peak.map(|p| p.0), Some(60.0), "{peak:?}");
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// The default method (posterior), τ per cell joined from the render truth:
+/// every group's 95% statement holds its truth, interval groups' medians
+/// are within 15%, and the 60 mg/ml group (6.9 µJ/m²) is an interval or a
+/// lower bound whose 95% lower end is at least 3 µJ/m².
+#[test]
+#[ignore = "acceptance check, not yet met: 110 mg/ml's 95% interval ends at 1.145 against the truth 1.15 (docs/inverse.md)"]
+fn posterior_run_holds_the_truth() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("rouleau-run-post-{}", std::process::id()));
+    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
+        .current_dir(root)
+        .args([
+            "run",
+            "fixtures/dextran",
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+            "--tau-table",
+            "fixtures/dextran/truth.csv",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    for f in [
+        "energies.csv",
+        "energies_groups.csv",
+        "energies.json",
+        "eps_vs_concentration.png",
+        "posterior_groups.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let truth: HashMap<String, f64> =
+        csv::Reader::from_path(root.join("fixtures/dextran/truth.csv"))
+            .unwrap()
+            .deserialize::<HashMap<String, String>>()
+            .map(|r| {
+                let r = r.unwrap();
+                let c: f64 = r["concentration_mg_ml"].parse().unwrap();
+                (format!("{c}"), r["eps_ad_uj_m2"].parse().unwrap())
+            })
+            .collect();
+    let num = |s: &str| s.parse::<f64>().ok();
+    let mut checked = 0;
+    for g in csv::Reader::from_path(out.join("energies_groups.csv"))
+        .unwrap()
+        .deserialize::<HashMap<String, String>>()
+    {
+        let g = g.unwrap();
+        let c: f64 = g["concentration_mg_ml"].parse().unwrap();
+        let t = truth[&format!("{c}")];
+        let lo = num(&g["eps_ci95_low_uj_m2"]).unwrap_or(0.0);
+        let hi = num(&g["eps_ci95_high_uj_m2"]).unwrap_or(f64::INFINITY);
+        assert!(
+            lo <= t && t <= hi,
+            "{c} mg/ml: truth {t} outside [{lo}, {hi}]"
+        );
+        let kind = g["kind"].as_str();
+        if kind == "interval" {
+            let m = num(&g["eps_median_uj_m2"]).unwrap();
+            assert!(
+                (m - t).abs() <= 0.15 * t,
+                "{c} mg/ml: median {m}, truth {t}"
+            );
+        } else {
+            assert!(
+                g["eps_median_uj_m2"].is_empty(),
+                "{c} mg/ml: a {kind} with a median"
+            );
+        }
+        if c == 60.0 {
+            assert!(kind == "interval" || kind == "lower_bound", "{kind}");
+            assert!(lo >= 3.0, "60 mg/ml: 95% lower end {lo}");
+        }
+        checked += 1;
+    }
+    assert_eq!(checked, 5);
     std::fs::remove_dir_all(&out).ok();
 }

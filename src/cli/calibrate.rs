@@ -20,7 +20,7 @@ pub struct CalibrateArgs {
     /// Rendered design sets (folders with design.csv and truth.csv).
     #[arg(required = true)]
     pub sets: Vec<PathBuf>,
-    /// Forward table (default: the shipped models/tables/forward_doublets.csv).
+    /// Forward table (default: the shipped models/tables/posterior/forward_doublets.csv).
     #[arg(long, value_name = "CSV")]
     pub forward_table: Option<PathBuf>,
     /// The measure compared (`amplitude`, `amplitude-fixed`, `sagitta`).
@@ -71,7 +71,10 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
         sets: args.sets.clone(),
         forward_table: match &args.forward_table {
             Some(p) => p.clone(),
-            None => shipped("models/tables/forward_doublets.csv", "--forward-table CSV")?,
+            None => shipped(
+                "models/tables/posterior/forward_doublets.csv",
+                "--forward-table CSV",
+            )?,
         },
         measure,
         batch: analyze::batch_settings(&a, &model)?,

@@ -115,8 +115,7 @@ fn report_surrogate(rows: &[SweepRow], out: &Path) -> anyhow::Result<()> {
     ] {
         let f = ForwardModel::from_rows(rows, m, out)?;
         eprintln!(
-            "surrogate ({}): residual rms {:.4} um, max {:.4} um; tau interpolation rms {:.4} um; model error {:.4} um",
-            format!("{m:?}"),
+            "surrogate ({m:?}): residual rms {:.4} um, max {:.4} um; tau interpolation rms {:.4} um; model error {:.4} um",
             f.fit_rms_um,
             f.fit_max_um,
             f.tau_interp_rms_um,

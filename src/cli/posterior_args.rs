@@ -25,10 +25,10 @@ pub struct PosteriorArgs {
     /// Inversion method.
     #[arg(long, value_enum, default_value_t = MethodArg::Posterior)]
     pub method: MethodArg,
-    /// Forward table A(ε_ad, τ1, τ2) (default: the shipped models/tables/forward_doublets.csv).
+    /// Forward table A(ε_ad, τ1, τ2) (default: the shipped models/tables/posterior/forward_doublets.csv).
     #[arg(long, value_name = "CSV")]
     pub forward_table: Option<PathBuf>,
-    /// Image-error calibration (default: the shipped models/tables/image_error.csv).
+    /// Image-error calibration (default: the shipped models/tables/posterior/image_error.csv).
     #[arg(long, value_name = "CSV")]
     pub calibration: Option<PathBuf>,
     /// Uniform τ prior of cells without a measured τ, `LO:HI` (default: the model's τ range).
@@ -66,12 +66,15 @@ pub fn posterior_job(
     };
     let forward_table = match &args.forward_table {
         Some(p) => p.clone(),
-        None => shipped("models/tables/forward_doublets.csv", "--forward-table CSV")?,
+        None => shipped(
+            "models/tables/posterior/forward_doublets.csv",
+            "--forward-table CSV",
+        )?,
     };
     let calibration = match &args.calibration {
         Some(p) => Some(p.clone()),
         None => Some(shipped(
-            "models/tables/image_error.csv",
+            "models/tables/posterior/image_error.csv",
             "--calibration CSV",
         )?),
     };

@@ -312,3 +312,74 @@ pub fn join_tau(rows: &mut [Measurement], path: &Path) -> Result<usize> {
     }
     Ok(joined)
 }
+
+#[cfg(test)]
+mod tests {
+    //! Simulation-based calibration (Talts et al. 2018): cohorts drawn from
+    //! the priors and the forward and image-error models, inverted with the
+    //! same models; the central 68% and 95% credible intervals must cover
+    //! the drawn ε_ad at their nominal rates.
+    use super::*;
+    use crate::inverse::table::AmplitudeMeasure;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn normal(rng: &mut ChaCha8Rng) -> f64 {
+        let (u, v): (f64, f64) = (rng.random(), rng.random());
+        (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    #[test]
+    fn credible_intervals_cover_at_their_nominal_rates() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/tables/posterior");
+        let forward = ForwardModel::load(
+            &root.join("forward_doublets.csv"),
+            AmplitudeMeasure::AmplitudeFixed,
+        )
+        .unwrap();
+        let errors = ImageErrorModel::load(&root.join("image_error.csv")).unwrap();
+        let s = BayesSettings {
+            tau_prior: (0.55, 0.70),
+            eps_step_uj_m2: 0.05,
+            ..Default::default()
+        };
+        let (cohorts, cells) = (240, 4);
+        let mut rng = ChaCha8Rng::seed_from_u64(2017);
+        let mut rows = Vec::new();
+        let mut truth = Vec::new();
+        for k in 0..cohorts {
+            let eps = 10.0 * rng.random::<f64>();
+            truth.push(eps);
+            for _ in 0..cells {
+                let mut tau = || 0.55 + 0.15 * rng.random::<f64>();
+                let (t1, t2) = (tau(), tau());
+                let a = forward.amplitude(eps, t1, t2);
+                let (bias, spread, _) = errors.at(a);
+                let group = GroupKey {
+                    agent: Some("sbc".into()),
+                    concentration_mg_ml: Some(k as f64),
+                    label: None,
+                };
+                let m = a + bias + spread * normal(&mut rng);
+                rows.push(Measurement::amplitude_only(rows.len() + 1, m, group));
+            }
+        }
+        let r = invert_posterior(&rows, &forward, &errors, &s, &|| {}).unwrap();
+        assert_eq!(r.groups.len(), cohorts);
+        let (mut in68, mut in95) = (0, 0);
+        for g in &r.groups {
+            let eps = truth[g.group.concentration_mg_ml.unwrap() as usize];
+            let (a, b) = g.summary.central68;
+            in68 += (a <= eps && eps <= b) as usize;
+            let (a, b) = g.summary.central95;
+            in95 += (a <= eps && eps <= b) as usize;
+        }
+        let (c68, c95) = (
+            100.0 * in68 as f64 / cohorts as f64,
+            100.0 * in95 as f64 / cohorts as f64,
+        );
+        eprintln!("SBC: {cohorts} cohorts, 68% intervals cover {c68:.1}%, 95% cover {c95:.1}%");
+        assert!((c68 - 68.0).abs() <= 5.0, "68% intervals cover {c68:.1}%");
+        assert!((c95 - 95.0).abs() <= 5.0, "95% intervals cover {c95:.1}%");
+    }
+}
