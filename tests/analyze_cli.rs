@@ -118,7 +118,11 @@ fn batch_outputs_and_failure_exit() {
     ] {
         assert!(!itf[key].is_null(), "missing {key}");
     }
-    assert_eq!(a["aggregates"][0]["cells"], 2);
+    assert_eq!(a["aggregates"][0]["n_cells"], 2);
+    assert_eq!(
+        a["aggregates"][0]["cells"].as_array().map(|c| c.len()),
+        Some(2)
+    );
     assert_eq!(a["aggregates"][0]["touches_border"], false);
     let broken = files
         .iter()

@@ -15,6 +15,7 @@
 //!   smallest centroid x, then y) and visits cells breadth first, so in a
 //!   rouleau index 0 is the interface at a tip and the indices follow the chain.
 
+use super::cell_outline::trace_region;
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
 use super::grid_search::first_minimum;
 use super::skeleton_graph::SkeletonGraph;
@@ -30,6 +31,9 @@ pub(crate) struct Cell {
     pub(crate) centroid: [f64; 2],
     /// Skeleton pixels bounding the interior (its outline), [x, y] pixels, raster order.
     pub(crate) outline: Vec<[f64; 2]>,
+    /// The interior's outer boundary pixels in order around it, [x, y]
+    /// pixels ([`super::cell_outline::trace_region`]).
+    pub(crate) chain: Vec<[f64; 2]>,
 }
 
 /// An interface between two cells.
@@ -214,9 +218,14 @@ fn describe_cells(
         }
     }
     let mut label_area = vec![0usize; n_cells];
+    let mut chains: Vec<Vec<[f64; 2]>> = vec![Vec::new(); n_cells];
     for (l, c) in cell_of_label.iter().enumerate() {
         if let Some(c) = c {
             label_area[*c] = lc.areas[l];
+            chains[*c] = trace_region(&lc.labels, lc.w, lc.h, l as u32)
+                .into_iter()
+                .map(|p| [(p[0] + lc.x0) as f64, (p[1] + lc.y0) as f64])
+                .collect();
         }
     }
     (0..n_cells)
@@ -227,6 +236,7 @@ fn describe_cells(
                 sums[c].1 / label_area[c] as f64,
             ],
             outline: std::mem::take(&mut outlines[c]),
+            chain: std::mem::take(&mut chains[c]),
         })
         .collect()
 }

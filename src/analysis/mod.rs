@@ -5,9 +5,11 @@
 
 pub(crate) mod aggregate;
 pub mod batch;
+pub mod cell_outline;
 pub(crate) mod components;
 pub(crate) mod contact_end;
 pub mod enhance;
+pub(crate) mod flat_evidence;
 pub(crate) mod focus;
 pub(crate) mod grid_search;
 pub(crate) mod mask_clean;

@@ -11,16 +11,21 @@
 //! centres in µm, junction to junction) measured by the shared
 //! [`measure_contact_zone`].
 //!
-//! Flat criterion for images: an interface is flat when its sagitta is below
-//! `flat_sagitta_px` pixels (default 1): a straight digital line already
-//! deviates by up to half a pixel from its chord, and the skeleton's
-//! junction ends add about as much, so a bend under one pixel cannot be told
-//! from a flat contact.
+//! Flat criterion for images: on evidence by default
+//! ([`super::flat_evidence`]: |A| within 2.5 of its own error σ_A of zero,
+//! A and σ_A still reported); with `flat_on_evidence` off, an interface is
+//! flat when its sagitta is below `flat_sagitta_px` pixels (a straight
+//! digital line deviates by up to half a pixel from its chord, and the
+//! skeleton's junction ends add about as much).
+//!
+//! Each cell's closed outline and reduced area τ: [`super::cell_outline`].
 
 use super::aggregate::{find_aggregates, Cell, FoundInterface};
+use super::cell_outline::{fit_outline, CellOutline};
 use super::components::components_8;
 use super::contact_end::{place_ends, FreeMembranes};
 use super::enhance::plane_free_blur_rows;
+use super::flat_evidence::{amplitude_err_um, decide_flat};
 use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
 use super::skeleton::skeletonize_listed;
 use super::skeleton_graph::SkeletonGraph;
@@ -68,6 +73,10 @@ pub struct AnalyzeSettings {
     /// the interface (renderer fixtures: bulges 20/24 instead of 23/24).
     #[serde(default = "default_true")]
     pub ridge_end_bound: bool,
+    /// Call an interface flat when its amplitude is within 2.5 σ_A of zero
+    /// ([`super::flat_evidence`]) instead of by `flat_sagitta_px`.
+    #[serde(default = "default_true")]
+    pub flat_on_evidence: bool,
 }
 
 impl Default for AnalyzeSettings {
@@ -85,6 +94,7 @@ impl Default for AnalyzeSettings {
             flat_sagitta_px: 1.0,
             measure: MeasureSettings::default(),
             ridge_end_bound: true,
+            flat_on_evidence: true,
         }
     }
 }
@@ -100,8 +110,12 @@ pub struct InterfaceResult {
     pub index: usize,
     /// The two junctions, [x, y] pixels.
     pub junctions_px: [[f64; 2]; 2],
+    /// The two cells it joins (indices into [`AggregateResult::outlines`]'s cells).
+    pub cells: [usize; 2],
     /// The measurement.
     pub zone: ContactZone,
+    /// 1σ error of `zone.amplitude_um` ([`super::flat_evidence`], µm).
+    pub amplitude_err_um: f64,
     /// The fit frame (µm), to draw the fitted sine.
     pub(crate) frame: Frame,
     /// The interface polyline, [x, y] pixels.
@@ -113,6 +127,9 @@ pub struct InterfaceResult {
 pub struct AggregateResult {
     /// Number of cells.
     pub cells: usize,
+    /// Each cell's outline and geometry, in cell order (a cell whose
+    /// outline could not be fitted is left out).
+    pub outlines: Vec<CellOutline>,
     /// Whether it comes within the border margin of the image edge.
     pub(crate) touches_border: bool,
     /// Measured interfaces, ordered from one tip.
@@ -122,6 +139,11 @@ pub struct AggregateResult {
 }
 
 impl AggregateResult {
+    /// The outline of cell `index`, if it was fitted.
+    pub fn outline(&self, index: usize) -> Option<&CellOutline> {
+        self.outlines.iter().find(|o| o.index == index)
+    }
+
     /// The status of one of its interfaces in the results table: `ok`, with
     /// `; poor fit` or `; short fit` from the fit quality and `; touches
     /// border` when the aggregate reaches the image edge.
@@ -238,7 +260,11 @@ pub fn analyze_page(
     let background_img = stretch.lo as f64 + background / stretch.k as f64;
     let bound = settings.ridge_end_bound.then_some((&img, background_img));
     let mut measure = settings.measure;
-    measure.classify.flat_sagitta_um = settings.flat_sagitta_px * pixel_um;
+    measure.classify.flat_sagitta_um = if settings.flat_on_evidence {
+        0.0
+    } else {
+        settings.flat_sagitta_px * pixel_um
+    };
     let aggregates = found
         .into_iter()
         .map(|agg| {
@@ -252,18 +278,35 @@ pub fn analyze_page(
             for f in &agg.interfaces {
                 let bound = free.as_ref().map(|(image, free)| (*image, free));
                 match measure_interface(f, &agg.cells, bound, pixel_um, &measure) {
-                    Some((zone, frame, polyline_px)) => interfaces.push(InterfaceResult {
-                        index: interfaces.len(),
-                        junctions_px: [polyline_px[0], polyline_px[polyline_px.len() - 1]],
-                        zone,
-                        frame,
-                        polyline_px,
-                    }),
+                    Some((mut zone, frame, polyline_px)) => {
+                        let amplitude_err_um = amplitude_err_um(&zone, pixel_um);
+                        if settings.flat_on_evidence {
+                            decide_flat(&mut zone, amplitude_err_um);
+                        }
+                        interfaces.push(InterfaceResult {
+                            index: interfaces.len(),
+                            junctions_px: [polyline_px[0], polyline_px[polyline_px.len() - 1]],
+                            cells: f.cells,
+                            zone,
+                            amplitude_err_um,
+                            frame,
+                            polyline_px,
+                        })
+                    }
                     None => unmeasured += 1,
                 }
             }
+            let outlines = agg
+                .cells
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| {
+                    fit_outline(i, &c.chain, &img, pixel_um, settings.border_margin_px)
+                })
+                .collect();
             AggregateResult {
                 cells: agg.cells.len(),
+                outlines,
                 touches_border: agg.touches_border,
                 interfaces,
                 unmeasured,

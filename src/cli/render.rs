@@ -18,7 +18,7 @@ use rouleau::measure::contour_contacts::ContactSettings;
 use rouleau::model::AgentMapping;
 use rouleau::render::design_set::{write_design_set, DesignSetSettings, ForwardModel};
 use rouleau::render::set::{
-    place_distractors, write_item, write_set, Occupancy, SetItem, SetSettings,
+    place_distractors, write_item, write_set, Occupancy, SetItem, SetMix, SetSettings,
 };
 use rouleau::render::{
     AggregateSpec, Camera, CellSpec, ExactAggregate, InterfaceClass, InterfaceSpec, Optics,
@@ -55,6 +55,17 @@ pub enum UnitArg {
     Imagej,
 }
 
+/// What the images of a set draw.
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+pub enum MixArg {
+    /// Doublets of every class, rouleaux every fifth image, a lone-cell image last.
+    Standard,
+    /// Steep sigmoid doublets (A 1.5–1.9 µm) with faint membranes (high noise).
+    SteepNoisy,
+    /// Rouleaux of 3–10 cells.
+    Rouleaux,
+}
+
 /// Forward model of a design set.
 #[derive(Debug, Clone, Copy, clap::ValueEnum)]
 pub enum ForwardArg {
@@ -73,6 +84,9 @@ pub struct RenderArgs {
     /// Number of images of a set.
     #[arg(long, default_value_t = 40)]
     pub count: usize,
+    /// What the images of a set draw.
+    #[arg(long, value_enum, default_value = "standard")]
+    pub mix: MixArg,
     /// Write a concentration series of doublets with a design.csv into this folder
     /// (ε_ad from the agent mapping, τ per cell from --tau-range, contact from --forward).
     #[arg(long, value_name = "DIR", conflicts_with_all = ["set", "contours", "out"])]
@@ -224,6 +238,11 @@ pub fn run(args: RenderArgs) -> anyhow::Result<()> {
             count: args.count,
             seed: args.seed,
             size_px: args.size,
+            mix: match args.mix {
+                MixArg::Standard => SetMix::Standard,
+                MixArg::SteepNoisy => SetMix::SteepNoisy,
+                MixArg::Rouleaux => SetMix::Rouleaux,
+            },
             ..SetSettings::default()
         };
         let truths = write_set(dir, &settings)?;

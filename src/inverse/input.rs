@@ -1,6 +1,7 @@
 //! Measured amplitudes to invert: `rouleau analyze` output (CSV or JSON) or
 //! a plain CSV with an `amplitude_um` column and optional `tau1`, `tau2`,
-//! `kappa_scale`, `group`, `flat`, `amplitude_min_um`, `amplitude_max_um`
+//! `tau1_err`, `tau2_err` (each cell's measured τ and its 1σ error, as
+//! `rouleau analyze` writes them), `kappa_scale`, `group`, `flat`, `amplitude_min_um`, `amplitude_max_um`
 //! and design columns (`agent`, `concentration_mg_ml`, `cell_state`), or a
 //! separate design CSV joined on `file`.
 //!
@@ -44,6 +45,8 @@ pub struct Measurement {
     pub flat: bool,
     /// Per-row reduced areas, if given.
     pub tau: Option<(f64, f64)>,
+    /// 1σ errors of those reduced areas, if given.
+    pub tau_err: Option<(f64, f64)>,
     /// Per-row κ scale, if given.
     pub kappa_scale: Option<f64>,
     /// Group of the row.
@@ -64,6 +67,7 @@ impl Measurement {
             amplitude_high_um: None,
             flat: false,
             tau: None,
+            tau_err: None,
             kappa_scale: None,
             group,
             error: None,
@@ -115,7 +119,7 @@ pub(crate) fn from_reports(
         AmplitudeMeasure::Amplitude | AmplitudeMeasure::AmplitudeFixed
     );
     let mut rows: Vec<Measurement> = Vec::new();
-    let mut push = |file: &Path, zone: Option<&ContactZone>, status: String| {
+    let mut push = |file: &Path, zone: Option<&ContactZone>, cells: CellTaus, status: String| {
         let error = (status != "ok").then(|| format!("analysis status `{status}`"));
         rows.push(Measurement {
             row: rows.len() + 1,
@@ -124,7 +128,8 @@ pub(crate) fn from_reports(
             amplitude_low_um: zone.filter(|_| windowed).map(|z| z.amplitude_min_um),
             amplitude_high_um: zone.filter(|_| windowed).map(|z| z.amplitude_max_um),
             flat: zone.is_some_and(|z| z.flat),
-            tau: None,
+            tau: cells.map(|c| (c[0].0, c[1].0)),
+            tau_err: cells.map(|c| (c[0].1, c[1].1)),
             kappa_scale: None,
             group: GroupKey::default(),
             error: error.or_else(|| {
@@ -135,14 +140,19 @@ pub(crate) fn from_reports(
     };
     for r in reports {
         match &r.outcome {
-            Err(e) => push(&r.file, None, format!("error: {e}")),
+            Err(e) => push(&r.file, None, None, format!("error: {e}")),
             Ok(aggs) if aggs.iter().all(|a| a.interfaces.is_empty()) => {
-                push(&r.file, None, "no interface".into())
+                push(&r.file, None, None, "no interface".into())
             }
             Ok(aggs) => {
                 for agg in aggs {
                     for i in &agg.interfaces {
-                        push(&r.file, Some(&i.zone), agg.interface_status(i));
+                        // Both cells' τ or none, as the CSV table's columns.
+                        let [a, b] = i.cells.map(|c| agg.outline(c));
+                        let cells = a
+                            .zip(b)
+                            .map(|(a, b)| [a, b].map(|o| (o.geometry.tau, o.tau_err)));
+                        push(&r.file, Some(&i.zone), cells, agg.interface_status(i));
                     }
                 }
             }
@@ -153,6 +163,9 @@ pub(crate) fn from_reports(
     }
     Ok(rows)
 }
+
+/// Both cells' (τ, τ error) of an interface, when both outlines were fitted.
+type CellTaus = Option<[(f64, f64); 2]>;
 
 type Design = BTreeMap<String, GroupKey>;
 
@@ -285,11 +298,13 @@ fn parse_csv(
                 }
             },
         };
-        let tau = match (num("tau1"), num("tau2")) {
+        let pair = |a: &str, b: &str| match (num(a), num(b)) {
             (Some(a), Some(b)) => Some((a, b)),
             (Some(a), None) | (None, Some(a)) => Some((a, a)),
             _ => None,
         };
+        let tau = pair("tau1", "tau2");
+        let tau_err = pair("tau1_err", "tau2_err");
         out.push(Measurement {
             row,
             file: get("file").map(str::to_string),
@@ -306,6 +321,7 @@ fn parse_csv(
             },
             flat: get("flat").is_some_and(|s| matches!(s, "true" | "1" | "yes")),
             tau,
+            tau_err,
             kappa_scale: num("kappa_scale"),
             group: GroupKey {
                 agent: get("agent").map(str::to_string),
@@ -346,6 +362,7 @@ fn parse_analyze_json(
                 amplitude_high_um: None,
                 flat: false,
                 tau: None,
+                tau_err: None,
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error: Some(format!("analysis status `{status}`: {reason}")),
@@ -357,13 +374,26 @@ fn parse_analyze_json(
             .and_then(|a| a.as_array())
             .cloned()
             .unwrap_or_default();
-        for iface in aggregates.iter().flat_map(|a| {
+        for (agg, iface) in aggregates.iter().flat_map(|a| {
             a.get("interfaces")
                 .and_then(|i| i.as_array())
                 .cloned()
                 .unwrap_or_default()
+                .into_iter()
+                .map(move |i| (a, i))
         }) {
             let num = |n: &str| iface.get(n).and_then(|x| x.as_f64());
+            // Each joined cell's τ and error from the aggregate's `cells` list.
+            let cell = |k: usize| -> Option<(f64, f64)> {
+                let want = iface.get("cells")?.as_array()?.get(k)?.as_u64()?;
+                let c = agg
+                    .get("cells")?
+                    .as_array()?
+                    .iter()
+                    .find(|c| c.get("index").and_then(|i| i.as_u64()) == Some(want))?;
+                Some((c.get("tau")?.as_f64()?, c.get("tau_err")?.as_f64()?))
+            };
+            let cells = cell(0).zip(cell(1));
             let amplitude = num(measure.column()).or_else(|| num("amplitude_um"));
             let error = match amplitude {
                 Some(a) if a >= 0.0 => None,
@@ -376,7 +406,8 @@ fn parse_analyze_json(
                 amplitude_low_um: num("amplitude_min_um"),
                 amplitude_high_um: num("amplitude_max_um"),
                 flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
-                tau: None,
+                tau: cells.map(|(a, b)| (a.0, b.0)),
+                tau_err: cells.map(|(a, b)| (a.1, b.1)),
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error,

@@ -9,6 +9,7 @@
 pub(crate) mod contact_zone;
 pub mod contour_contacts;
 pub(crate) mod frame;
+pub mod reduced_area;
 pub(crate) mod shape_class;
 pub(crate) mod sine_fit;
 pub(crate) mod trig;

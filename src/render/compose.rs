@@ -17,6 +17,7 @@ use super::truth::{
 use crate::error::{Error, Result};
 use crate::io::contours::CellContour;
 use crate::measure::contour_contacts::{feret_diameter_um, find_contacts, ContactSettings};
+use crate::measure::reduced_area::{polygon_centroid, CellGeometry};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -326,6 +327,7 @@ impl RenderJob {
                 diameter_um: l.cell.diameter_um,
                 thickness_um: l.cell.thickness_um,
                 rotation_deg: l.placement.rotation_deg,
+                shape: CellGeometry::of_polygon(&lone_cell(l.cell)),
             })
             .collect();
         let debris = self
@@ -407,6 +409,16 @@ fn aggregate_truth(a: &PlacedAggregate, cam: &Camera) -> AggregateTruth {
         centre_px: a.placement.to_px([0.0, 0.0], p),
         bbox_px,
         touches_border,
+        cell_shapes: agg
+            .cells
+            .iter()
+            .filter_map(|c| CellGeometry::of_polygon(c))
+            .collect(),
+        cell_centres_px: agg
+            .cells
+            .iter()
+            .map(|c| a.placement.to_px(polygon_centroid(c), p))
+            .collect(),
         interfaces,
     }
 }

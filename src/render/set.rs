@@ -45,6 +45,21 @@ pub struct SetSettings {
     pub size_px: usize,
     /// Pages of the z-stacks (fewer than 3: no stacks).
     pub stack_pages: usize,
+    /// What the images draw.
+    pub mix: SetMix,
+}
+
+/// What a set's images draw.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SetMix {
+    /// Doublets of every class, rouleaux every fifth image, a lone-cell image last.
+    #[default]
+    Standard,
+    /// Steep sigmoid doublets only (A 1.5–1.9 µm, up to ≈ 0.28 λ), faint
+    /// membranes (10–25 photons: high noise).
+    SteepNoisy,
+    /// Rouleaux of 3–10 cells only.
+    Rouleaux,
 }
 
 impl Default for SetSettings {
@@ -54,6 +69,7 @@ impl Default for SetSettings {
             seed: 1,
             size_px: 256,
             stack_pages: 5,
+            mix: SetMix::Standard,
         }
     }
 }
@@ -95,7 +111,11 @@ pub fn plan_set(s: &SetSettings) -> Result<Vec<SetItem>> {
         .map(|k| {
             let mut rng = ChaCha8Rng::seed_from_u64(s.seed);
             rng.set_stream(k as u64);
-            let kind = if s.count >= 8 && k == s.count - 1 {
+            let kind = if s.mix == SetMix::SteepNoisy {
+                Kind::Doublet(InterfaceClass::Sigmoid)
+            } else if s.mix == SetMix::Rouleaux {
+                Kind::Rouleau
+            } else if s.count >= 8 && k == s.count - 1 {
                 Kind::LoneOnly
             } else if k % 5 == 4 {
                 Kind::Rouleau
@@ -135,11 +155,12 @@ fn random_sign(rng: &mut ChaCha8Rng) -> f64 {
     }
 }
 
-fn doublet_spec(class: InterfaceClass, rng: &mut ChaCha8Rng) -> AggregateSpec {
+fn doublet_spec(class: InterfaceClass, mix: SetMix, rng: &mut ChaCha8Rng) -> AggregateSpec {
     let dimple = matches!(class, InterfaceClass::Sigmoid | InterfaceClass::Flat);
     let cells = vec![random_cell(rng, dimple), random_cell(rng, dimple)];
     let amplitude_um = match class {
         InterfaceClass::Flat => 0.0,
+        InterfaceClass::Sigmoid if mix == SetMix::SteepNoisy => uniform(rng, 1.5, 1.9),
         InterfaceClass::Sigmoid => uniform(rng, 0.2, 2.5),
         _ => uniform(rng, 0.3, 2.5),
     };
@@ -153,8 +174,9 @@ fn doublet_spec(class: InterfaceClass, rng: &mut ChaCha8Rng) -> AggregateSpec {
     }
 }
 
-fn rouleau_spec(rng: &mut ChaCha8Rng) -> AggregateSpec {
-    let n = rng.random_range(3..=7usize);
+fn rouleau_spec(mix: SetMix, rng: &mut ChaCha8Rng) -> AggregateSpec {
+    let most = if mix == SetMix::Rouleaux { 10 } else { 7 };
+    let n = rng.random_range(3..=most);
     let cells = (0..n).map(|_| random_cell(rng, false)).collect();
     let interfaces = (0..n - 1)
         .map(|_| {
@@ -217,7 +239,12 @@ impl Occupancy {
 fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Result<SetItem> {
     let pixel_um = (200.0 + 5.0 * rng.random_range(0..=20u32) as f64) / 1000.0;
     let bits = if rng.random::<bool>() { 8 } else { 16 };
-    let photons = (uniform(rng, 10f64.ln(), 120f64.ln())).exp();
+    let brightest = if s.mix == SetMix::SteepNoisy {
+        25.0
+    } else {
+        120.0
+    };
+    let photons = (uniform(rng, 10f64.ln(), f64::ln(brightest))).exp();
     let background = uniform(rng, 1.0, 10.0);
     let peak = 2.0 * photons + background;
     let camera = Camera {
@@ -260,8 +287,8 @@ fn plan_item(k: usize, kind: Kind, s: &SetSettings, rng: &mut ChaCha8Rng) -> Res
     };
     let mut aggregates = Vec::new();
     let spec = match kind {
-        Kind::Doublet(class) => Some(doublet_spec(class, rng)),
-        Kind::Rouleau => Some(rouleau_spec(rng)),
+        Kind::Doublet(class) => Some(doublet_spec(class, s.mix, rng)),
+        Kind::Rouleau => Some(rouleau_spec(s.mix, rng)),
         Kind::LoneOnly => None,
     };
     if let Some(spec) = spec {
@@ -413,7 +440,7 @@ pub(crate) fn write_truth(path: &Path, truth: &ImageTruth) -> Result<()> {
     write_atomic(path, format!("{text}\n").as_bytes())
 }
 
-const CSV_HEADER: [&str; 31] = [
+const CSV_HEADER: [&str; 33] = [
     "file",
     "kind",
     "aggregate",
@@ -445,6 +472,8 @@ const CSV_HEADER: [&str; 31] = [
     "membrane_photons",
     "background_photons",
     "touches_border",
+    "tau1",
+    "tau2",
 ];
 
 /// The `truth.csv` index: one row per interface (`kind` = interface), per
@@ -496,6 +525,10 @@ pub(crate) fn truth_csv(truths: &[ImageTruth]) -> Result<String> {
                 ];
                 row.extend(common(a.rotation_deg));
                 row.push(a.touches_border.to_string());
+                // Each joined cell's τ, from the contour it was drawn from.
+                for c in f.cells {
+                    row.push(opt(a.cell_shapes.get(c).map(|g| g.tau)));
+                }
                 w.write_record(&row).map_err(err)?;
             }
         }
@@ -520,7 +553,7 @@ pub(crate) fn truth_csv(truths: &[ImageTruth]) -> Result<String> {
                 String::new(),
             ]);
             row.extend(common(rot));
-            row.push(String::new());
+            row.extend(std::iter::repeat_n(String::new(), 3));
             w.write_record(&row).map_err(err)?;
         }
     }

@@ -2,12 +2,14 @@
 //! interface the generated class, amplitude and wavelength, the shared
 //! measurement (`analysis::measure_contact_zone`, default settings, chord
 //! frame) on the exact noise-free geometry, the junctions in pixels and the
-//! cells it joins. Pixel coordinates: x = column, y = row, pixel centres at
+//! cells it joins; per aggregate each cell's exact geometry and reduced
+//! area τ ([`CellGeometry`]). Pixel coordinates: x = column, y = row, pixel centres at
 //! integers, origin top-left. Lone cells and debris are listed too.
 
 use super::camera::Camera;
 use super::optics::Optics;
 use super::shapes::{AggregateSpec, InterfaceClass};
+use crate::measure::reduced_area::CellGeometry;
 use crate::measure::{measure_contact_zone, ContactZone, MeasureError, MeasureSettings};
 use serde::{Deserialize, Serialize};
 
@@ -58,6 +60,14 @@ pub struct AggregateTruth {
     pub(crate) bbox_px: [f64; 4],
     /// Whether an outline comes within 2 pixels of the image border.
     pub touches_border: bool,
+    /// Each cell's geometry (area, perimeter, reduced area τ, diameter,
+    /// thickness) from the exact contour it was drawn from, in cell order
+    /// (empty in sidecars written before it was recorded).
+    #[serde(default)]
+    pub cell_shapes: Vec<CellGeometry>,
+    /// Each cell's area centroid (pixels), in cell order.
+    #[serde(default)]
+    pub cell_centres_px: Vec<[f64; 2]>,
     /// Interfaces from the tip.
     pub interfaces: Vec<InterfaceTruth>,
 }
@@ -66,13 +76,16 @@ pub struct AggregateTruth {
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct LoneCellTruth {
     /// Centre (pixels).
-    pub(crate) centre_px: [f64; 2],
+    pub centre_px: [f64; 2],
     /// Diameter (µm).
     pub(crate) diameter_um: f64,
     /// Thickness (µm).
     pub(crate) thickness_um: f64,
     /// Rotation (degrees).
     pub(crate) rotation_deg: f64,
+    /// Geometry and τ of the drawn contour (absent in older sidecars).
+    #[serde(default)]
+    pub shape: Option<CellGeometry>,
 }
 
 /// Truth of a debris blob.

@@ -1,5 +1,6 @@
 //! Outputs for people and other tools: plots (PNG + SVG), tables and overlays.
 
+pub(crate) mod cells_table;
 pub mod design_plots;
 pub mod design_summary;
 pub mod groups_table;

@@ -1,5 +1,6 @@
 //! Overlay pictures for checking fits by eye: the page (contrast-stretched
-//! gray), the pruned skeleton (blue), each interface (yellow) with its
+//! gray), the pruned skeleton (blue), each cell's fitted outline (magenta),
+//! each interface (yellow) with its
 //! junctions (green), the fitted sine drawn in place (red) and its index,
 //! class and amplitude written beside it. Lines drawn with `imageproc`;
 //! text in DejaVu Sans Mono (embedded), rasterised with `ab_glyph` directly
@@ -22,6 +23,7 @@ const INTERFACE: Rgb<u8> = Rgb([255, 220, 0]);
 const SINE: Rgb<u8> = Rgb([255, 40, 40]);
 const JUNCTION: Rgb<u8> = Rgb([0, 230, 0]);
 const TEXT: Rgb<u8> = Rgb([255, 255, 255]);
+const OUTLINE: Rgb<u8> = Rgb([255, 0, 200]);
 
 /// Draw the overlay of `analysis` on `page` (pixel size `pixel_um`).
 pub(crate) fn overlay_image(
@@ -59,6 +61,16 @@ pub(crate) fn overlay_image(
                         SKELETON,
                     );
                 }
+            }
+        }
+    }
+    for agg in &analysis.aggregates {
+        // Cell outlines first, so interfaces and sines are drawn over them.
+        for o in &agg.outlines {
+            let n = o.points_px.len();
+            for k in 0..n {
+                let (a, b) = (o.points_px[k], o.points_px[(k + 1) % n]);
+                draw_line_segment_mut(&mut img, at(a), at(b), OUTLINE);
             }
         }
     }

@@ -5,6 +5,12 @@
 //! [`ContactZone`]. Pixel coordinates: x = column, y = row, pixel centres
 //! at integers, origin top-left. Pages are 0-based.
 //!
+//! Per interface the CSV also carries `amplitude_err_um` and the two joined
+//! cells' `tau1`, `tau2`, `tau1_err`, `tau2_err` (what `rouleau invert`
+//! reads); JSON lists each aggregate's `cells` (outline geometry, τ) and
+//! `n_cells`, and each interface's `cells: [i, j]`. Next to a CSV table,
+//! `cells.csv` lists every cell ([`super::cells_table`]).
+//!
 //! CSV `status`: `ok` for a measured interface, with `; poor fit` or
 //! `; short fit` from the fit-quality flag and `; touches border` when its
 //! aggregate reaches the image edge; `no interface` for a page without any
@@ -12,6 +18,7 @@
 //! that failed. The origin's `warnings` are joined by `; `.
 
 use crate::analysis::batch::PageReport;
+use crate::analysis::cell_outline::CellOutline;
 use crate::analysis::pipeline::AggregateResult;
 use crate::error::{Error, Result};
 use crate::io::page_origin::PageOrigin;
@@ -32,6 +39,11 @@ struct CsvRow<'a> {
     interface: Option<usize>,
     #[serde(flatten)]
     zone: Option<&'a ContactZone>,
+    amplitude_err_um: Option<f64>,
+    tau1: Option<f64>,
+    tau2: Option<f64>,
+    tau1_err: Option<f64>,
+    tau2_err: Option<f64>,
     x0_px: Option<f64>,
     y0_px: Option<f64>,
     x1_px: Option<f64>,
@@ -50,6 +62,11 @@ pub(crate) fn csv_columns() -> Vec<String> {
         cells: Some(0),
         interface: Some(0),
         zone: Some(&zone),
+        amplitude_err_um: Some(0.0),
+        tau1: Some(0.0),
+        tau2: Some(0.0),
+        tau1_err: Some(0.0),
+        tau2_err: Some(0.0),
         x0_px: Some(0.0),
         y0_px: Some(0.0),
         x1_px: Some(0.0),
@@ -70,6 +87,11 @@ pub(crate) fn to_csv(reports: &[PageReport]) -> Result<String> {
             cells,
             interface: None,
             zone: None,
+            amplitude_err_um: None,
+            tau1: None,
+            tau2: None,
+            tau1_err: None,
+            tau2_err: None,
             x0_px: None,
             y0_px: None,
             x1_px: None,
@@ -88,11 +110,17 @@ pub(crate) fn to_csv(reports: &[PageReport]) -> Result<String> {
                 .flat_map(|(a, agg)| agg.interfaces.iter().map(move |i| (a, agg, i)))
                 .try_for_each(|(a, agg, i)| {
                     let [[x0, y0], [x1, y1]] = i.junctions_px;
+                    let [c1, c2] = i.cells.map(|c| agg.outline(c));
                     table.push(&CsvRow {
                         aggregate: Some(a),
                         cells: Some(agg.cells),
                         interface: Some(i.index),
                         zone: Some(&i.zone),
+                        amplitude_err_um: Some(i.amplitude_err_um),
+                        tau1: c1.map(|o| o.geometry.tau),
+                        tau2: c2.map(|o| o.geometry.tau),
+                        tau1_err: c1.map(|o| o.tau_err),
+                        tau2_err: c2.map(|o| o.tau_err),
                         x0_px: Some(x0),
                         y0_px: Some(y0),
                         x1_px: Some(x1),
@@ -143,7 +171,9 @@ pub(crate) struct JsonFile<'a> {
 #[derive(Debug, Serialize)]
 pub(crate) struct JsonAggregate<'a> {
     /// Number of cells.
-    pub(crate) cells: usize,
+    pub(crate) n_cells: usize,
+    /// Each cell's outline geometry and τ.
+    pub(crate) cells: &'a [CellOutline],
     /// Whether it reaches the image edge.
     pub(crate) touches_border: bool,
     /// Interfaces, ordered from one tip.
@@ -157,9 +187,13 @@ pub(crate) struct JsonInterface<'a> {
     pub(crate) index: usize,
     /// The two junctions, [x, y] pixels.
     pub(crate) junctions_px: [[f64; 2]; 2],
+    /// The two cells it joins (their `index` in `cells`).
+    pub(crate) cells: [usize; 2],
     /// The measurement.
     #[serde(flatten)]
     pub(crate) zone: &'a ContactZone,
+    /// 1σ error of the amplitude (µm).
+    pub(crate) amplitude_err_um: f64,
 }
 
 /// The JSON form of `reports`.
@@ -188,7 +222,8 @@ pub(crate) fn to_json_value(reports: &[PageReport]) -> JsonResults<'_> {
 
 fn json_aggregate(a: &AggregateResult) -> JsonAggregate<'_> {
     JsonAggregate {
-        cells: a.cells,
+        n_cells: a.cells,
+        cells: &a.outlines,
         touches_border: a.touches_border,
         interfaces: a
             .interfaces
@@ -196,7 +231,9 @@ fn json_aggregate(a: &AggregateResult) -> JsonAggregate<'_> {
             .map(|i| JsonInterface {
                 index: i.index,
                 junctions_px: i.junctions_px,
+                cells: i.cells,
                 zone: &i.zone,
+                amplitude_err_um: i.amplitude_err_um,
             })
             .collect(),
     }
@@ -213,10 +250,9 @@ pub(crate) fn write_results(path: &Path, reports: &[PageReport]) -> Result<()> {
     let json = path
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("json"));
-    let text = if json {
-        to_json(reports)?
-    } else {
-        to_csv(reports)?
-    };
-    crate::io::atomic::write_text_atomic(path, &text)
+    if json {
+        return crate::io::atomic::write_text_atomic(path, &to_json(reports)?);
+    }
+    crate::io::atomic::write_text_atomic(path, &to_csv(reports)?)?;
+    super::cells_table::write_cells_beside(path, reports)
 }
