@@ -12,6 +12,7 @@ fn items() -> Vec<SetItem> {
         seed: 7,
         size_px: 576,
         stack_pages: 1,
+        ..SetSettings::default()
     })
     .expect("plan")
 }

@@ -47,11 +47,11 @@ mod tests {
     #[test]
     fn error_shrinks_with_length_and_flat_follows_it() {
         let mut z = ContactZone::from_amplitude(0.05);
-        z.rms_um = 0.05;
+        z.rms_um = 0.1;
         z.contact_length_um = 6.0;
         let e = amplitude_err_um(&z, 0.25);
-        // N = 6 / 0.5 = 12 → 0.05·√(1/6).
-        assert!((e - 0.05 * (1.0f64 / 6.0).sqrt()).abs() < 1e-12, "{e}");
+        // N = 6 / 0.5 = 12 → 0.1·√(1/6) = 0.041 (above the 0.025 floor).
+        assert!((e - 0.1 * (1.0f64 / 6.0).sqrt()).abs() < 1e-12, "{e}");
         decide_flat(&mut z, e);
         assert!(z.flat);
         z.amplitude_um = 0.2;
