@@ -74,7 +74,7 @@ fn batch_outputs_and_failure_exit() {
     let mut lines = csv.lines();
     assert_eq!(
         lines.next().unwrap(),
-        "file,series,series_name,channel,channel_choice,page,z,t,tile,n_channels,n_pages,pixel_um,pixel_size_source,warnings,aggregate,cells,interface,shape,flat,amplitude_um,amplitude_fixed_um,amplitude_min_um,amplitude_max_um,sagitta_um,wavelength_um,phase_rad,offset_um,rms_um,r2,contact_length_um,cell_diameter_um,quality,x0_px,y0_px,x1_px,y1_px,status"
+        "file,series,series_name,channel,channel_choice,page,z,t,tile,n_channels,n_pages,pixel_um,pixel_size_source,warnings,aggregate,cells,interface,shape,flat,amplitude_um,amplitude_fixed_um,amplitude_min_um,amplitude_max_um,sagitta_um,wavelength_um,phase_rad,offset_um,rms_um,r2,contact_length_um,cell_diameter_um,quality,amplitude_err_um,tau1,tau2,tau1_err,tau2_err,x0_px,y0_px,x1_px,y1_px,status"
     );
     let rows: Vec<&str> = lines.collect();
     assert_eq!(rows.len(), 4, "{csv}");

@@ -12,9 +12,15 @@
 //!    contact share the centre line of their interface.
 //! 3. x(t) and y(t) (t the chain's normalised length) are fitted by a
 //!    truncated Fourier series — least squares, harmonics up to a shortest
-//!    wavelength of [`SHORTEST_WAVELENGTH_UM`] — a careful hand's smoothing
+//!    wavelength of [`SHORTEST_WAVELENGTH_UM`] and at most one per
+//!    [`POINTS_PER_HARMONIC`] chain points — a careful hand's smoothing
 //!    of the ridge: pixel steps and noise above that scale are gone, corners
 //!    of the contact's junctions are kept to that scale.
+//!    Where the ridge lies on one of the cell's interfaces, it may hold two
+//!    membranes a gap g apart (the simulator keeps them near d0 ≈ 0.5 µm);
+//!    its second moment across exceeds a free membrane's by (g/2)², and the
+//!    cell's own membrane is taken g/2 inside the shared ridge. Without this
+//!    each cell of a simulated doublet took half the gap: τ +0.03.
 //! 4. Blur moves a curved ridge towards its centre of curvature by
 //!    σ²κ/2 (a Gaussian-blurred line of curvature κ; σ² is the ridge's own
 //!    width², measured across it); the fitted outline is moved back by that
@@ -22,7 +28,12 @@
 //!    ([`CellGeometry::of_polygon`] on the dense outline).
 //! 5. `tau_err` (1σ): the residuals of the fit resampled (bootstrap, seeded,
 //!    [`BOOTSTRAP`] draws) give the statistical part; the blur correction's
-//!    own uncertainty (a third of it) is added in quadrature.
+//!    own uncertainty (a third of it) and the method's residual spread
+//!    [`METHOD_TAU_SIGMA`] are added in quadrature. Without the last term
+//!    the stated error covered 50–75% of the errors; the term is the spread
+//!    measured on rendered sets no test uses (`render --set` seeds 7, 8
+//!    rouleaux, 9 steep-noisy; `--design-set` seed 11, τ 0.55–0.70:
+//!    |dτ| medians 0.007–0.013, see `examples/evaluate_image.rs`).
 //!
 //! Written by hand: the trace and a small dense least-squares fit; no crate
 //! does ridge-fitted closed contours.
@@ -42,6 +53,14 @@ pub(crate) const SHORTEST_WAVELENGTH_UM: f64 = 1.0;
 const DENSE_POINTS: usize = 512;
 /// Bootstrap draws of the τ error.
 const BOOTSTRAP: usize = 40;
+/// The method's own spread of τ (1σ) beyond the bootstrap and the blur
+/// term: junction corners rounded to the fit's shortest wavelength, the
+/// contact's half gap read from widths (module header, step 5).
+const METHOD_TAU_SIGMA: f64 = 0.012;
+/// Chain points per fitted harmonic at least.
+const POINTS_PER_HARMONIC: usize = 4;
+/// Distance (pixels) within which a ridge point belongs to an interface.
+const CONTACT_PX: f64 = 1.5;
 /// Fewest chain pixels a cell needs for an outline.
 const MIN_CHAIN: usize = 16;
 
@@ -126,6 +145,7 @@ pub(crate) fn trace_region(labels: &[u32], w: usize, h: usize, label: u32) -> Ve
 pub(crate) fn fit_outline(
     index: usize,
     chain: &[[f64; 2]],
+    contacts_px: &[&[[f64; 2]]],
     image: &Gray,
     pixel_um: f64,
     border_margin_px: usize,
@@ -145,7 +165,8 @@ pub(crate) fn fit_outline(
     }
     let t: Vec<f64> = t.iter().map(|v| v / total).collect();
     let mut ridge = Vec::with_capacity(n);
-    let mut widths = Vec::with_capacity(n);
+    let mut normals = Vec::with_capacity(n);
+    let (mut free_w2, mut contact_w2) = (Vec::new(), Vec::new());
     for i in 0..n {
         let (a, b) = (chain[(i + n - 3) % n], chain[(i + 3) % n]);
         let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
@@ -159,13 +180,34 @@ pub(crate) fn fit_outline(
         };
         let p0 = [chain[i][0] + nrm[0], chain[i][1] + nrm[1]];
         let p = centre_along(image, p0, nrm).unwrap_or(p0);
-        if let Some(w2) = ridge_width2(image, p, nrm) {
-            widths.push(w2);
+        let contact = on_contact(p, contacts_px);
+        if let (Some(w2), Some(c)) = (ridge_width2(image, p, nrm), contact) {
+            if c {
+                contact_w2.push(w2)
+            } else {
+                free_w2.push(w2)
+            }
         }
         ridge.push(p);
+        normals.push((nrm, contact == Some(true)));
     }
-    let k_max =
-        ((total * pixel_um / SHORTEST_WAVELENGTH_UM).round() as usize).clamp(3, (n - 1) / 2 - 1);
+    let width2_px = median(&mut free_w2).unwrap_or(0.0);
+    // Two membranes at a distance g under one ridge: its second moment
+    // exceeds a free membrane's by (g/2)²; each cell's own membrane lies
+    // g/2 inside the shared ridge.
+    let half_gap_px = median(&mut contact_w2).map_or(0.0, |c| (c - width2_px).max(0.0).sqrt());
+    for (p, (nrm, contact)) in ridge.iter_mut().zip(&normals) {
+        if *contact {
+            p[0] -= half_gap_px * nrm[0];
+            p[1] -= half_gap_px * nrm[1];
+        }
+    }
+    // Harmonics: down to the shortest wavelength, and no more than one per
+    // POINTS_PER_HARMONIC chain points, so the fit stays a smoothing of the
+    // pixel chain, never its interpolation.
+    let k_max = ((total * pixel_um / SHORTEST_WAVELENGTH_UM).round() as usize)
+        .min(n / POINTS_PER_HARMONIC)
+        .clamp(3, (n - 1) / 2 - 1);
     let basis = fourier_basis(&t, k_max);
     let normal = basis.transpose() * &basis;
     let chol = normal.cholesky()?;
@@ -174,8 +216,6 @@ pub(crate) fn fit_outline(
     let ys = DVector::from_iterator(n, ridge.iter().map(|p| p[1]));
     let (cx, cy) = (solve(&xs), solve(&ys));
     let (rx, ry) = (&xs - &basis * &cx, &ys - &basis * &cy);
-    widths.sort_by(f64::total_cmp);
-    let width2_px = widths.get(widths.len() / 2).copied().unwrap_or(0.0);
     let geometry_of = |cx: &DVector<f64>, cy: &DVector<f64>, shift: f64| {
         dense_outline(cx, cy, k_max, shift * width2_px)
     };
@@ -208,7 +248,7 @@ pub(crate) fn fit_outline(
     let plain = geometry_of(&cx, &cy, 0.0);
     let tau_plain = reduced_area(polygon_area(&plain), polygon_perimeter(&plain));
     let correction = geometry.tau - tau_plain;
-    let tau_err = (var + (correction / 3.0).powi(2)).sqrt();
+    let tau_err = (var + (correction / 3.0).powi(2) + METHOD_TAU_SIGMA.powi(2)).sqrt();
     let m = border_margin_px as f64;
     let touches_border = dense.iter().any(|p| {
         p[0] < m
@@ -225,6 +265,33 @@ pub(crate) fn fit_outline(
     })
 }
 
+/// Whether the ridge point `p` lies on one of the cell's interfaces
+/// (within [`CONTACT_PX`] of a point of its polyline and 2·[`CONTACT_PX`] clear of its
+/// junctions, where a third membrane joins); `None` near a junction.
+fn on_contact(p: [f64; 2], contacts_px: &[&[[f64; 2]]]) -> Option<bool> {
+    let mut found = false;
+    for line in contacts_px {
+        let near_end = [line.first(), line.last()]
+            .into_iter()
+            .flatten()
+            .any(|q| (p[0] - q[0]).hypot(p[1] - q[1]) < 2.0 * CONTACT_PX);
+        // The polylines are pixel-dense: their points stand for their segments.
+        let near = line
+            .iter()
+            .any(|q| (p[0] - q[0]).hypot(p[1] - q[1]) < CONTACT_PX);
+        if near && near_end {
+            return None;
+        }
+        found |= near;
+    }
+    Some(found)
+}
+
+fn median(v: &mut [f64]) -> Option<f64> {
+    v.sort_by(f64::total_cmp);
+    v.get(v.len() / 2).copied()
+}
+
 /// Signed shoelace area of a closed chain.
 fn signed_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
@@ -238,8 +305,8 @@ fn signed_area(p: &[[f64; 2]]) -> f64 {
 
 /// Second moment (pixels²) of the background-free profile across the ridge at `p`.
 fn ridge_width2(image: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
-    const HALF: f64 = 3.0;
-    const STEPS: usize = 25;
+    const HALF: f64 = 4.0;
+    const STEPS: usize = 33;
     let mut vs = [0.0f64; STEPS];
     for (k, v) in vs.iter_mut().enumerate() {
         let s = -HALF + 2.0 * HALF * k as f64 / (STEPS - 1) as f64;
@@ -334,11 +401,12 @@ mod tests {
     }
 
     /// A drawn ring (Gaussian ridge of width σ): τ of an ellipse recovered.
-    /// Fails today (0.643 for 0.716): on a small outline (≈ 60 chain
-    /// pixels) the harmonics down to 1 µm nearly interpolate the pixel
-    /// chain and its steps lengthen the perimeter.
+    /// Fails today (0.628 for 0.716, 0.682 without the blur correction):
+    /// the blur shift σ²κ/2 is a small-σκ result and σκ ≈ 0.7 at the tips;
+    /// the drawn ring is also sampled evenly in the ellipse's parameter,
+    /// not its length, so it is brighter at the tips.
     #[test]
-    #[ignore = "known bias on small outlines: harmonic count not yet chosen by the data"]
+    #[ignore = "known bias of the blur correction at high curvature"]
     fn blurred_ellipse_outline_recovers_tau() {
         let (a, b, sigma) = (16.0, 6.0, 1.6); // pixels
         let (w, h) = (48usize, 28usize);
@@ -379,7 +447,7 @@ mod tests {
             .iter()
             .map(|p| [p[0] as f64, p[1] as f64])
             .collect();
-        let o = fit_outline(0, &chain, &image, 0.25, 0).unwrap();
+        let o = fit_outline(0, &chain, &[], &image, 0.25, 0).unwrap();
         let truth = CellGeometry::of_polygon(&poly).unwrap().tau;
         assert!(
             (o.geometry.tau - truth).abs() < 0.01,

@@ -301,7 +301,14 @@ pub fn analyze_page(
                 .iter()
                 .enumerate()
                 .filter_map(|(i, c)| {
-                    fit_outline(i, &c.chain, &img, pixel_um, settings.border_margin_px)
+                    let contacts: Vec<&[[f64; 2]]> = agg
+                        .interfaces
+                        .iter()
+                        .filter(|f| f.cells.contains(&i))
+                        .map(|f| f.polyline_px.as_slice())
+                        .collect();
+                    let margin = settings.border_margin_px;
+                    fit_outline(i, &c.chain, &contacts, &img, pixel_um, margin)
                 })
                 .collect();
             AggregateResult {

@@ -181,7 +181,11 @@ pub(crate) fn curve_for(tables: &[AmplitudeTable], key: &PairKey) -> Option<Ampl
         return Some(t.clone());
     }
     if !key.is_symmetric() {
-        return None;
+        // No table for this unequal pair: the symmetric tables at the
+        // pair's mean τ (an approximation; measured per-cell τ rarely hit
+        // a table's pair exactly).
+        let mean = 0.5 * (key.tau1 + key.tau2);
+        return curve_for(tables, &PairKey::new(mean, mean, key.kappa_scale));
     }
     let sym = |t: &&AmplitudeTable| {
         t.key.is_symmetric() && (t.key.kappa_scale - key.kappa_scale).abs() < 1e-6
@@ -311,7 +315,11 @@ mod tests {
         let tables = vec![mk(0.60, 2.0), mk(0.65, 1.0)];
         let c = curve_for(&tables, &PairKey::new(0.62, 0.62, 1.0)).unwrap();
         assert!((c.amplitude_at(4.0) - 1.6).abs() < 1e-12);
-        assert!(curve_for(&tables, &PairKey::new(0.60, 0.65, 1.0)).is_none());
+        // An unequal pair without its own table: the symmetric one at the
+        // mean τ 0.625, halfway between 2.0 and 1.0.
+        let u = curve_for(&tables, &PairKey::new(0.60, 0.65, 1.0)).unwrap();
+        assert!((u.amplitude_at(4.0) - 1.5).abs() < 1e-12);
         assert!(curve_for(&tables, &PairKey::new(0.70, 0.70, 1.0)).is_none());
+        assert!(curve_for(&tables, &PairKey::new(0.66, 0.80, 1.0)).is_none());
     }
 }
