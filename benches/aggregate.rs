@@ -1,4 +1,4 @@
-//! Adhering-aggregate benchmarks (issue: adhering cells): a doublet
+//! Adhering-aggregate benchmarks: a doublet
 //! equilibrium on the fast path at N = 128 (τ 0.65/0.65 below and above the
 //! buckling threshold, from the paper's start), a 7-cell rouleau, and a
 //! 34-point sweep (0–8.25 µJ/m² step 0.25), as an upward continuation
@@ -6,9 +6,8 @@
 //! Stokes path with adhesion: 20 time steps of a doublet at N = 128 from the
 //! paper's start (the cost of a step; whole relaxations take 100–500
 //! steps, README; e.g. `rouleau simulate --cells 2 --tau 0.50,0.65
-//! --eps-uj-m2 1.16 --dynamics stokes`). Last measured (idle, session 5):
-//! doublet 122 / 173 / 188 ms at ε 1 / 3 / 6, rouleau 2.69 s, sweep 2.21 s
-//! up / 3.03 s independent, Stokes 20 steps 1.07 s.
+//! --eps-uj-m2 1.16 --dynamics stokes`). Figures and how they
+//! were measured: `docs/performance.md`.
 //! Run: `cargo bench --bench aggregate` (one core: `RAYON_NUM_THREADS=1`;
 //! the sweep's continuation is sequential by nature, so threads do not help it).
 

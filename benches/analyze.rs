@@ -5,20 +5,11 @@
 //! ~15 ns per code on it), and a 100-image batch on the rayon pool.
 //!
 //! The one-core cases run inside a one-thread rayon pool entered once
-//! around the timing loop (since session 7): entering it for every
+//! around the timing loop: entering it for every
 //! iteration also timed a worker's wake-up, ≈ 0.06 ms an image here, which
 //! is not part of analysing one (a batch's workers stay busy).
 //!
-//! Last measured (idle machine, session 7, three runs): 2.91–2.99 ms
-//! uncompressed (3.00–3.10 ms entering the pool every iteration), 7.7 ms
-//! LZW, the batch 0.39–0.40 s. The session's starting code (4ba96af) in this bench: 3.95 ms
-//! uncompressed, 8.7 ms LZW. Session 6: 3.85 ms, 8.7 ms, 0.44 s (pool
-//! entered every iteration). Stage minima on this page (ms, the untracked
-//! harness of the notes): decode 0.10, plane fit + blur (with the stretch
-//! range) 0.56, stretch percentiles 0.14, stretch map + 16-bit histogram
-//! 0.28, Otsu + noise floor 0.10–0.13, mask clean-up 0.14, valley cuts
-//! 0.15, thinning 0.11, graph 0.10, aggregates 0.36, and the measurement
-//! (meeting-point ends, fits, end slides) the remaining ≈ 0.77.
+//! Figures and how they were measured: `docs/performance.md`.
 //!
 //! Run: `cargo bench --bench analyze`.
 

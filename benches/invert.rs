@@ -1,6 +1,6 @@
 //! Inversion benchmarks: 100 amplitudes inverted (a) from the shipped
 //! amplitude tables alone (`models/tables`, τ = 0.625 interpolated between
-//! the 0.60 and 0.65 tables, τ-range interval 0.60–0.65) — the target
+//! the 0.60 and 0.65 tables, τ-range interval 0.60–0.65) — the target
 //! is under 0.1 s — and (b) with the simulator refinement warm from the disk
 //! cache: the cache is filled in the setup by a deterministic stand-in
 //! simulator (a smooth saturating A(ε) with a threshold; the real

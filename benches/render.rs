@@ -1,6 +1,6 @@
 //! Rendering speed: 100 images of 576×576 (doublets and rouleaux, 16-bit,
-//! Poisson + read noise, distractors) on one core — the render issue's
-//! target is under 10 s. Encoding is left out (see `encode_tiff_576` for it).
+//! Poisson + read noise, distractors) on one core — the target
+//! is under 10 s. Encoding is left out (see `encode_tiff_576` for it).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rouleau::io::tiff_write::{encode_tiff, Pages, ResUnit, TiffCompression, TiffMeta};

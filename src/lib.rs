@@ -32,6 +32,7 @@ pub mod raster;
 pub mod render;
 pub mod report;
 pub mod sim;
+pub(crate) mod simd;
 pub mod theory;
 pub mod topview;
 pub mod workflow;

@@ -1,10 +1,10 @@
-//! Issue 3's acceptance criteria on the renderer's committed fixture set
+//! The image side's acceptance levels on the renderer's committed fixture set
 //! (fixtures/render/: 40 images with truth.csv and JSON sidecars, made by
 //! `rouleau render --set`, see fixtures/PROVENANCE.md).
 //!
 //! Interfaces are matched to truth by their junctions (sum of the two
 //! junction distances, either order, below 8 pixels). Every criterion is
-//! asserted at the issue's level (`fixture_set_acceptance_issue_levels`)
+//! asserted at the required level (`fixture_set_acceptance_required_levels`)
 //! and, where the pipeline does better, at the level reached
 //! (`fixture_set_acceptance_met`).
 
@@ -217,7 +217,7 @@ fn frac(c: (usize, usize)) -> f64 {
 fn fixture_set_acceptance_met() {
     let r = rates();
     assert!(r.found.1 >= 40 && r.sigmoid.1 >= 5 && r.bulge.1 >= 15 && r.best_page.1 == 3);
-    // Criteria met at the issue's level.
+    // Criteria met at the required level.
     assert_eq!(r.false_on_lone, 0, "false interfaces on lone cells");
     assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
     assert_eq!(r.best_page.0, r.best_page.1, "best page {:?}", r.best_page);
@@ -257,14 +257,14 @@ fn fixture_set_without_ridge_end_bound() {
     assert!(frac(r.class) >= 0.85, "class {:?}", r.class);
 }
 
-/// The issue's levels. Reached with the ends at the membranes' meeting
+/// The required levels. Reached with the ends at the membranes' meeting
 /// point (src/analysis/contact_end.rs): before it, three faint parachutes
 /// (img_002, img_012, img_027) had one junction 1.4–2.2 px too far out
 /// along the membrane that continues the interface (sagitta +0.18 to
 /// +0.27 µm), and the old half-level bound alone (no blur/angle
 /// correction) still left img_002 and img_012 1.2–1.4 px out.
 #[test]
-fn fixture_set_acceptance_issue_levels() {
+fn fixture_set_acceptance_required_levels() {
     let r = rates();
     assert!(frac(r.found) >= 0.95, "found {:?}", r.found);
     assert!(frac(r.sigmoid) >= 0.90, "sigmoid {:?}", r.sigmoid);

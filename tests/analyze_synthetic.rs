@@ -119,7 +119,7 @@ fn lone_cells_have_no_interface_and_rouleau_order_follows_the_chain() {
     }
 }
 
-/// Issue 3's bound (error ≤ 0.1 µm + 5%) on sigmoid amplitude and bulge
+/// The required bound (error ≤ 0.1 µm + 5%) on sigmoid amplitude and bulge
 /// sagitta, over amplitudes and rotations, for at least 90% of the cases.
 #[test]
 fn amplitude_sweep_meets_the_issue_bound() {

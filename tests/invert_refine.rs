@@ -304,12 +304,12 @@ fn a_pair_outside_the_tables_gets_a_coarse_table_on_the_fly() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
-/// The issue's "Done when": amplitudes the real simulator computes at known
+/// The inversion's accuracy: amplitudes the real simulator computes at known
 /// ε_ad above threshold invert back within 2%. The values sit on the steep
 /// part of A(ε_ad) (threshold 1.5–1.75 µJ/m² at τ = 0.65, N = 128): on the
 /// saturation plateau (ε_ad ≳ 4) A grows by only ~0.5% per 0.1 µJ/m², the
 /// size of the discretisation's own scatter between neighbouring
-/// equilibria, so no amplitude pins ε_ad to 2% there (see the issue note).
+/// equilibria, so no amplitude pins ε_ad to 2% there.
 #[test]
 fn real_simulator_round_trip_within_two_percent() {
     use rouleau::inverse::doublet_simulator::FastDoubletSimulator;

@@ -13,7 +13,7 @@ fn scratch(name: &str) -> PathBuf {
     d
 }
 
-/// `rouleau sweep <the sweep> --slurm job ARGS` run in `cwd`.
+/// `rouleau sweep <the documented sweep> --slurm job ARGS` run in `cwd`.
 fn sweep(cwd: &Path, extra: &[&str], path: Option<&OsStr>) -> Output {
     let mut c = Command::new(env!("CARGO_BIN_EXE_rouleau"));
     c.current_dir(cwd).args([

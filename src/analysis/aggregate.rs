@@ -1,5 +1,5 @@
 //! Cells, aggregates and their interfaces, read off the pruned skeleton
-//! (DESIGN.md pipeline step 4; paper S.I. "Contact zone contour extraction").
+//! (docs/design.md, "The image side" step 5; paper S.I. "Contact zone contour extraction").
 //!
 //! - An **aggregate** is an 8-connected skeleton component.
 //! - Its **cells** are the faces of the skeleton: the bounded 4-connected

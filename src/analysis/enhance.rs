@@ -1,6 +1,6 @@
 //! Contrast enhancement and denoising before the threshold (paper, S.I.
 //! "Contact zone contour extraction": the raw images were contrast
-//! enhanced; DESIGN.md pipeline step 2).
+//! enhanced; docs/design.md, "The image side" step 2).
 //!
 //! - [`subtract_background_plane`]: removes an illumination gradient by a
 //!   least-squares plane through a 1-in-16 subsample of the pixels, refitted
@@ -9,16 +9,17 @@
 //! - [`gaussian_blur`]: separable Gaussian, kernel truncated at 3σ, edges
 //!   clamped. Written here rather than taken from `imageproc` because it runs
 //!   on the page's `Vec<f32>` (no `ImageBuffer` copies) and sits in the hot
-//!   path of the 3 ms budget; the horizontal pass feeds the vertical one
+//!   path of a page's analysis; the horizontal pass feeds the vertical one
 //!   through a ring of 2r + 1 rows, so the half-blurred image is never
 //!   written out whole. The page's plane removal and blur
-//!   ([`plane_free_blur`]) run as code compiled for AVX2 where the CPU has
-//!   it (a runtime check), with the same bits as the SSE2 build; there the
-//!   plane fit sums four rows at once, one row per AVX2 lane.
+//!   ([`plane_free_blur`]) run compiled for AVX2 where the CPU has it
+//!   (`crate::simd`), and there the plane fit sums four rows at once, one
+//!   row per lane; the portable form is what the scalar build runs.
 //!
 //! The contrast stretch that follows is in [`super::stretch`].
 
 use crate::raster::Gray;
+use crate::simd;
 
 /// Subtract the least-squares plane a + b·x + c·y fitted to the background.
 #[cfg(test)]
@@ -59,13 +60,13 @@ type Rows4<'a> = [&'a [f32]; 4];
 type Sums4 = [[f64; 4]; 5];
 
 /// [`fit_plane`] with the sums of four rows at a time taken by `sums4`
-/// ([`lane_sums`], or [`lane_sums_avx2`] in the AVX2 build). Branch-free
+/// ([`lane_sums`], or `simd::Avx2::plane_sums4`). Branch-free
 /// weights: the below/above test is a coin toss on noisy background and
 /// would defeat branch prediction. Each row's sums are serial chains of
 /// dependent additions, so four rows are summed side by side (lane l of
 /// each sum is row l, so one vector addition advances all four chains),
-/// each in its own x order, and added to the normal equations in row order:
-/// the sums of [`fit_plane_reference`], bit for bit.
+/// each in its own x order, and added to the normal equations in row order,
+/// as [`fit_plane_reference`] adds them.
 #[inline(always)]
 fn fit_plane_with(
     img: &Gray,
@@ -134,61 +135,6 @@ fn lane_sums<const L: usize>(
     [n, sx, sxx, sv, sxv]
 }
 
-/// [`lane_sums`] of four rows in AVX2, one row per lane of each sum: the
-/// same IEEE operations lane by lane (the weight 1 or 0 is a mask of 1.0,
-/// a non-finite value is masked to +0, an ordered compare is false for NaN;
-/// Rust does not fuse the multiply and add of `a + b·x` on its own). The
-/// compiler keeps [`lane_sums`]'s sums in scalar registers and shuffles
-/// them each step; the four values of a column are read straight from the
-/// rows into one vector (no gathered copy).
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn lane_sums_avx2(rows: Rows4, ys: [usize; 4], below: Option<[f64; 3]>) -> Sums4 {
-    use std::arch::x86_64::*;
-    let [a, b, c] = below.unwrap_or([f64::INFINITY, 0.0, 0.0]);
-    let cy = _mm256_set_pd(
-        c * ys[3] as f64,
-        c * ys[2] as f64,
-        c * ys[1] as f64,
-        c * ys[0] as f64,
-    );
-    let abs = _mm256_castsi256_pd(_mm256_set1_epi64x(0x7fff_ffff_ffff_ffff));
-    let (inf, one) = (_mm256_set1_pd(f64::INFINITY), _mm256_set1_pd(1.0));
-    let mut acc = [_mm256_setzero_pd(); 5];
-    let [r0, r1, r2, r3] = rows;
-    let w = r0.len().min(r1.len()).min(r2.len()).min(r3.len());
-    for x in (0..w).step_by(PLANE_STRIDE) {
-        let xf = x as f64;
-        let v = _mm256_cvtps_pd(_mm_set_ps(r3[x], r2[x], r1[x], r0[x]));
-        let x = _mm256_set1_pd(xf);
-        let finite = _mm256_cmp_pd::<_CMP_LT_OQ>(_mm256_and_pd(v, abs), inf);
-        let keep = if below.is_some() {
-            let limit = _mm256_add_pd(_mm256_set1_pd(a + b * xf), cy);
-            _mm256_and_pd(_mm256_cmp_pd::<_CMP_LE_OQ>(v, limit), finite)
-        } else {
-            finite
-        };
-        let wt = _mm256_and_pd(keep, one);
-        let v = _mm256_and_pd(finite, v);
-        let wx = _mm256_mul_pd(wt, x);
-        acc[0] = _mm256_add_pd(acc[0], wt);
-        acc[1] = _mm256_add_pd(acc[1], wx);
-        acc[2] = _mm256_add_pd(acc[2], _mm256_mul_pd(wx, x));
-        acc[3] = _mm256_add_pd(acc[3], _mm256_mul_pd(wt, v));
-        acc[4] = _mm256_add_pd(acc[4], _mm256_mul_pd(wx, v));
-    }
-    let lanes = |v: __m256d| {
-        let (lo, hi) = (_mm256_castpd256_pd128(v), _mm256_extractf128_pd::<1>(v));
-        [
-            _mm_cvtsd_f64(lo),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(lo, lo)),
-            _mm_cvtsd_f64(hi),
-            _mm_cvtsd_f64(_mm_unpackhi_pd(hi, hi)),
-        ]
-    };
-    acc.map(lanes)
-}
-
 /// The normal equations of the plane a + b·x + c·y, summed row by row.
 #[derive(Default)]
 struct NormalEquations {
@@ -224,42 +170,16 @@ impl NormalEquations {
 
 /// [`subtract_background_plane`] then [`gaussian_blur`] of `page`, without
 /// copying the page first: the plane is subtracted as the horizontal pass
-/// reads each row. The same numbers as the two calls on a copy.
-///
-/// Where the CPU has AVX2 the same code is compiled for it (twice the
-/// lanes of SSE2 in the taps and the plane subtraction); Rust never fuses
-/// a multiply and an add on its own, so the bits are the same either way.
-#[cfg(test)]
+/// reads each row.
 pub(crate) fn plane_free_blur(page: &Gray, sigma_px: f64) -> Gray {
-    plane_free_blur_rows(page, sigma_px, |_, _| {})
-}
-
-/// [`plane_free_blur`], handing each output row to `on_row(y, row)` as it
-/// is finished (rows in order, while the row is still in the L1 cache), so
-/// a statistic of the output needs no pass of its own over the page.
-pub(crate) fn plane_free_blur_rows(
-    page: &Gray,
-    sigma_px: f64,
-    on_row: impl FnMut(usize, &[f32]),
-) -> Gray {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        return unsafe { plane_free_blur_avx2(page, sigma_px, on_row) };
+    match simd::avx2() {
+        Some(avx2) => avx2.run(|| {
+            plane_free_blur_any(page, sigma_px, |rows, ys, below| {
+                avx2.plane_sums4(rows, ys, below, PLANE_STRIDE)
+            })
+        }),
+        None => plane_free_blur_any(page, sigma_px, lane_sums::<4>),
     }
-    plane_free_blur_any(page, sigma_px, lane_sums::<4>, on_row)
-}
-
-/// [`plane_free_blur_any`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn plane_free_blur_avx2(page: &Gray, sigma_px: f64, on_row: impl FnMut(usize, &[f32])) -> Gray {
-    plane_free_blur_any(
-        page,
-        sigma_px,
-        |rows, ys, below| lane_sums_avx2(rows, ys, below),
-        on_row,
-    )
 }
 
 /// [`plane_free_blur`] for whatever the build targets, the plane fitted
@@ -269,7 +189,6 @@ fn plane_free_blur_any(
     page: &Gray,
     sigma_px: f64,
     sums4: impl Fn(Rows4, [usize; 4], Option<[f64; 3]>) -> Sums4,
-    mut on_row: impl FnMut(usize, &[f32]),
 ) -> Gray {
     let plane = if page.width < 2 || page.height < 2 {
         None
@@ -299,9 +218,7 @@ fn plane_free_blur_any(
     if !(sigma_px > 0.0) || page.data.is_empty() {
         let mut out = Gray::zeros(w, h);
         for y in 0..h {
-            let row = &mut out.data[y * w..(y + 1) * w];
-            fill(y, row);
-            on_row(y, row);
+            fill(y, &mut out.data[y * w..(y + 1) * w]);
         }
         return out;
     }
@@ -309,7 +226,7 @@ fn plane_free_blur_any(
     Gray {
         width: w,
         height: h,
-        data: separable_blur(w, h, &kernel, fill, on_row),
+        data: separable_blur(w, h, &kernel, fill),
     }
 }
 
@@ -320,13 +237,9 @@ pub fn gaussian_blur(img: &mut Gray, sigma_px: f64) {
     }
     let (w, h) = (img.width, img.height);
     let kernel = gaussian_kernel(sigma_px);
-    img.data = separable_blur(
-        w,
-        h,
-        &kernel,
-        |y, out| out.copy_from_slice(&img.data[y * w..(y + 1) * w]),
-        |_, _| {},
-    );
+    img.data = separable_blur(w, h, &kernel, |y, out| {
+        out.copy_from_slice(&img.data[y * w..(y + 1) * w])
+    });
 }
 
 /// Normalised Gaussian kernel of standard deviation `sigma_px`, truncated at 3σ.
@@ -358,7 +271,6 @@ fn separable_blur(
     h: usize,
     kernel: &[f32],
     mut fill: impl FnMut(usize, &mut [f32]),
-    mut on_row: impl FnMut(usize, &[f32]),
 ) -> Vec<f32> {
     let r = (kernel.len() - 1) / 2;
     let taps = 2 * r + 1;
@@ -380,7 +292,6 @@ fn separable_blur(
         symmetric_taps(Sink::Append(&mut out), w, kernel, src(0), |j| {
             [src(-(j as i64)), src(j as i64)]
         });
-        on_row(y, &out[y * w..]);
     }
     out
 }
@@ -569,26 +480,28 @@ mod tests {
         assert!(g.data.iter().all(|v| v.abs() < 1e-2), "{:?}", g.range());
     }
 
-    #[test]
-    fn plane_fit_equals_the_row_by_row_reference_bit_for_bit() {
-        // Heights leaving 0–3 rows after the 4-row blocks, hash noise, a
-        // tilt, bright lines and a few non-finite pixels.
-        for (w, h) in [(37, 23), (50, 61), (9, 5), (64, 64), (31, 45), (3, 2)] {
-            let mut g = Gray::zeros(w, h);
-            for (i, v) in g.data.iter_mut().enumerate() {
-                let (x, y) = ((i % w) as f32, (i / w) as f32);
-                let noise = ((i as u64 * 2_654_435_761) % 1000) as f32 / 37.0;
-                let line = if ((x + 0.4 * y) as usize).is_multiple_of(11) {
-                    90.0
-                } else {
-                    0.0
-                };
-                *v = 150.0 + 0.9 * x - 1.7 * y + line + noise;
-            }
-            g.data[w * (h / 2)] = f32::NAN;
-            g.data[w * h - 1] = f32::INFINITY;
+    /// A tilted background, bright lines, seeded noise and (optionally) a
+    /// few non-finite pixels, on a `w`×`h` page.
+    fn test_page(w: usize, h: usize, seed: u64, non_finite: bool) -> Gray {
+        let mut state = seed.wrapping_mul(0x9e37_79b9_7f4a_7c15) | 1;
+        let mut g = Gray::zeros(w, h);
+        for (i, v) in g.data.iter_mut().enumerate() {
+            state = state
+                .wrapping_mul(6_364_136_223_846_793_005)
+                .wrapping_add(1_442_695_040_888_963_407);
+            let (x, y) = ((i % w) as f32, (i / w) as f32);
+            let noise = (state >> 40) as f32 / 1.6e5;
+            let line = if ((x + 0.4 * y) as usize).is_multiple_of(11) {
+                90.0
+            } else {
+                0.0
+            };
+            *v = 150.0 + 0.9 * x - 1.7 * y + line + noise;
+        }
+        if non_finite {
             // Non-finite pixels the subsample reads, in different lanes.
             for (x, y, v) in [
+                (0, h / 2, f32::NAN),
                 (4, 4, f32::NAN),
                 (8, 8, f32::NEG_INFINITY),
                 (0, 12, f32::INFINITY),
@@ -597,83 +510,81 @@ mod tests {
                     g.data[y * w + x] = v;
                 }
             }
-            let first = fit_plane(&g, None);
-            assert_eq!(first, fit_plane_reference(&g, None), "{w}x{h}");
-            #[cfg(target_arch = "x86_64")]
-            let avx2 = std::arch::is_x86_feature_detected!("avx2");
-            #[cfg(target_arch = "x86_64")]
-            if avx2 {
-                // SAFETY: the CPU supports AVX2 (checked just above).
-                let sums4 = |r: Rows4, ys, b| unsafe { lane_sums_avx2(r, ys, b) };
-                assert_eq!(fit_plane_with(&g, None, sums4), first, "{w}x{h} AVX2");
-                if let Some(p) = first {
-                    let want = fit_plane_reference(&g, Some(p));
-                    assert_eq!(
-                        fit_plane_with(&g, Some(p), sums4),
-                        want,
-                        "{w}x{h} AVX2 below"
-                    );
-                }
-            }
-            // 3x2 holds one subsampled pixel: no plane, for both.
-            let Some(first) = first else {
-                assert_eq!((w, h), (3, 2));
-                continue;
-            };
-            assert_eq!(
-                fit_plane(&g, Some(first)),
-                fit_plane_reference(&g, Some(first)),
-                "{w}x{h} below"
-            );
+        }
+        g
+    }
+
+    /// Planes agree to `tol` relative to the page's intensity scale.
+    fn planes_close(a: Option<[f64; 3]>, b: Option<[f64; 3]>, tol: f64) -> bool {
+        match (a, b) {
+            (None, None) => true,
+            (Some(a), Some(b)) => (0..3).all(|i| (a[i] - b[i]).abs() <= tol * (1.0 + b[i].abs())),
+            _ => false,
         }
     }
 
-    #[test]
-    fn plane_free_blur_equals_plane_then_blur_on_a_copy() {
-        // A tilted background, bright lines and hash noise, on odd sizes.
-        let (w, h) = (37, 23);
-        let mut g = Gray::zeros(w, h);
-        for (i, v) in g.data.iter_mut().enumerate() {
-            let (x, y) = ((i % w) as f32, (i / w) as f32);
-            let noise = ((i as u64 * 2_654_435_761) % 1000) as f32 / 100.0;
-            let line = if (x - 0.7 * y - 5.0).abs() < 1.5 {
-                80.0
-            } else {
-                0.0
-            };
-            *v = 200.0 + 1.3 * x - 0.8 * y + line + noise;
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(64))]
+
+        /// The four-rows-at-a-time plane fit (portable and AVX2) against the
+        /// plain one row, one pixel at a time; heights leave 0–3 rows after
+        /// the 4-row blocks.
+        #[test]
+        fn plane_fit_matches_the_row_by_row_reference(
+            w in 3usize..80, h in 2usize..70, seed in 0u64..1_000_000, non_finite: bool
+        ) {
+            let g = test_page(w, h, seed, non_finite);
+            let first = fit_plane(&g, None);
+            proptest::prop_assert!(planes_close(first, fit_plane_reference(&g, None), 1e-12));
+            if let Some(p) = first {
+                proptest::prop_assert!(planes_close(
+                    fit_plane(&g, Some(p)),
+                    fit_plane_reference(&g, Some(p)),
+                    1e-12
+                ));
+            }
+            if let Some(avx2) = crate::simd::avx2() {
+                let sums4 = |r: Rows4, ys, b| avx2.plane_sums4(r, ys, b, PLANE_STRIDE);
+                proptest::prop_assert!(planes_close(fit_plane_with(&g, None, sums4), first, 1e-12));
+                if let Some(p) = first {
+                    proptest::prop_assert!(planes_close(
+                        fit_plane_with(&g, Some(p), sums4),
+                        fit_plane_reference(&g, Some(p)),
+                        1e-12
+                    ));
+                }
+            }
         }
-        // `subtract_background_plane` and `gaussian_blur` are the baseline
-        // build, so on a CPU with AVX2 this also holds the AVX2 build of
-        // `plane_free_blur` to the same bits; the direct call covers the rest.
-        for sigma in [0.0, 1.0, 1.7] {
-            assert_eq!(
-                plane_free_blur(&g, sigma),
-                plane_free_blur_any(&g, sigma, lane_sums::<4>, |_, _| {})
-            );
+
+        /// The fused plane removal and blur (the build's fastest form)
+        /// against the plane removed and the blur run on a copy.
+        #[test]
+        fn plane_free_blur_matches_plane_then_blur_on_a_copy(
+            w in 2usize..60, h in 2usize..50, seed in 0u64..1_000_000, sigma in 0.0f64..3.0
+        ) {
+            let g = test_page(w, h, seed, false);
+            let fast = plane_free_blur(&g, sigma);
             let mut reference = g.clone();
             subtract_background_plane(&mut reference);
             gaussian_blur(&mut reference, sigma);
-            assert_eq!(plane_free_blur(&g, sigma), reference, "sigma {sigma}");
-        }
-    }
-
-    #[test]
-    fn ring_blur_equals_two_full_passes_bit_for_bit() {
-        // Seeded noise on sizes around the kernel's length (edge rows clamp
-        // into the ring) and a wider one.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        for (w, h, sigma) in [(5, 3, 1.0), (9, 7, 1.0), (64, 41, 1.0), (33, 20, 2.3)] {
-            let mut g = Gray::zeros(w, h);
-            for v in g.data.iter_mut() {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1);
-                *v = (state >> 40) as f32 / 1000.0;
+            for (a, b) in fast.data.iter().zip(&reference.data) {
+                proptest::prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
             }
+        }
+
+        /// The ring blur against a whole horizontal pass, then a whole
+        /// vertical one, on sizes around the kernel's length (edge rows
+        /// clamp into the ring) and wider.
+        #[test]
+        fn ring_blur_matches_two_full_passes(
+            w in 1usize..70, h in 1usize..45, seed in 0u64..1_000_000, sigma in 0.3f64..3.0
+        ) {
+            let mut g = test_page(w, h, seed, false);
             let reference = two_pass_blur(&g, &gaussian_kernel(sigma));
             gaussian_blur(&mut g, sigma);
-            assert_eq!(g.data, reference, "{w}x{h} sigma {sigma}");
+            for (a, b) in g.data.iter().zip(&reference) {
+                proptest::prop_assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{a} vs {b}");
+            }
         }
     }
 

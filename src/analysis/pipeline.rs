@@ -1,4 +1,4 @@
-//! One page from pixels to measured contact zones (DESIGN.md, "The image
+//! One page from pixels to measured contact zones (docs/design.md, "The image
 //! side", steps 2–5; paper S.I. "Contact zone contour extraction": isolate,
 //! threshold, skeletonize, fit a sine):
 //! background plane removed → Gaussian denoise → percentile stretch to
@@ -20,11 +20,11 @@
 use super::aggregate::{find_aggregates, Cell, FoundInterface};
 use super::components::components_8;
 use super::contact_end::{place_ends, FreeMembranes};
-use super::enhance::plane_free_blur_rows;
+use super::enhance::plane_free_blur;
 use super::mask_clean::{fill_small_holes, fill_small_holes_listed, remove_small_components};
 use super::skeleton::skeletonize_listed;
 use super::skeleton_graph::SkeletonGraph;
-use super::stretch::{Stretch, SubsampleRange};
+use super::stretch::Stretch;
 use super::threshold::{level_and_background, Histogram16, Threshold};
 use super::valley_cut::{cut_valleys, Intensity};
 use crate::measure::contact_zone::{
@@ -176,16 +176,9 @@ pub fn analyze_page(
     if page.width < 8 || page.height < 8 {
         return Err(PageError::TooSmall(page.width, page.height));
     }
-    // The stretch's subsample range (rows 0, 2, 4, …) taken as the blur
-    // writes each row, not in a pass of its own over the page.
-    let mut range = SubsampleRange::new();
-    let img = plane_free_blur_rows(page, settings.blur_sigma_px, |y, row| {
-        if y.is_multiple_of(2) {
-            range.add_row(row);
-        }
-    });
+    let img = plane_free_blur(page, settings.blur_sigma_px);
     let [lo, hi] = settings.stretch_percentiles;
-    let stretch = Stretch::of_ranged(&img, &range, lo, hi).ok_or(PageError::Blank)?;
+    let stretch = Stretch::of(&img, lo, hi).ok_or(PageError::Blank)?;
     let mut counts = Histogram16::new();
     let stretched = stretch.apply_counting(&img.data, &mut counts);
     let (method, k) = (settings.threshold, settings.noise_floor_sigmas);

@@ -1,6 +1,6 @@
 //! Thinning of a binary mask to a one-pixel-wide skeleton, equal pixel for
 //! pixel to scikit-image 0.26 `skimage.morphology.skeletonize` (2D default,
-//! "Zhang" method). No crate does this (DESIGN.md, "Libraries"), so it is
+//! "Zhang" method). No crate does this (docs/design.md, "Dependencies"), so it is
 //! written here.
 //!
 //! Method: scikit-image's `_fast_skeletonize` is a lookup-table thinning, not

@@ -1,12 +1,11 @@
 //! Linear contrast stretch of the denoised page onto 0..=65535, the scale of
 //! the 16-bit Otsu (paper, S.I. "Contact zone contour extraction": the raw
-//! images were contrast enhanced; DESIGN.md pipeline step 2): the two
+//! images were contrast enhanced; docs/design.md, "The image side" step 2): the two
 //! percentiles come from a 4096-bin histogram of a 1-in-4 subsample (every
-//! other pixel of every other row; its range can be taken as the blur
-//! writes the rows, [`Stretch::of_ranged`]), and the map is counted into the page's
-//! 16-bit histogram as it goes. The hot loops are written for SSE2, part of
-//! the x86-64 baseline (the compiler keeps the clamp and the float-to-int
-//! casts scalar); elsewhere the scalar forms run. Both give the same bits.
+//! other pixel of every other row), and the map is counted into the page's
+//! 16-bit histogram as it goes. The map and the histogram's bin indices run
+//! in SSE2 where the build allows (`crate::simd`); the portable forms here
+//! are what the scalar build runs, and the tests hold the two together.
 
 use super::threshold::Histogram16;
 use crate::raster::Gray;
@@ -24,7 +23,6 @@ impl Stretch {
     /// The stretch putting the `lo_pct` percentile at 0 and the `hi_pct`
     /// percentile at 65535, percentiles from a 4096-bin histogram of every
     /// other pixel of every other row. `None` for a constant image.
-    #[cfg(test)]
     pub(crate) fn of(img: &Gray, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
         let mut range = SubsampleRange::new();
         for y in (0..img.height).step_by(2) {
@@ -34,14 +32,8 @@ impl Stretch {
     }
 
     /// [`Stretch::of`] with the subsample's range already taken: `range`
-    /// was given rows 0, 2, 4, … of `img` in that order (by the blur, say,
-    /// as each row came out, so the page is not read once more for it).
-    pub(crate) fn of_ranged(
-        img: &Gray,
-        range: &SubsampleRange,
-        lo_pct: f64,
-        hi_pct: f64,
-    ) -> Option<Stretch> {
+    /// was given rows 0, 2, 4, … of `img` in that order.
+    fn of_ranged(img: &Gray, range: &SubsampleRange, lo_pct: f64, hi_pct: f64) -> Option<Stretch> {
         // The subsample, read in place (no copy of it), row by row.
         let (w, h) = (img.width, img.height);
         let rows = || {
@@ -90,56 +82,30 @@ impl Stretch {
         out
     }
 
-    /// [`Stretch::apply`] of `src` into `out` (the shorter length). On
-    /// x86-64, eight values at a time in SSE2: the compiler keeps the
-    /// clamp and the float-to-u16 conversion scalar (≈1 ns a pixel).
+    /// [`Stretch::apply`] of `src` into `out` (the shorter length); eight
+    /// values at a time in SSE2 where the build allows (`simd::stretch8`).
     pub(crate) fn apply_slice(&self, src: &[f32], out: &mut [u16]) {
         let n = src.len().min(out.len());
         let (src, out) = (&src[..n], &mut out[..n]);
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(feature = "simd", target_arch = "x86_64"))]
         {
             let mut s = src.chunks_exact(8);
             let mut o = out.chunks_exact_mut(8);
             for (s8, o8) in (&mut s).zip(&mut o) {
-                self.apply8(s8.try_into().unwrap(), o8.try_into().unwrap());
+                crate::simd::stretch8(
+                    self.lo,
+                    self.k,
+                    s8.try_into().unwrap(),
+                    o8.try_into().unwrap(),
+                );
             }
             for (&v, o) in s.remainder().iter().zip(o.into_remainder()) {
                 *o = self.apply(v);
             }
         }
-        #[cfg(not(target_arch = "x86_64"))]
+        #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
         for (&v, o) in src.iter().zip(out) {
             *o = self.apply(v);
-        }
-    }
-
-    /// [`Stretch::apply`] of eight values, the same IEEE operations:
-    /// `maxps` returns its second operand for a NaN (0, as the clamp's
-    /// NaN does after the cast), non-finite inputs are masked to 0,
-    /// truncation is the cast's, and the u16 packing goes through a signed
-    /// pack of the values less 32768 (SSE2 has no unsigned 32→16 pack).
-    #[cfg(target_arch = "x86_64")]
-    #[inline]
-    fn apply8(&self, v: &[f32; 8], out: &mut [u16; 8]) {
-        use std::arch::x86_64::*;
-        // SAFETY: SSE2 is part of the x86-64 baseline, so every intrinsic
-        // here is available; the loads read the eight values of `v` and the
-        // store writes the eight of `out`, all unaligned.
-        unsafe {
-            let (lo, k) = (_mm_set1_ps(self.lo), _mm_set1_ps(self.k));
-            let (zero, top) = (_mm_setzero_ps(), _mm_set1_ps(65535.0));
-            let abs = _mm_castsi128_ps(_mm_set1_epi32(0x7fff_ffff));
-            let inf = _mm_set1_ps(f32::INFINITY);
-            let four = |x: __m128| {
-                let t = _mm_min_ps(_mm_max_ps(_mm_mul_ps(_mm_sub_ps(x, lo), k), zero), top);
-                let finite = _mm_cmplt_ps(_mm_and_ps(x, abs), inf);
-                let i = _mm_cvttps_epi32(_mm_and_ps(t, finite));
-                _mm_sub_epi32(i, _mm_set1_epi32(32768))
-            };
-            let a = four(_mm_loadu_ps(v.as_ptr()));
-            let b = four(_mm_loadu_ps(v.as_ptr().add(4)));
-            let packed = _mm_xor_si128(_mm_packs_epi32(a, b), _mm_set1_epi16(i16::MIN));
-            _mm_storeu_si128(out.as_mut_ptr().cast::<__m128i>(), packed);
         }
     }
 
@@ -271,47 +237,36 @@ fn subsample_histogram<'a, const BINS: usize>(
 }
 
 /// The bins of values 0, 2, 4 and 6 of `q` in [`subsample_histogram`]:
-/// `min(trunc((v − min)·scale), BINS − 1)`, `BINS` for a non-finite v. On
-/// x86-64 in SSE2, the four at once (the scalar float-to-usize casts
-/// saturate, six instructions each); the cap is taken on the float before
-/// the truncation, which is the same for the non-negative values of finite v.
+/// `min(trunc((v − min)·scale), BINS − 1)`, `BINS` for a non-finite v
+/// (four at once in SSE2 where the build allows: `simd::even_bins`). Finite
+/// values must be at or above `min`, as the histogram's are.
 #[inline]
 fn even_bins<const BINS: usize>(q: &[f32; 8], min: f32, scale: f32) -> [usize; 4] {
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(feature = "simd", target_arch = "x86_64"))]
     {
-        use std::arch::x86_64::*;
-        // SAFETY: SSE2 is part of the x86-64 baseline; the loads read the
-        // eight values of `q`, the store writes the four of `out`.
-        unsafe {
-            let x0 = _mm_loadu_ps(q.as_ptr());
-            let x1 = _mm_loadu_ps(q.as_ptr().add(4));
-            let ev = _mm_shuffle_ps::<0b10_00_10_00>(x0, x1);
-            let t = _mm_mul_ps(_mm_sub_ps(ev, _mm_set1_ps(min)), _mm_set1_ps(scale));
-            let t = _mm_min_ps(t, _mm_set1_ps((BINS - 1) as f32));
-            let abs = _mm_and_ps(ev, _mm_castsi128_ps(_mm_set1_epi32(0x7fff_ffff)));
-            let finite = _mm_castps_si128(_mm_cmplt_ps(abs, _mm_set1_ps(f32::INFINITY)));
-            let i = _mm_cvttps_epi32(t);
-            let i = _mm_or_si128(
-                _mm_and_si128(finite, i),
-                _mm_andnot_si128(finite, _mm_set1_epi32(BINS as i32)),
-            );
-            let mut out = [0i32; 4];
-            _mm_storeu_si128(out.as_mut_ptr().cast::<__m128i>(), i);
-            out.map(|v| v as usize)
+        crate::simd::even_bins(q, min, scale, BINS)
+    }
+    #[cfg(not(all(feature = "simd", target_arch = "x86_64")))]
+    {
+        even_bins_portable::<BINS>(q, min, scale)
+    }
+}
+
+/// [`even_bins`] one value at a time.
+#[cfg_attr(
+    all(feature = "simd", target_arch = "x86_64", not(test)),
+    allow(dead_code)
+)]
+fn even_bins_portable<const BINS: usize>(q: &[f32; 8], min: f32, scale: f32) -> [usize; 4] {
+    let bin = |v: f32| {
+        let i = (((v - min) * scale) as usize).min(BINS - 1);
+        if v.is_finite() {
+            i
+        } else {
+            BINS
         }
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        let bin = |v: f32| {
-            let i = (((v - min) * scale) as usize).min(BINS - 1);
-            if v.is_finite() {
-                i
-            } else {
-                BINS
-            }
-        };
-        [bin(q[0]), bin(q[2]), bin(q[4]), bin(q[6])]
-    }
+    };
+    [bin(q[0]), bin(q[2]), bin(q[4]), bin(q[6])]
 }
 
 /// Stretch linearly so the `lo_pct` percentile maps to 0 and the `hi_pct`
@@ -446,39 +401,42 @@ mod tests {
         }
     }
 
-    #[test]
-    fn range_taken_as_the_blur_writes_equals_the_stretch_of_the_page() {
-        // Seeded noise on a tilt with a few non-finite pixels, odd sizes.
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        for (w, h) in [(37, 23), (64, 41), (17, 16)] {
-            let mut g = Gray::zeros(w, h);
-            for (i, v) in g.data.iter_mut().enumerate() {
-                state = state
-                    .wrapping_mul(6_364_136_223_846_793_005)
-                    .wrapping_add(1);
-                *v = 0.3 * (i % w) as f32 + (state >> 40) as f32 / 1e4;
+    proptest::proptest! {
+        #![proptest_config(proptest::test_runner::Config::with_cases(128))]
+
+        /// The build's map and bins (SSE2 where allowed) against the
+        /// one-value forms, on values around the range, beyond it, and
+        /// non-finite.
+        #[test]
+        fn block_map_and_bins_match_the_one_value_forms(
+            lo in -100.0f32..100.0, span in 0.5f32..1e4,
+            v in proptest::collection::vec(
+                proptest::prop_oneof![
+                    8 => -2e4f32..2e4,
+                    1 => proptest::prop_oneof![
+                        proptest::strategy::Just(f32::NAN),
+                        proptest::strategy::Just(f32::INFINITY),
+                        proptest::strategy::Just(f32::NEG_INFINITY)
+                    ]
+                ],
+                8..64
+            )
+        ) {
+            let s = Stretch { lo, k: 65535.0 / span };
+            let mut out = vec![0u16; v.len()];
+            s.apply_slice(&v, &mut out);
+            for (&x, &o) in v.iter().zip(&out) {
+                proptest::prop_assert_eq!(o, s.apply(x), "{}", x);
             }
-            g.data[w + 2] = f32::NAN;
-            for sigma in [0.0, 1.0] {
-                let mut range = SubsampleRange::new();
-                let mut next = 0;
-                let img = crate::analysis::enhance::plane_free_blur_rows(&g, sigma, |y, row| {
-                    assert_eq!(y, next);
-                    next += 1;
-                    if y.is_multiple_of(2) {
-                        range.add_row(row);
-                    }
-                });
-                assert_eq!(next, h);
-                // Bit for bit (the NaN spreads, and NaN != NaN).
-                let bits = |g: &Gray| g.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>();
-                let plain = crate::analysis::enhance::plane_free_blur(&g, sigma);
-                assert_eq!(bits(&img), bits(&plain));
-                let rows = || img.data.chunks(w).step_by(2);
-                assert_eq!(range.finish(), subsample_range(rows()), "{w}x{h}");
-                assert_eq!(
-                    Stretch::of_ranged(&img, &range, 0.5, 99.9),
-                    Stretch::of(&img, 0.5, 99.9)
+            // Bins are taken of values at or above the histogram's minimum
+            // (the subsample's own minimum), or non-finite.
+            let scale = 63.0 / span;
+            let at_or_above: Vec<f32> = v.iter().map(|&x| if x.is_finite() { x.max(lo) } else { x }).collect();
+            for q in at_or_above.chunks_exact(8) {
+                let q: &[f32; 8] = q.try_into().unwrap();
+                proptest::prop_assert_eq!(
+                    even_bins::<64>(q, lo, scale),
+                    even_bins_portable::<64>(q, lo, scale)
                 );
             }
         }

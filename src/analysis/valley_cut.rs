@@ -1,5 +1,5 @@
-//! Re-opening thin cell interiors that the threshold closed (DESIGN.md
-//! pipeline step 3, after the global threshold and the mask clean-up: run
+//! Re-opening thin cell interiors that the threshold closed (docs/design.md,
+//! "The image side" step 3, after the global threshold and the mask clean-up: run
 //! before the hole fill, a cut joining two noise holes of a closed interior
 //! would only be filled again).
 //!

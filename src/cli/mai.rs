@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::Args;
 use rouleau::analysis::batch::{collect_files, PageSelect};
 use rouleau::model::RbcModel;
-use rouleau::report::{design_summary, mai_overlay, mai_plot, mai_tables};
+use rouleau::report::{mai_overlay, mai_plot, mai_tables};
 use rouleau::topview::batch::{analyze_files, MaiBatchSettings};
 use rouleau::topview::groups::group;
 use rouleau::topview::settings::MaiSettings;
@@ -76,7 +76,7 @@ pub fn run(args: MaiArgs) -> anyhow::Result<()> {
         default_pixel_um: model.imaging.pixel_um,
     };
     let design = match &args.design {
-        Some(p) => Some(design_summary::read_design(p)?),
+        Some(p) => Some(rouleau::io::design::read_design(p)?),
         None => None,
     };
     let files = collect_files(&args.paths)?.files;

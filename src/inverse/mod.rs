@@ -1,4 +1,4 @@
-//! Interaction energy from measured amplitudes (DESIGN.md, "Interaction
+//! Interaction energy from measured amplitudes (docs/design.md, "Interaction
 //! energy from amplitudes"; paper, "Simulation and theory").
 //!
 //! For each measured contact-zone amplitude, the adhesion energy ε_ad at

@@ -1,6 +1,6 @@
 //! Curves for `rouleau invert`'s default path: brackets from the amplitude
-//! tables, values refined on the simulator (DESIGN.md, "Interaction energy
-//! from amplitudes"; issue item 2).
+//! tables, values refined on the simulator (docs/design.md, "Interaction energy
+//! from amplitudes").
 //!
 //! For a cell pair the provider picks the matching table (or the τ
 //! interpolation between two symmetric tables, [`curve_for`]); when none fits

@@ -1,4 +1,4 @@
-//! Amplitude curves driven by the simulator itself (DESIGN.md, "Interaction
+//! Amplitude curves driven by the simulator itself (docs/design.md, "Interaction
 //! energy from amplitudes"): brackets come from a table's samples; every
 //! evaluation inside a bracket runs an equilibrium at that ε_ad,
 //! warm-started from the equilibrium at the bracket's nearer end (itself

@@ -1,6 +1,6 @@
 //! Inverting one measured amplitude: ε_ad with A_sim(ε_ad) = A_measured.
 //!
-//! Method (DESIGN.md, "Interaction energy from amplitudes"): the curve's
+//! Method (docs/design.md, "Interaction energy from amplitudes"): the curve's
 //! samples bracket every crossing of the measured amplitude; each bracket is
 //! refined with Brent's root finder (`argmin::BrentRoot`) on the curve itself.
 //! The honest edge cases:

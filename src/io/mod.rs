@@ -9,6 +9,7 @@
 pub mod atomic;
 pub mod contours;
 pub(crate) mod csv_text;
+pub mod design;
 pub mod image_read;
 pub(crate) mod imagej;
 pub(crate) mod lif;

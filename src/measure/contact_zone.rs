@@ -1,7 +1,7 @@
 //! Measuring one contact zone: frame, sine fits under the paper's wavelength
-//! rules, the ill-conditioning guards of DESIGN.md, and the shape class.
+//! rules, the ill-conditioning guards of docs/design.md, and the shape class.
 //! One function for images and simulations alike, so both are measured the
-//! same way (DESIGN.md, "Measuring a contact zone").
+//! same way (docs/design.md, "Measuring a contact zone").
 //!
 //! Reported per interface (µm):
 //! - `amplitude_um`, `wavelength_um`, `phase_rad`, `offset_um`: the paper's
@@ -387,7 +387,7 @@ mod tests {
 
     #[test]
     fn pca_frame_loses_amplitude_on_a_sigmoid() {
-        // DESIGN.md: a sigmoid's principal axis is tilted against its chord.
+        // docs/design.md: a sigmoid's principal axis is tilted against its chord.
         let pts = placed(1.2, 6.0, 0.0, 6.0, 0.0);
         let s = MeasureSettings {
             frame: FitFrame::Pca,

@@ -1,7 +1,7 @@
 //! Contact zones of a set of closed cell contours (simulated shapes, or any
 //! outlines known exactly), for the same measurement as images
-//! (DESIGN.md, "Measuring a contact zone": "in a simulation the interface is
-//! the part of one membrane within interaction range of the other").
+//! (docs/design.md, "Measuring a contact zone": in a simulation the interface
+//! is the part of one membrane within the interaction range of the other).
 //!
 //! For each pair of cells, the points of cell a within `cutoff_um` of cell
 //! b's outline (distance to its closed polyline) are found; the longest

@@ -1,6 +1,6 @@
 //! The frame an interface is fitted in.
 //!
-//! DESIGN.md ("Measuring a contact zone", Frame): a sigmoid's principal axis
+//! docs/design.md ("Measuring a contact zone", Frame): a sigmoid's principal axis
 //! is tilted against its chord, so fitting in the PCA frame loses about a
 //! third of a micron of amplitude even on exact geometry. The default is the
 //! chord frame: origin at the first end point (a junction), x along the line

@@ -4,7 +4,7 @@
 //! with a sine; λ is free for sigmoid shapes and limited to ±20% around twice
 //! the cell diameter for male-female and parachute shapes.
 //!
-//! Method (DESIGN.md, "Libraries"): for a fixed λ the model
+//! Method (docs/design.md, "Measuring a contact zone"): for a fixed λ the model
 //! a·sin(kx) + b·cos(kx) + c is linear, so it is solved exactly by least
 //! squares (3×3 normal equations on centred, scaled abscissae), giving
 //! A = √(a² + b²) ≥ 0 with the sign carried by φ = atan2(b, a). The residual
@@ -12,7 +12,7 @@
 //! log-spaced grid locates the best basin (the residual can have several)
 //! and Brent's method (`argmin::BrentOpt`) refines it inside the neighbouring
 //! grid cells. This finds the global optimum to the grid's resolution of the
-//! basins, which the "bounded least squares" asks for.
+//! basins, as a bounded least-squares fit must.
 //!
 //! The fixed-λ solves take their sines and cosines from the branch-free
 //! kernel of [`super::trig`] (within 2 ulp of libm), four points at a time.

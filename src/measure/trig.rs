@@ -1,5 +1,5 @@
 //! Sine and cosine of many arguments at once, for the sine fit's fixed-λ
-//! solves and the contact-end slides (DESIGN.md, "Measuring a contact
+//! solves and the contact-end slides (docs/design.md, "Measuring a contact
 //! zone"): a page's fits take some 20 000 of them, and libm's `sincos`, one
 //! call per argument, was the largest single item of the measurement.
 //!
@@ -10,9 +10,9 @@
 //! Taylor series on |r| ≤ π/4 (truncated where the next term is below
 //! 10⁻¹⁹, summed by Estrin's scheme), and the quadrant n mod 4 swaps and
 //! signs the two by bit operations. No branch depends on the argument, so the loop over a
-//! slice vectorises: SSE2 everywhere, AVX2 where the CPU has it (a runtime
-//! check; the same IEEE operations, never fused, so the same bits). It is
-//! within 2 ulp of libm, the slow reference it is tested against.
+//! slice vectorises: SSE2 in the baseline build, AVX2 where the CPU has it
+//! and the build allows (`crate::simd`). It is within 2 ulp of libm, the
+//! slow reference it is tested against.
 //! Arguments beyond ±[`FAST_LIMIT`] or not finite go to libm.
 //!
 //! Written by hand rather than taken from `wide` (`f64x4::sin_cos`, the
@@ -59,20 +59,10 @@ const COS_TAYLOR: [f64; 8] = [
 /// three slices have the same length).
 pub(crate) fn sin_cos_scaled(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     assert!(u.len() == sin.len() && u.len() == cos.len());
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        unsafe { sin_cos_scaled_avx2(k, u, sin, cos) };
-        return;
+    match crate::simd::avx2() {
+        Some(avx2) => avx2.run(|| sin_cos_scaled_any(k, u, sin, cos)),
+        None => sin_cos_scaled_any(k, u, sin, cos),
     }
-    sin_cos_scaled_any(k, u, sin, cos);
-}
-
-/// [`sin_cos_scaled_any`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sin_cos_scaled_avx2(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
-    sin_cos_scaled_any(k, u, sin, cos);
 }
 
 /// [`sin_cos_scaled`] for whatever the build targets.
@@ -90,24 +80,14 @@ fn sin_cos_scaled_any(k: f64, u: &[f64], sin: &mut [f64], cos: &mut [f64]) {
     }
 }
 
-/// Each value of `x` replaced by its sine, the same bits as [`sin`]: a loop
+/// Each value of `x` replaced by its sine, as [`sin`] gives it: a loop
 /// without dependencies between values, where the one-value call is bound
 /// by its polynomial's chain of multiply-adds.
 pub(crate) fn sin_in_place(x: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if std::arch::is_x86_feature_detected!("avx2") {
-        // SAFETY: the CPU supports AVX2 (checked just above).
-        unsafe { sin_in_place_avx2(x) };
-        return;
+    match crate::simd::avx2() {
+        Some(avx2) => avx2.run(|| sin_in_place_any(x)),
+        None => sin_in_place_any(x),
     }
-    sin_in_place_any(x);
-}
-
-/// [`sin_in_place_any`] compiled for AVX2.
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2")]
-fn sin_in_place_avx2(x: &mut [f64]) {
-    sin_in_place_any(x);
 }
 
 /// [`sin_in_place`] for whatever the build targets.
@@ -295,8 +275,13 @@ mod tests {
         }
     }
 
+    /// Equal within 2e-16 absolute (values are at most 1 in size), or both NaN.
+    fn close(a: f64, b: f64) -> bool {
+        (a - b).abs() <= 2e-16 || (a.is_nan() && b.is_nan())
+    }
+
     #[test]
-    fn slices_equal_the_one_value_kernel_and_take_libm_out_of_range() {
+    fn slices_match_the_one_value_kernel_and_take_libm_out_of_range() {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(5);
         let u: Vec<f64> = (0..257).map(|_| rng.random_range(-1.0..1.0)).collect();
         for k in [0.0, 1e-9, 0.7, 3.1, 47.0, 2e5, f64::INFINITY, f64::NAN] {
@@ -304,14 +289,15 @@ mod tests {
             sin_cos_scaled(k, &u, &mut s, &mut c);
             for i in 0..u.len() {
                 let (ws, wc) = sin_cos(k * u[i]);
-                assert_eq!(s[i].to_bits(), ws.to_bits(), "k {k} i {i}");
-                assert_eq!(c[i].to_bits(), wc.to_bits(), "k {k} i {i}");
+                assert!(close(s[i], ws), "k {k} i {i}: {} vs {ws}", s[i]);
+                assert!(close(c[i], wc), "k {k} i {i}: {} vs {wc}", c[i]);
             }
-            // The baseline build gives the same bits as the AVX2 one.
+            // The build's fastest form (AVX2 where allowed) against the
+            // portable one.
             let (mut s2, mut c2) = (vec![0.0; u.len()], vec![0.0; u.len()]);
             sin_cos_scaled_any(k, &u, &mut s2, &mut c2);
-            assert!(s.iter().zip(&s2).all(|(a, b)| a.to_bits() == b.to_bits()));
-            assert!(c.iter().zip(&c2).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(s.iter().zip(&s2).all(|(&a, &b)| close(a, b)));
+            assert!(c.iter().zip(&c2).all(|(&a, &b)| close(a, b)));
         }
         for x in [-7.3, -0.4, 0.0, 1.1, 2.5, 4.0, 5.9, 1e4, 1e7] {
             assert_eq!(sin(x).to_bits(), sin_cos(x).0.to_bits(), "{x}");
@@ -329,9 +315,11 @@ mod tests {
             8e5,
         ];
         let mut xs: Vec<f64> = u.iter().map(|v| v * 40.0).chain(far).collect();
-        let want: Vec<u64> = xs.iter().map(|&x| sin(x).to_bits()).collect();
+        let want: Vec<f64> = xs.iter().map(|&x| sin(x)).collect();
         sin_in_place(&mut xs);
-        assert_eq!(xs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), want);
+        for (&got, &want) in xs.iter().zip(&want) {
+            assert!(close(got, want), "{got} vs {want}");
+        }
         let (s, c) = sin_cos(1e7);
         assert_eq!((s, c), 1e7f64.sin_cos());
         assert!(sin(f64::NAN).is_nan() && sin_cos(f64::INFINITY).1.is_nan());

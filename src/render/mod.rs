@@ -1,6 +1,6 @@
 //! Synthetic confocal images of RBC doublets and rouleaux with known truth
 //! (`rouleau render`), so the image side can be tested against it (paper,
-//! "synthetic images rendered from simulations"; DESIGN.md, "The image side").
+//! "synthetic images rendered from simulations"; docs/design.md, "The image side").
 //!
 //! - [`shapes`]: parametric side views of doublets and rouleaux, interfaces
 //!   defined exactly as sines of a chosen class and amplitude;

@@ -2,7 +2,7 @@
 //! images with their JSON sidecars and a `truth.csv` index, one row per
 //! interface plus one per lone cell and per debris blob.
 //!
-//! What is drawn (image-pipeline issue, "Done when"): doublets cycling
+//! What is drawn (the cases the image pipeline must meet): doublets cycling
 //! through sigmoid, male-female, parachute and flat, amplitudes 0.2–2.5 µm
 //! (sigmoid) and 0.3–2.5 µm (bulges: below ≈0.15 µm a bulge's sagitta falls
 //! under the classifier's flat resolution); every fifth image a rouleau of
@@ -14,8 +14,7 @@
 //! a background of 1–10 photons with a gradient, plus read noise; every
 //! 16th image (from the 7th) a 5-page z-stack, its best page cycling 1,
 //! 2, 3. Tip cells of bulge doublets get no biconcave dimple: the shared
-//! classifier reads a dimple on the convex cell's far side as bending (see
-//! the render issue's report).
+//! classifier reads a dimple on the convex cell's far side as bending.
 //!
 //! Determinism: image k draws from `ChaCha8Rng::seed_from_u64(seed)` on
 //! stream k, so the set is the same whatever the thread count, and image k

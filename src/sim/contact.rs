@@ -1,5 +1,5 @@
 //! Contact zones of simulated aggregates, measured exactly like imaged ones
-//! (DESIGN.md, "Measuring a contact zone"; paper, Methods "Imaging of the
+//! (docs/design.md, "Measuring a contact zone"; paper, Methods "Imaging of the
 //! interfacial shape").
 //!
 //! Interfaces come from [`crate::measure::contour_contacts::find_contacts`]:

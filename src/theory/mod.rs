@@ -1,6 +1,6 @@
 //! The paper's analytical buckling model of a symmetric doublet
 //! (Flormann et al. 2017, "Simulation and theory" and Supplementary
-//! "Analytical model"; DESIGN.md, "The analytical buckling model").
+//! "Analytical model"; docs/design.md, "The analytical buckling model").
 //!
 //! One cell is two semicircular caps of radius R, a straight part L1 and a
 //! sinusoidal contact zone y = A·L1·sin(2πx/L1), −L1/2 < x < L1/2. Lengths

@@ -42,7 +42,7 @@ mod tests {
 
     #[test]
     fn perimeter_of_the_paper_cell() {
-        // R0 = 3 µm: L ≈ 23.4 µm at τ = 0.65 and 24.3 µm at 0.60 (DESIGN.md).
+        // R0 = 3 µm: L ≈ 23.4 µm at τ = 0.65 and 24.3 µm at 0.60 (docs/design.md).
         assert!((perimeter_from_r0(3.0, 0.65).unwrap() - 23.38).abs() < 0.01);
         assert!((perimeter_from_r0(3.0, 0.60).unwrap() - 24.33).abs() < 0.01);
         assert!(perimeter_from_r0(-3.0, 0.6).is_err());

@@ -1,13 +1,13 @@
 //! Per-group summary of a batch against a sample design (the design CSV of
 //! `analyze --design`: file, agent, concentration_mg_ml, cell_state; rows
-//! matched to files by `report::design_summary::match_row`): per agent and
+//! matched to files by `io::design::match_row`): per agent and
 //! concentration the number of images analysed, the mean MAI over them and
 //! its standard error (sample standard deviation / √n; NaN for n < 2) —
 //! the paper's MAI-vs-concentration figure (its error bars are standard
 //! deviations: SD = SE·√n). Groups come sorted by agent, then concentration.
 
 use super::batch::MaiFileReport;
-use crate::report::design_summary::{match_row, Design};
+use crate::io::design::{match_row, Design};
 use serde::{Deserialize, Serialize};
 
 /// One agent and concentration.

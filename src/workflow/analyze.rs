@@ -90,7 +90,7 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         results_table::write_results(table, &reports)?;
     }
     if let Some(design_path) = &job.design {
-        let design = design_summary::read_design(design_path)?;
+        let design = crate::io::design::read_design(design_path)?;
         let groups = design_summary::summarize(&design, &reports);
         let dir = job.summary_dir.clone().unwrap_or_else(|| {
             job.tables

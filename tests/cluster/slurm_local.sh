@@ -160,7 +160,7 @@ cd "$work"
 args=(sweep --tau 0.62,0.65 --eps-uj-m2 2:3.5:0.5 --n 64)
 "$rouleau" "${args[@]}" --out local.csv 2>/dev/null
 
-# --- 1. the command --------------------------------------------------
+# --- 1. the documented command --------------------------------------------------
 t=$SECONDS
 out=$("$rouleau" "${args[@]}" --slurm job --shards 3 --submit --out job/merged.csv) || fail "submit"
 echo "$out"

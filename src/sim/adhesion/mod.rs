@@ -1,6 +1,6 @@
 //! Lennard-Jones adhesion between the membranes of different cells (paper,
-//! "Modelling and numerical methods", eqs. LJpotential–LJforce; DESIGN.md,
-//! "Numerics that work for this").
+//! "Modelling and numerical methods", eqs. LJpotential–LJforce; docs/design.md,
+//! "Numerics").
 //!
 //! E_adh = Σ_{a<b} ∮_a ∮_b φ(|X − Y|) dl dl, φ = 4ε[(σ/r)¹² − (σ/r)⁶]·S(r),
 //! with a C² switch S that takes φ smoothly to zero between `r_switch` and

@@ -121,7 +121,7 @@ fn two_level_start_reaches_the_direct_equilibrium() {
 }
 
 /// The buckled doublet (τ 0.65/0.65, 3 µJ/m²) at N = 128 and N = 256: the
-/// issue's bounds (energy 0.5%, amplitude 2%; measured 0.02% and 0.2%),
+/// required bounds (energy 0.5%, amplitude 2%; measured 0.02% and 0.2%),
 /// the same class; and the N = 128 result bit-identical on 1 and 2 threads.
 #[test]
 fn buckled_doublet_is_converged_in_n_and_independent_of_threads() {

@@ -1,6 +1,5 @@
-//! The fast equilibrium path: equilibria are the minima of E_B (+ E_adh,
-//! next issue) at fixed area and perimeter of every cell (DESIGN.md,
-//! "Numerics that work for this"), so instead of integrating the Stokes
+//! The fast equilibrium path: equilibria are the minima of E_B + E_adh at
+//! fixed area and perimeter of every cell (docs/design.md, "Numerics"), so instead of integrating the Stokes
 //! relaxation to its end they are found directly by constrained Newton
 //! ([`sqp`]) on equilateral polygons ([`polygon`]).
 //!

@@ -18,7 +18,7 @@
 //!
 //! Variables of an [`Assembly`] are stacked per cell as [θ_0 … θ_{N−1}, T_x, T_y].
 //! Interactions between cells ([`PositionTerm`], e.g. the Lennard-Jones
-//! adhesion of the next issue) are written in vertex positions; the assembly
+//! adhesion) are written in vertex positions; the assembly
 //! pulls their gradient and Hessian back to angles by the chain rule
 //! ∂X_k/∂θ_j = e_j^⊥ (j < k), ∂²X_k/∂θ_j² = −e_j, ∂X_k/∂T = I, in O(n²).
 //!

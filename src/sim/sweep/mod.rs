@@ -2,7 +2,7 @@
 //! points in parallel (rayon), or continuations warm-started from the
 //! neighbouring ε_ad, upwards (from the paper's start at the lowest ε_ad)
 //! and downwards (from a buckled start at the highest), to expose
-//! hysteresis (issue: "Hysteresis, honestly").
+//! hysteresis (docs/design.md, "Numerics": sweeps and hysteresis).
 //!
 //! The CSV has one row per ε_ad per interface per branch, with the columns
 //! `src/inverse/table.rs` reads. Branch names: `independent`, `up`, `down`.
