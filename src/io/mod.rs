@@ -5,12 +5,14 @@
 //! (with [`ome`], [`imagej`], [`lsm`] metadata), [`lif`] and PNG;
 //! [`pixel_size`] judges calibrations, [`resample`] squares non-square
 //! pixels, [`page_origin`] is the provenance every result row carries.
+//! Writing for Fiji: [`imagej_roi`] (ROI sets in a stored [`zip_store`] archive).
 
 pub mod atomic;
 pub mod contours;
 pub(crate) mod csv_text;
 pub mod image_read;
 pub(crate) mod imagej;
+pub(crate) mod imagej_roi;
 pub(crate) mod lif;
 pub(crate) mod lsm;
 pub(crate) mod ome;
@@ -21,3 +23,4 @@ pub(crate) mod resample;
 pub mod source;
 pub(crate) mod tiff_pages;
 pub mod tiff_write;
+pub(crate) mod zip_store;
