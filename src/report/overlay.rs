@@ -68,27 +68,7 @@ pub(crate) fn overlay_image(
                 draw_line_segment_mut(&mut img, at(seg[0]), at(seg[1]), INTERFACE);
             }
             let z = &itf.zone;
-            let frame = &itf.frame;
-            let xs: Vec<f64> = itf
-                .polyline_px
-                .iter()
-                .map(|p| frame.to_local([p[0] * pixel_um, p[1] * pixel_um])[0])
-                .collect();
-            let (x0, x1) = xs
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            let sine: Vec<[f64; 2]> = (0..=60)
-                .map(|k| {
-                    let x = x0 + (x1 - x0) * k as f64 / 60.0;
-                    let y = z.amplitude_um
-                        * (2.0 * std::f64::consts::PI * x / z.wavelength_um + z.phase_rad).sin()
-                        + z.offset_um;
-                    let g = frame.to_global([x, y]);
-                    [g[0] / pixel_um, g[1] / pixel_um]
-                })
-                .collect();
+            let sine = super::fit_path::fitted_sine_px(itf, pixel_um, 60);
             for seg in sine.windows(2) {
                 draw_line_segment_mut(&mut img, at(seg[0]), at(seg[1]), SINE);
             }
