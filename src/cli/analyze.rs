@@ -55,6 +55,12 @@ pub struct AnalyzeArgs {
     /// Folder for summary.csv and the plots (default: beside the first --out, else .).
     #[arg(long)]
     pub summary_dir: Option<PathBuf>,
+    /// Folder for one Fiji RoiSet .zip per page (interfaces, fitted sines, junctions).
+    #[arg(long, value_name = "DIR")]
+    pub roi: Option<PathBuf>,
+    /// Self-contained HTML report of the analysis (tables, plots, gallery).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Stack page: best (focus measure), all, or a 0-based page number.
     #[arg(long, default_value = "best")]
     pub page: PageSelect,
@@ -129,6 +135,8 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         overlay_dir: args.overlay.clone(),
         design: args.design.clone(),
         summary_dir: args.summary_dir.clone(),
+        roi_dir: args.roi.clone(),
+        report: args.report.clone(),
     };
     let bars = Bars::new(args.quiet);
     let outcome = in_pool(args.threads, || analyze(&job, &bars))??;
@@ -157,6 +165,9 @@ pub fn report(outcome: &AnalyzeOutcome, quiet: bool) -> anyhow::Result<()> {
     eprintln!("{}", outcome.summary);
     for e in &outcome.overlay_errors {
         eprintln!("overlay: {e}");
+    }
+    for e in &outcome.page_output_errors {
+        eprintln!("{e}");
     }
     if outcome.summary.failed_files > 0 {
         for r in outcome.failures() {

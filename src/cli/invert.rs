@@ -92,6 +92,10 @@ pub struct InvertArgs {
     /// Agent mapping drawn for comparison (default: the paper's dextran-70 heuristic).
     #[arg(long)]
     pub mapping: Option<PathBuf>,
+    /// Draw every variant of the mapping (the paper's 6.9 and 22.5 µJ/m²
+    /// maxima); default: its default variant, axes scaled to the data.
+    #[arg(long)]
+    pub all_mapping_variants: bool,
     /// Bootstrap seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
@@ -160,6 +164,7 @@ pub fn job(args: &InvertArgs, model: &RbcModel) -> anyhow::Result<InvertJob> {
             Some(p) => Some(AgentMapping::load(p)?),
             None => None,
         },
+        all_mapping_variants: args.all_mapping_variants,
     })
 }
 

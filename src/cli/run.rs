@@ -3,9 +3,10 @@
 //! adhesion energies, and write tables and plots into one output folder:
 //! `results.csv` (one row per interface), `summary.csv` and the amplitude /
 //! shape-fraction plots per concentration, `overlays/`, `energies.csv`,
-//! `energies_groups.csv` and `eps_vs_concentration.{png,svg}` (the bell curve
-//! beside the paper's heuristic mapping): `rouleau::workflow::run`, with the
-//! settings `analyze` and `invert` take by default.
+//! `energies_groups.csv`, `eps_vs_concentration.{png,svg}` (the bell curve
+//! beside the paper's heuristic mapping), `rois/` (Fiji ROI sets) and
+//! `report.html` (everything on one page): `rouleau::workflow::run`, with
+//! the settings `analyze` and `invert` take by default.
 
 use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
 use super::invert::{self, CurveArg, InvertArgs};
@@ -47,6 +48,10 @@ pub struct RunArgs {
     /// Parameter file.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Draw every variant of the paper's mapping on the ε plot (the
+    /// caption's 22.5 µJ/m² maximum too); default: the text's only.
+    #[arg(long)]
+    pub all_mapping_variants: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -83,6 +88,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         amplitude_error_um: 0.0,
         model: args.model.clone(),
         mapping: None,
+        all_mapping_variants: args.all_mapping_variants,
         seed: 1,
         quiet: args.quiet,
     };
@@ -102,7 +108,10 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         "{}",
         groups_table(&outcome.inversion.report, &outcome.truth)
     );
-    println!("outputs in {}", args.out.display());
+    println!(
+        "outputs in {} (open report.html in a browser)",
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -114,6 +123,8 @@ fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
         overlay: None,
         design: None,
         summary_dir: None,
+        roi: None,
+        report: None,
         page: Default::default(),
         channel: Default::default(),
         series: Default::default(),

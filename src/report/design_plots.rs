@@ -88,21 +88,35 @@ fn fractions_panel(groups: &[GroupSummary]) -> Panel {
         title: "Shape classes vs concentration".into(),
         x_label: "concentration (mg/ml)".into(),
         y_label: "fraction of interfaces".into(),
+        y_range: Some((0.0, fraction_top(&out))),
         series: out,
-        y_range: Some((0.0, 1.05)),
         ..Default::default()
     }
 }
 
+/// The amplitude figure and the shape-fraction figure of the groups.
+pub(crate) fn design_figures(groups: &[GroupSummary]) -> [Figure; 2] {
+    [
+        Figure::new(vec![amplitude_panel(groups)]),
+        Figure::new(vec![fractions_panel(groups)]),
+    ]
+}
+
+/// Top of the fraction axis: a little above the largest fraction drawn
+/// (fractions stay fractions: never above 1.05, at least 0.1).
+fn fraction_top(series: &[Series]) -> f64 {
+    let max = series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(0.0, f64::max);
+    (max * 1.1).clamp(0.1, 1.05)
+}
+
 /// Write both plots (PNG + SVG) into `dir`.
 pub(crate) fn write_design_plots(dir: &Path, groups: &[GroupSummary]) -> Result<()> {
-    write_figure(
-        &Figure::new(vec![amplitude_panel(groups)]),
-        &dir.join("amplitude_vs_concentration"),
-    )?;
-    write_figure(
-        &Figure::new(vec![fractions_panel(groups)]),
-        &dir.join("shape_fractions_vs_concentration"),
-    )?;
+    let [amplitude, fractions] = design_figures(groups);
+    write_figure(&amplitude, &dir.join("amplitude_vs_concentration"))?;
+    write_figure(&fractions, &dir.join("shape_fractions_vs_concentration"))?;
     Ok(())
 }

@@ -104,8 +104,25 @@ pub(crate) fn write_tables(report: &InvertReport, path: &Path) -> Result<[PathBu
 pub(crate) fn write_bell_plot(
     report: &InvertReport,
     mapping: Option<&AgentMapping>,
+    all_variants: bool,
     dir: &Path,
 ) -> Result<Vec<PathBuf>> {
+    match bell_figure(report, mapping, all_variants) {
+        Some(fig) => Ok(write_figure(&fig, &dir.join("eps_vs_concentration"))?.to_vec()),
+        None => Ok(vec![]),
+    }
+}
+
+/// The bell-curve figure (`None` without any agent). The mapping is drawn
+/// in its default variant only unless `all_variants`; the axes are scaled
+/// to the data (means ± SE, medians and their intervals, bounds with their
+/// segments), and the mapping's curve is cut where it leaves them — with
+/// every variant asked for, the axes take in the curves too.
+pub(crate) fn bell_figure(
+    report: &InvertReport,
+    mapping: Option<&AgentMapping>,
+    all_variants: bool,
+) -> Option<Figure> {
     let mut agents: Vec<String> = report
         .groups
         .iter()
@@ -114,7 +131,7 @@ pub(crate) fn write_bell_plot(
     agents.sort();
     agents.dedup();
     if agents.is_empty() {
-        return Ok(vec![]);
+        return None;
     }
     let cmax_all = report
         .groups
@@ -122,6 +139,7 @@ pub(crate) fn write_bell_plot(
         .filter_map(|g| g.concentration_mg_ml)
         .fold(1.0, f64::max);
     let mut series = Vec::new();
+    let mut curves = Vec::new();
     for (k, agent) in agents.iter().enumerate() {
         let mut pts: Vec<(f64, f64, f64)> = report
             .groups
@@ -158,11 +176,14 @@ pub(crate) fn write_bell_plot(
                 .map(|p| p.0)
                 .fold(2.0 * m.peak_concentration_mg_ml, f64::max);
             for (j, v) in m.variants.iter().enumerate() {
+                if !all_variants && v.name != m.default_variant {
+                    continue;
+                }
                 let curve = (0..=100)
                     .map(|i| cmax * i as f64 / 100.0)
                     .filter_map(|c| m.eps_ad_uj_m2(&v.name, c).ok().map(|e| (c, e)))
                     .collect();
-                series.push(
+                curves.push(
                     Series::line(
                         format!(
                             "paper heuristic ({}, {} uJ/m2 max)",
@@ -176,14 +197,45 @@ pub(crate) fn write_bell_plot(
             }
         }
     }
+    let (x_range, y_range) = if all_variants {
+        (None, None)
+    } else {
+        (Some((0.0, 1.05 * cmax_all)), Some(data_y_range(&series)))
+    };
+    series.extend(curves);
     let panel = Panel {
         title: "Adhesion energy vs concentration (mean ± SE; median, 95% bootstrap)".into(),
         x_label: "concentration (mg/ml)".into(),
         y_label: "ε_ad (µJ/m²)".into(),
         series,
-        ..Default::default()
+        x_range,
+        y_range,
     };
-    Ok(write_figure(&Figure::new(vec![panel]), &dir.join("eps_vs_concentration"))?.to_vec())
+    Some(Figure::new(vec![panel]))
+}
+
+/// From 0 (or the lowest point) to a little above the highest point of the
+/// data series, error bars included; room at the top for the legend.
+fn data_y_range(series: &[Series]) -> (f64, f64) {
+    let (mut lo, mut hi) = (0.0f64, f64::NEG_INFINITY);
+    for s in series {
+        for (i, &(_, y)) in s.points.iter().enumerate() {
+            let e = s
+                .y_err
+                .as_ref()
+                .and_then(|e| e.get(i))
+                .copied()
+                .unwrap_or(0.0);
+            if y.is_finite() && e.is_finite() {
+                lo = lo.min(y - e);
+                hi = hi.max(y + e);
+            }
+        }
+    }
+    if !(hi > lo) {
+        return (0.0, 1.0);
+    }
+    (lo, hi + 0.35 * (hi - lo))
 }
 
 /// The mean lower and upper bounds of `agent`'s groups (markers `dx` beside

@@ -135,12 +135,7 @@ pub(crate) fn write_figure(fig: &Figure, stem: &Path) -> Result<[PathBuf; 2]> {
     let svg = stem.with_extension("svg");
     let (w, h) = (fig.panel_width * fig.panels.len().max(1) as u32, fig.height);
 
-    let mut svg_text = String::new();
-    {
-        let root = SVGBackend::with_string(&mut svg_text, (w, h)).into_drawing_area();
-        draw_figure(fig, &root).map_err(|e| Error::output(&svg, e))?;
-        root.present().map_err(|e| Error::output(&svg, e))?;
-    }
+    let svg_text = figure_svg(fig).map_err(|e| Error::output(&svg, e))?;
     let mut rgb = vec![0u8; (w * h * 3) as usize];
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (w, h)).into_drawing_area();
@@ -158,6 +153,19 @@ pub(crate) fn write_figure(fig: &Figure, stem: &Path) -> Result<[PathBuf; 2]> {
     write_atomic(&png, &bytes)?;
     write_atomic(&svg, svg_text.as_bytes())?;
     Ok([png, svg])
+}
+
+/// `fig` as SVG text.
+pub(crate) fn figure_svg(fig: &Figure) -> Result<String> {
+    ensure_font();
+    let (w, h) = (fig.panel_width * fig.panels.len().max(1) as u32, fig.height);
+    let mut svg_text = String::new();
+    {
+        let root = SVGBackend::with_string(&mut svg_text, (w, h)).into_drawing_area();
+        draw_figure(fig, &root).map_err(|e| Error::output("svg figure", e))?;
+        root.present().map_err(|e| Error::output("svg figure", e))?;
+    }
+    Ok(svg_text)
 }
 
 type DrawResult<DB> =

@@ -2,8 +2,10 @@
 //! one [`PageReport`] per analysed page (in parallel, sorted, the same at
 //! any thread count; [`crate::analysis::batch`]), written as CSV or JSON
 //! tables, one overlay per page, and — with a design — the per-group
-//! summary and its plots. A file that fails is a report with its error;
-//! the others go on, and the outcome counts the failures.
+//! summary and its plots; on request one Fiji ROI set per page and the
+//! self-contained `report.html` ([`crate::report::html`]). A file that
+//! fails is a report with its error; the others go on, and the outcome
+//! counts the failures.
 
 use crate::analysis::batch::{
     analyze_files, collect_files, BatchSettings, BatchSummary, PageReport,
@@ -12,7 +14,10 @@ use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
 use crate::io::page_origin::PageOrigin;
 use crate::progress::Progress;
-use crate::report::{design_plots, design_summary, overlay, results_table};
+use crate::report::html::gallery::GalleryPage;
+use crate::report::html::provenance::Provenance;
+use crate::report::html::{write_report, ReportInput};
+use crate::report::{design_plots, design_summary, overlay, results_table, roi};
 use std::path::{Path, PathBuf};
 use std::sync::Mutex;
 
@@ -32,6 +37,10 @@ pub struct AnalyzeJob {
     pub design: Option<PathBuf>,
     /// Folder of the summary and plots (default: beside the first table, else `.`).
     pub summary_dir: Option<PathBuf>,
+    /// Folder for one Fiji RoiSet `.zip` per analysed page with an interface.
+    pub roi_dir: Option<PathBuf>,
+    /// The self-contained HTML report of the analysis.
+    pub report: Option<PathBuf>,
 }
 
 /// What an analysis found and wrote.
@@ -43,6 +52,8 @@ pub struct AnalyzeOutcome {
     pub summary: BatchSummary,
     /// Overlays that could not be written (the tables were).
     pub overlay_errors: Vec<String>,
+    /// ROI sets or report pictures that could not be made (the tables were written).
+    pub page_output_errors: Vec<String>,
     /// Files in the folders searched that are not images by their name.
     pub skipped: Vec<PathBuf>,
 }
@@ -58,6 +69,110 @@ impl AnalyzeOutcome {
 /// Errors are about the job itself (no files, an output that cannot be
 /// written); a file that cannot be read or analysed is a failed report.
 pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutcome> {
+    let (outcome, gallery) = analyze_with_gallery(job, progress, job.report.is_some())?;
+    if let Some(path) = &job.report {
+        let design = match &job.design {
+            Some(d) => Some(design_summary::read_design(d)?),
+            None => None,
+        };
+        let plots = match &design {
+            Some(d) => {
+                let groups = design_summary::summarize(d, &outcome.reports);
+                let [amplitude, fractions] = design_plots::design_figures(&groups);
+                vec![
+                    ("amplitude vs concentration".to_string(), amplitude),
+                    ("shape fractions vs concentration".to_string(), fractions),
+                ]
+            }
+            None => vec![],
+        };
+        let input = ReportInput {
+            title: "rouleau analyze".into(),
+            provenance: Provenance::now(job_entries(job), settings_blocks(&job.batch)),
+            reports: &outcome.reports,
+            gallery: &gallery,
+            design: design.as_ref(),
+            inversion: None,
+            truth: &[],
+            plots,
+            warnings: analysis_warnings(&outcome),
+        };
+        write_report(path, &input)?;
+    }
+    Ok(outcome)
+}
+
+/// The job's inputs and outputs for a report's provenance.
+pub(crate) fn job_entries(job: &AnalyzeJob) -> Vec<(String, String)> {
+    let paths = |p: &[PathBuf]| {
+        p.iter()
+            .map(|p| p.display().to_string())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let mut e = vec![("images".to_string(), paths(&job.paths))];
+    if let Some(d) = &job.design {
+        e.push(("sample design".into(), d.display().to_string()));
+    }
+    e.push((
+        "pixel size".into(),
+        match job.batch.pixel_um_flag {
+            Some(p) => format!("{p} µm (--pixel-um)"),
+            None => format!(
+                "from each file, else {} µm (model default)",
+                job.batch.default_pixel_um
+            ),
+        },
+    ));
+    e.push((
+        "page, channel, series".into(),
+        format!(
+            "{:?}, {:?}, {:?}",
+            job.batch.page, job.batch.channel, job.batch.series
+        ),
+    ));
+    e
+}
+
+/// The image pipeline's settings as a text block (TOML).
+pub(crate) fn settings_blocks(batch: &BatchSettings) -> Vec<(String, String)> {
+    let text =
+        toml::to_string_pretty(&batch.analyze).unwrap_or_else(|_| format!("{:#?}", batch.analyze));
+    vec![("image pipeline settings".into(), text)]
+}
+
+/// What an analysis warns about, one line each: calibration and
+/// resampling per page, files passed over, outputs not written.
+pub(crate) fn analysis_warnings(outcome: &AnalyzeOutcome) -> Vec<String> {
+    let mut w = Vec::new();
+    for r in &outcome.reports {
+        for x in &r.origin.warnings {
+            w.push(format!("{} ({}): {x}", r.file.display(), r.origin.label()));
+        }
+    }
+    for p in &outcome.skipped {
+        w.push(format!(
+            "skipped (not an image by its name): {}",
+            p.display()
+        ));
+    }
+    w.extend(
+        outcome
+            .overlay_errors
+            .iter()
+            .map(|e| format!("overlay: {e}")),
+    );
+    w.extend(outcome.page_output_errors.iter().cloned());
+    w
+}
+
+/// [`analyze`] without the report, keeping the pages' pictures for one
+/// when `gallery` is set.
+pub(crate) fn analyze_with_gallery(
+    job: &AnalyzeJob,
+    progress: &dyn Progress,
+    gallery: bool,
+) -> Result<(AnalyzeOutcome, Vec<GalleryPage>)> {
     let scan = collect_files(&job.paths)?;
     let files = scan.files;
     if files.is_empty() {
@@ -72,14 +187,27 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         ));
     }
     let overlay_errors = Mutex::new(Vec::new());
+    let page_output_errors = Mutex::new(Vec::new());
+    let pictures = Mutex::new(Vec::new());
+    let push = |m: &Mutex<Vec<String>>, e: String| {
+        m.lock().unwrap_or_else(|p| p.into_inner()).push(e);
+    };
     let on_page = |file: &Path, origin: &PageOrigin, gray: &_, analysis: &_| {
         if let Some(dir) = &job.overlay_dir {
             let (label, px) = (origin.label(), origin.pixel_um);
             if let Err(e) = overlay::write_overlay(dir, file, &label, gray, analysis, px) {
-                overlay_errors
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .push(e.to_string());
+                push(&overlay_errors, e.to_string());
+            }
+        }
+        if let Some(dir) = &job.roi_dir {
+            if let Err(e) = roi::write_roi_set(dir, file, origin, analysis) {
+                push(&page_output_errors, format!("ROI set: {e}"));
+            }
+        }
+        if gallery {
+            match GalleryPage::of(file, origin, gray, analysis) {
+                Ok(g) => pictures.lock().unwrap_or_else(|p| p.into_inner()).push(g),
+                Err(e) => push(&page_output_errors, format!("report picture: {e}")),
             }
         }
     };
@@ -104,12 +232,19 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         write_text_atomic(&dir.join("summary.csv"), &csv)?;
         design_plots::write_design_plots(&dir, &groups)?;
     }
-    Ok(AnalyzeOutcome {
+    let sorted = |m: Mutex<Vec<String>>| {
+        let mut v = m.into_inner().unwrap_or_default();
+        v.sort();
+        v
+    };
+    let outcome = AnalyzeOutcome {
         summary: BatchSummary::of(&reports),
         reports,
-        overlay_errors: overlay_errors.into_inner().unwrap_or_default(),
+        overlay_errors: sorted(overlay_errors),
+        page_output_errors: sorted(page_output_errors),
         skipped: scan.skipped,
-    })
+    };
+    Ok((outcome, pictures.into_inner().unwrap_or_default()))
 }
 
 #[cfg(test)]
@@ -135,6 +270,8 @@ mod tests {
             overlay_dir: None,
             design: None,
             summary_dir: None,
+            roi_dir: None,
+            report: None,
         };
         let outcome = analyze(&job, &Silent).unwrap();
         let text = std::fs::read_to_string(&table).unwrap();

@@ -55,6 +55,10 @@ pub struct InvertJob {
     pub plot_dir: Option<PathBuf>,
     /// The mapping drawn beside the data (default: the paper's dextran-70 heuristic).
     pub mapping: Option<AgentMapping>,
+    /// Draw every variant of the mapping (the paper's text and caption
+    /// maxima), the axes taking in their curves; default: the mapping's
+    /// default variant, axes scaled to the data.
+    pub all_mapping_variants: bool,
 }
 
 /// What an inversion gave.
@@ -162,7 +166,12 @@ pub fn invert(
     }
     if let Some(dir) = &job.plot_dir {
         let mapping = job.mapping.clone().unwrap_or_else(AgentMapping::dextran70);
-        write_bell_plot(&outcome.report, Some(&mapping), dir)?;
+        write_bell_plot(
+            &outcome.report,
+            Some(&mapping),
+            job.all_mapping_variants,
+            dir,
+        )?;
     }
     Ok(outcome)
 }

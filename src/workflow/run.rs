@@ -2,16 +2,23 @@
 //! `design.csv`, hand the measured interfaces to the inversion in memory,
 //! and write everything into one output folder: `results.csv`,
 //! `summary.csv` and the amplitude / shape-fraction plots per group,
-//! `overlays/`, `energies.csv`, `energies_groups.csv` and the
-//! ε-vs-concentration plot.
+//! `overlays/`, `energies.csv`, `energies_groups.csv`, the
+//! ε-vs-concentration plot, one Fiji ROI set per page in `rois/` and the
+//! self-contained `report.html` of it all.
 
-use super::analyze::{analyze, AnalyzeJob, AnalyzeOutcome};
+use super::analyze::{
+    analysis_warnings, analyze_with_gallery, job_entries, settings_blocks, AnalyzeJob,
+    AnalyzeOutcome,
+};
 use super::invert::{invert, read_curve_tables, InvertJob, InvertOutcome};
 use crate::analysis::batch::BatchSettings;
 use crate::error::{Error, Result};
 use crate::inverse::input::from_reports;
 use crate::model::RbcModel;
 use crate::progress::Progress;
+use crate::report::html::provenance::Provenance;
+use crate::report::html::{write_report, ReportInput};
+use crate::report::{design_plots, design_summary, invert_outputs};
 use std::path::{Path, PathBuf};
 
 /// The end-to-end job.
@@ -51,17 +58,17 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
     }
     let tables = read_curve_tables(&job.invert.curves, job.invert.measure)?;
     std::fs::create_dir_all(&job.out).map_err(|e| Error::io(&job.out, e))?;
-    let analysis = analyze(
-        &AnalyzeJob {
-            paths: vec![job.dir.clone()],
-            batch: job.batch.clone(),
-            tables: vec![job.out.join("results.csv")],
-            overlay_dir: Some(job.out.join("overlays")),
-            design: Some(design.clone()),
-            summary_dir: Some(job.out.clone()),
-        },
-        progress,
-    )?;
+    let analyze_job = AnalyzeJob {
+        paths: vec![job.dir.clone()],
+        batch: job.batch.clone(),
+        tables: vec![job.out.join("results.csv")],
+        overlay_dir: Some(job.out.join("overlays")),
+        design: Some(design.clone()),
+        summary_dir: Some(job.out.clone()),
+        roi_dir: Some(job.out.join("rois")),
+        report: None,
+    };
+    let (analysis, gallery) = analyze_with_gallery(&analyze_job, progress, true)?;
     let rows = from_reports(&analysis.reports, job.invert.measure, Some(&design))?;
     let invert_job = InvertJob {
         table: Some(job.out.join("energies.csv")),
@@ -69,11 +76,84 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
         ..job.invert.clone()
     };
     let inversion = invert(&invert_job, model, tables, &rows, progress)?;
-    Ok(RunOutcome {
+    let outcome = RunOutcome {
         analysis,
         inversion,
         truth: truth_by_concentration(&job.dir),
-    })
+    };
+    write_run_report(job, &analyze_job, model, &outcome, &gallery)?;
+    Ok(outcome)
+}
+
+/// `report.html` of a run: the analysis, the inversion, the plots of both.
+fn write_run_report(
+    job: &RunJob,
+    analyze_job: &AnalyzeJob,
+    model: &RbcModel,
+    outcome: &RunOutcome,
+    gallery: &[crate::report::html::gallery::GalleryPage],
+) -> Result<()> {
+    let design = design_summary::read_design(&job.dir.join("design.csv"))?;
+    let report = &outcome.inversion.report;
+    let mapping = job
+        .invert
+        .mapping
+        .clone()
+        .unwrap_or_else(crate::model::AgentMapping::dextran70);
+    let mut plots = Vec::new();
+    if let Some(f) =
+        invert_outputs::bell_figure(report, Some(&mapping), job.invert.all_mapping_variants)
+    {
+        plots.push(("adhesion energy vs concentration".to_string(), f));
+    }
+    let groups = design_summary::summarize(&design, &outcome.analysis.reports);
+    let [amplitude, fractions] = design_plots::design_figures(&groups);
+    plots.push(("amplitude vs concentration".into(), amplitude));
+    plots.push(("shape fractions vs concentration".into(), fractions));
+    let mut entries = job_entries(analyze_job);
+    entries.push((
+        "amplitude curves".into(),
+        format!("{:?}", job.invert.curves),
+    ));
+    entries.push((
+        "measure compared".into(),
+        format!("{:?}", job.invert.measure),
+    ));
+    entries.push((
+        "inversion settings".into(),
+        format!("{:?}", job.invert.settings),
+    ));
+    entries.push(("output folder".into(), job.out.display().to_string()));
+    let mut blocks = vec![(
+        "model values".to_string(),
+        toml::to_string_pretty(model).unwrap_or_else(|_| format!("{model:#?}")),
+    )];
+    blocks.extend(settings_blocks(&job.batch));
+    let mut warnings = analysis_warnings(&outcome.analysis);
+    for r in &report.rows {
+        if let Some(w) = &r.warning {
+            warnings.push(format!(
+                "row {} ({}): {w}",
+                r.row,
+                r.file.as_deref().unwrap_or("-")
+            ));
+        }
+    }
+    if let Some(e) = &outcome.inversion.cache_write_error {
+        warnings.push(format!("simulation cache not written: {e}"));
+    }
+    let input = ReportInput {
+        title: format!("rouleau run: {}", job.dir.display()),
+        provenance: Provenance::now(entries, blocks),
+        reports: &outcome.analysis.reports,
+        gallery,
+        design: Some(&design),
+        inversion: Some(report),
+        truth: &outcome.truth,
+        plots,
+        warnings,
+    };
+    write_report(&job.out.join("report.html"), &input)
 }
 
 /// ε_ad per concentration from a rendered set's `truth.csv`, when the folder has one.
