@@ -314,10 +314,10 @@ pub(crate) fn render(input: &ReportInput<'_>) -> Result<String> {
     let rows = interface_rows(input.reports, input.inversion);
     let failed: Vec<&PageReport> = input.reports.iter().filter(|r| r.failed()).collect();
     let doubtful = rows.iter().filter(|r| !r.doubts.is_empty()).count();
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<h1>{}</h1><p class=\"lead\">{} pages, {} interfaces ({} flagged doubtful), \
-         {} failed · {} · {}</p>\n",
+         {} failed · {} · {}</p>",
         escape(&input.title),
         input.reports.len() - failed.len(),
         rows.len(),
@@ -389,9 +389,9 @@ fn plots_section(plots: &[(String, Figure)]) -> Result<String> {
     }
     let mut h = String::from("<section id=\"plots\"><h2>Plots</h2><div class=\"plots\">\n");
     for (title, fig) in plots {
-        let _ = write!(
+        let _ = writeln!(
             h,
-            "<figure title=\"{}\">{}</figure>\n",
+            "<figure title=\"{}\">{}</figure>",
             escape(title),
             strip_xml_prolog(&figure_svg(fig)?)
         );
@@ -447,17 +447,17 @@ fn interfaces_section(input: &ReportInput<'_>, rows: &[InterfaceRow<'_>]) -> Str
          A range: the amplitude over the fit windows; doubtful rows are shaded.</p>\n",
     );
     h.push_str(&filter_bar(input));
-    let _ = write!(
+    let _ = writeln!(
         h,
         "<table id=\"interfaces\" class=\"sortable\"><thead><tr><th>file</th><th>page</th>\
-         <th data-type=\"n\">agg.</th><th data-type=\"n\">itf.</th>{ROW_HEAD}</tr></thead><tbody>\n"
+         <th data-type=\"n\">agg.</th><th data-type=\"n\">itf.</th>{ROW_HEAD}</tr></thead><tbody>"
     );
     for row in rows {
         let group = group_of(input.design, &row.report.file);
-        let _ = write!(
+        let _ = writeln!(
             h,
             "<tr {}><td><a href=\"#p{}\">{}</a></td><td>{}</td><td class=\"n\" data-v=\"{}\">{}</td>\
-             <td class=\"n\" data-v=\"{}\">{}</td>{}</tr>\n",
+             <td class=\"n\" data-v=\"{}\">{}</td>{}</tr>",
             row_attrs(row, &group),
             row.page,
             escape(&row.report.file.display().to_string()),
