@@ -33,16 +33,27 @@ pub struct ReadRoi {
     pub integer_points: Vec<[i32; 2]>,
 }
 
+/// `N` bytes at `at`, or an error naming where the data ends.
+fn take<const N: usize>(b: &[u8], at: usize) -> Result<[u8; N], String> {
+    b.get(at..at + N)
+        .map(|s| s.try_into().unwrap())
+        .ok_or_else(|| format!("data ends before byte {}", at + N))
+}
+
 fn be16(b: &[u8], at: usize) -> Result<u16, String> {
-    b.get(at..at + 2)
-        .map(|s| u16::from_be_bytes([s[0], s[1]]))
-        .ok_or_else(|| format!("file ends before byte {}", at + 2))
+    take(b, at).map(u16::from_be_bytes)
 }
 
 fn be32(b: &[u8], at: usize) -> Result<u32, String> {
-    b.get(at..at + 4)
-        .map(|s| u32::from_be_bytes([s[0], s[1], s[2], s[3]]))
-        .ok_or_else(|| format!("file ends before byte {}", at + 4))
+    take(b, at).map(u32::from_be_bytes)
+}
+
+fn le16(b: &[u8], at: usize) -> Result<u16, String> {
+    take(b, at).map(u16::from_le_bytes)
+}
+
+fn le32(b: &[u8], at: usize) -> Result<u32, String> {
+    take(b, at).map(u32::from_le_bytes)
 }
 
 /// Decode one `.roi` file.
@@ -106,18 +117,6 @@ pub fn read_roi(b: &[u8]) -> Result<ReadRoi, String> {
         points,
         integer_points,
     })
-}
-
-fn le16(b: &[u8], at: usize) -> Result<u16, String> {
-    b.get(at..at + 2)
-        .map(|s| u16::from_le_bytes([s[0], s[1]]))
-        .ok_or_else(|| format!("zip ends before byte {}", at + 2))
-}
-
-fn le32(b: &[u8], at: usize) -> Result<u32, String> {
-    b.get(at..at + 4)
-        .map(|s| u32::from_le_bytes([s[0], s[1], s[2], s[3]]))
-        .ok_or_else(|| format!("zip ends before byte {}", at + 4))
 }
 
 /// Decode a RoiSet: every entry of the archive through its central
