@@ -25,6 +25,7 @@ pub mod cluster;
 pub mod error;
 pub mod inverse;
 pub mod io;
+pub mod limits;
 pub mod measure;
 pub mod model;
 pub mod progress;

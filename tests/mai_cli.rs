@@ -174,10 +174,7 @@ fn bad_file_is_a_row_and_threads_do_not_matter() {
     let rows = csv_rows(&outputs[0].join("mai.csv"));
     assert_eq!(rows.len(), 4);
     let bad = rows.iter().find(|r| r[0].ends_with("broken.tif")).unwrap();
-    assert!(
-        bad[col(&rows, "error")].contains("not a TIFF"),
-        "{bad:?}"
-    );
+    assert!(bad[col(&rows, "error")].contains("not a TIFF"), "{bad:?}");
     assert!(bad[col(&rows, "mai")].is_empty());
     for r in rows[1..].iter().filter(|r| !r[0].ends_with("broken.tif")) {
         assert!(r[col(&rows, "error")].is_empty());

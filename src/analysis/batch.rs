@@ -70,6 +70,8 @@ pub struct BatchSettings {
     pub default_pixel_um: f64,
     /// The image pipeline's settings.
     pub analyze: AnalyzeSettings,
+    /// Bounds on the pixels decoded per page and per file.
+    pub limits: crate::limits::ReadLimits,
 }
 
 impl Default for BatchSettings {
@@ -81,6 +83,7 @@ impl Default for BatchSettings {
             pixel_um_flag: None,
             default_pixel_um: crate::model::RbcModel::default().imaging.pixel_um,
             analyze: AnalyzeSettings::default(),
+            limits: Default::default(),
         }
     }
 }
@@ -112,40 +115,65 @@ pub struct FileScan {
     pub files: Vec<PathBuf>,
     /// Files in the folders searched that are not images by their name.
     pub skipped: Vec<PathBuf>,
+    /// Paths that could not be searched or read (missing, unreadable
+    /// folders, FIFOs and other non-regular files), with why: each is one
+    /// failed report, and the batch goes on.
+    pub problems: Vec<(PathBuf, String)>,
 }
 
 /// Image files under `paths`: files as given, folders searched recursively
 /// for .lif, .lsm, .tif/.tiff (OME-TIFF included) and .png (any case);
-/// sorted, duplicates removed. Other files found in folders are listed as skipped.
+/// sorted, duplicates removed. Other files found in folders are listed as
+/// skipped; paths that are missing, unreadable or not regular files (a FIFO
+/// would block the reader for ever) are listed as problems.
 pub fn collect_files(paths: &[PathBuf]) -> Result<FileScan> {
     let mut scan = FileScan::default();
     for p in paths {
-        let meta = std::fs::metadata(p).map_err(|e| Error::io(p, e))?;
-        if meta.is_dir() {
-            walk(p, &mut scan)?;
-        } else {
-            scan.files.push(p.clone());
+        match std::fs::metadata(p) {
+            Err(e) => scan.problems.push((p.clone(), e.to_string())),
+            Ok(meta) if meta.is_dir() => walk(p, &mut scan),
+            Ok(meta) => add_file(p.clone(), &meta, &mut scan, true),
         }
     }
     scan.files.sort();
     scan.files.dedup();
     scan.skipped.sort();
+    scan.problems.sort();
+    scan.problems.dedup();
     Ok(scan)
 }
 
-fn walk(dir: &Path, scan: &mut FileScan) -> Result<()> {
-    let entries = std::fs::read_dir(dir).map_err(|e| Error::io(dir, e))?;
+fn walk(dir: &Path, scan: &mut FileScan) {
+    let entries = match std::fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) => return scan.problems.push((dir.to_path_buf(), e.to_string())),
+    };
     for entry in entries {
-        let path = entry.map_err(|e| Error::io(dir, e))?.path();
-        if path.is_dir() {
-            walk(&path, scan)?;
-        } else if is_image_name(&path) {
-            scan.files.push(path);
+        let path = match entry {
+            Ok(e) => e.path(),
+            Err(e) => return scan.problems.push((dir.to_path_buf(), e.to_string())),
+        };
+        match std::fs::metadata(&path) {
+            Err(e) => scan.problems.push((path, e.to_string())),
+            Ok(meta) if meta.is_dir() => walk(&path, scan),
+            Ok(meta) => add_file(path, &meta, scan, false),
+        }
+    }
+}
+
+fn add_file(path: PathBuf, meta: &std::fs::Metadata, scan: &mut FileScan, given: bool) {
+    if !meta.is_file() {
+        if given || is_image_name(&path) {
+            let why = "not a regular file (a FIFO, device or socket); skipped".to_string();
+            scan.problems.push((path, why));
         } else {
             scan.skipped.push(path);
         }
+    } else if given || is_image_name(&path) {
+        scan.files.push(path);
+    } else {
+        scan.skipped.push(path);
     }
-    Ok(())
 }
 
 /// Whether a file name looks like an image the tool reads.
@@ -190,21 +218,9 @@ pub fn analyze_file(
     settings: &BatchSettings,
     on_page: &OnPage<'_>,
 ) -> Vec<PageReport> {
-    let unread = |e: String| PageReport {
-        file: path.to_path_buf(),
-        origin: PageOrigin::unread(
-            settings.pixel_um_flag.unwrap_or(settings.default_pixel_um),
-            if settings.pixel_um_flag.is_some() {
-                PixelSizeSource::Flag
-            } else {
-                PixelSizeSource::Default
-            },
-        ),
-        focus: None,
-        outcome: Err(e),
-    };
+    let unread = |e: String| unread_report(path, settings, e);
     let mut src = match ImageSource::open(path, settings.pixel_um_flag, settings.default_pixel_um) {
-        Ok(s) => s,
+        Ok(s) => s.with_limits(settings.limits),
         Err(e) => return vec![unread(error_text(&e))],
     };
     let names: Vec<String> = src.series.iter().map(|s| s.name.clone()).collect();
@@ -219,6 +235,23 @@ pub fn analyze_file(
     }
     out.sort_by_key(order);
     out
+}
+
+/// The report of a file (or path) that could not be read at all.
+pub(crate) fn unread_report(path: &Path, settings: &BatchSettings, error: String) -> PageReport {
+    PageReport {
+        file: path.to_path_buf(),
+        origin: PageOrigin::unread(
+            settings.pixel_um_flag.unwrap_or(settings.default_pixel_um),
+            if settings.pixel_um_flag.is_some() {
+                PixelSizeSource::Flag
+            } else {
+                PixelSizeSource::Default
+            },
+        ),
+        focus: None,
+        outcome: Err(error),
+    }
 }
 
 fn analyze_series(

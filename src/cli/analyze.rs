@@ -79,6 +79,13 @@ pub struct AnalyzeArgs {
     /// Gaussian denoise σ (pixels).
     #[arg(long, default_value_t = 1.0)]
     pub blur_sigma_px: f64,
+    /// Largest page decoded (pixels); larger pages are failed rows.
+    #[arg(long, default_value_t = rouleau::limits::DEFAULT_MAX_PAGE_PIXELS)]
+    pub max_pixels: usize,
+    /// Most pixels decoded from one file over all its pages; the pages
+    /// beyond are failed rows (a guard against decompression bombs).
+    #[arg(long, default_value_t = rouleau::limits::DEFAULT_MAX_FILE_PIXELS)]
+    pub max_file_pixels: u64,
     /// Model file (TOML) for the default pixel size.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -92,10 +99,6 @@ pub struct AnalyzeArgs {
 
 /// The batch settings the arguments describe.
 pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<BatchSettings> {
-    if let Some(p) = args.pixel_um {
-        anyhow::ensure!(p.is_finite() && p > 0.0, "--pixel-um must be > 0, got {p}");
-    }
-    anyhow::ensure!(args.prune_um >= 0.0, "--prune-um must be >= 0");
     let mut analyze = AnalyzeSettings {
         blur_sigma_px: args.blur_sigma_px,
         prune_um: args.prune_um,
@@ -116,6 +119,10 @@ pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<Ba
         pixel_um_flag: args.pixel_um,
         default_pixel_um: model.imaging.pixel_um,
         analyze,
+        limits: rouleau::limits::ReadLimits {
+            max_page_pixels: args.max_pixels,
+            max_file_pixels: args.max_file_pixels,
+        },
     })
 }
 

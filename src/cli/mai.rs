@@ -79,7 +79,11 @@ pub fn run(args: MaiArgs) -> anyhow::Result<()> {
         Some(p) => Some(design_summary::read_design(p)?),
         None => None,
     };
-    let files = collect_files(&args.paths)?.files;
+    let scan = collect_files(&args.paths)?;
+    for (p, e) in &scan.problems {
+        eprintln!("failed: {}: {e}", p.display());
+    }
+    let files = scan.files;
     anyhow::ensure!(!files.is_empty(), "no image files found");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -144,5 +148,10 @@ pub fn run(args: MaiArgs) -> anyhow::Result<()> {
         }
         anyhow::bail!("{} of {} files failed", failed.len(), reports.len());
     }
+    anyhow::ensure!(
+        scan.problems.is_empty(),
+        "{} path(s) could not be read",
+        scan.problems.len()
+    );
     Ok(())
 }

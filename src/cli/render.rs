@@ -302,13 +302,16 @@ fn parametric_spec(args: &RenderArgs) -> anyhow::Result<AggregateSpec> {
 }
 
 fn single_job(args: &RenderArgs, aggregate: ExactAggregate) -> anyhow::Result<RenderJob> {
-    let camera = camera_from_args(args, 2.0 * args.photons + args.background, [180.0, 3000.0])?;
     let optics = Optics {
         psf_sigma_um: args.psf_um,
         line_width_um: args.line_width_um,
         membrane_photons: args.photons,
         ..Optics::default()
     };
+    // The photons set the default gain: check them first, so a bad
+    // --photons is not reported as a bad --gain.
+    optics.validate()?;
+    let camera = camera_from_args(args, 2.0 * args.photons + args.background, [180.0, 3000.0])?;
     let stack = StackSpec {
         pages: args.pages,
         z_step_um: args.z_step_um,

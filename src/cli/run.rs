@@ -93,9 +93,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         invert: invert::job(&inv, &model)?,
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
-    // A failed image is reported and left out of the inversion; the job goes on.
+    // A failed image is reported and left out of the inversion; the job
+    // goes on, and the exit code says that something was left out.
     if let Err(e) = analyze::report(&outcome.analysis, args.quiet) {
         eprintln!("analyze: {e:#}");
+    }
+    for f in &outcome.missing_design_files {
+        eprintln!("design.csv names {f}, which is not in {}", dir.display());
     }
     invert::print_summary(&outcome.inversion);
     print!(
@@ -103,6 +107,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         groups_table(&outcome.inversion.report, &outcome.truth)
     );
     println!("outputs in {}", args.out.display());
+    anyhow::ensure!(
+        !outcome.incomplete(),
+        "{} image(s) failed, {} design row(s) name missing files; the other outputs are in {}",
+        outcome.analysis.summary.failed_files,
+        outcome.missing_design_files.len(),
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -122,6 +133,8 @@ fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
         threshold: ThresholdArg::Otsu,
         prune_um: 1.0,
         blur_sigma_px: 1.0,
+        max_pixels: rouleau::limits::DEFAULT_MAX_PAGE_PIXELS,
+        max_file_pixels: rouleau::limits::DEFAULT_MAX_FILE_PIXELS,
         model: args.model.clone(),
         threads: None,
         quiet: args.quiet,

@@ -105,6 +105,9 @@ pub struct SimulateArgs {
     /// detail, 2× slower).
     #[arg(long)]
     pub single_level: bool,
+    /// Lift the caps on --n and --cells (see docs/reliability.md).
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Initial state of an adhering aggregate.
@@ -145,6 +148,7 @@ fn run_aggregate(args: &SimulateArgs, model: &RbcModel, eps: f64) -> anyhow::Res
         seed: args.seed,
         two_level: !args.single_level,
         contours: start_contours,
+        limits: work_limits(args.force),
         ..Default::default()
     };
     if args.snapshot_every.is_some()
@@ -296,6 +300,14 @@ fn contour_taus(contours: &[CellContour]) -> Vec<f64> {
     contours.iter().map(CellContour::reduced_area).collect()
 }
 
+fn work_limits(force: bool) -> rouleau::limits::WorkLimits {
+    if force {
+        rouleau::limits::WorkLimits::unbounded()
+    } else {
+        Default::default()
+    }
+}
+
 fn stokes_options(args: &SimulateArgs) -> anyhow::Result<StokesOptions> {
     if !(args.step_tol.is_finite() && args.step_tol > 0.0 && args.step_tol < 1e-2) {
         bail!("--step-tol {} must lie in (0, 1e-2)", args.step_tol);
@@ -355,6 +367,7 @@ pub fn run(args: SimulateArgs) -> anyhow::Result<()> {
             DynamicsArg::Stokes => Dynamics::Stokes,
         },
         initial,
+        limits: work_limits(args.force),
         ..Default::default()
     };
     params.stokes = stokes_options(&args)?;

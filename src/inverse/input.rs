@@ -257,12 +257,21 @@ fn parse_csv(
         let row = k + 1;
         let rec = rec.map_err(|e| (Some(row), e.to_string()))?;
         let get = |n: &str| col(n).and_then(|i| rec.get(i)).filter(|s| !s.is_empty());
-        let num = |n: &str| {
-            get(n)
-                .and_then(|s| s.parse::<f64>().ok())
-                .filter(|v| v.is_finite())
-        };
         let mut error = None;
+        // A value that is present must be a finite number: a typo or `NaN`
+        // is an error of the row, never a silent default or another group.
+        let mut num = |n: &str| match get(n).map(|s| (s, s.parse::<f64>())) {
+            None => None,
+            Some((_, Ok(v))) if v.is_finite() => Some(v),
+            Some((s, _)) => {
+                error.get_or_insert_with(|| format!("`{n}` = `{s}` is not a finite number"));
+                None
+            }
+        };
+        let (tau1, tau2) = (num("tau1"), num("tau2"));
+        let (amp_lo, amp_hi) = (num("amplitude_min_um"), num("amplitude_max_um"));
+        let kappa_scale = num("kappa_scale");
+        let concentration = num("concentration_mg_ml");
         if let Some(status) = get("status").filter(|s| *s != "ok") {
             error = Some(format!("analysis status `{status}`"));
         }
@@ -285,31 +294,33 @@ fn parse_csv(
                 }
             },
         };
-        let tau = match (num("tau1"), num("tau2")) {
+        let tau = match (tau1, tau2) {
             (Some(a), Some(b)) => Some((a, b)),
-            (Some(a), None) | (None, Some(a)) => Some((a, a)),
+            (Some(_), None) | (None, Some(_)) => {
+                error.get_or_insert_with(|| "give both `tau1` and `tau2`, or neither".into());
+                None
+            }
             _ => None,
         };
+        if let (Some(lo), Some(hi)) = (amp_lo, amp_hi) {
+            if lo > hi {
+                error.get_or_insert_with(|| {
+                    format!("`amplitude_min_um` = {lo} exceeds `amplitude_max_um` = {hi}")
+                });
+            }
+        }
         out.push(Measurement {
             row,
             file: get("file").map(str::to_string),
             amplitude_um: amplitude,
-            amplitude_low_um: if windowed {
-                num("amplitude_min_um")
-            } else {
-                None
-            },
-            amplitude_high_um: if windowed {
-                num("amplitude_max_um")
-            } else {
-                None
-            },
+            amplitude_low_um: amp_lo.filter(|_| windowed),
+            amplitude_high_um: amp_hi.filter(|_| windowed),
             flat: get("flat").is_some_and(|s| matches!(s, "true" | "1" | "yes")),
             tau,
-            kappa_scale: num("kappa_scale"),
+            kappa_scale,
             group: GroupKey {
                 agent: get("agent").map(str::to_string),
-                concentration_mg_ml: num("concentration_mg_ml"),
+                concentration_mg_ml: concentration,
                 label: get("group").map(str::to_string),
             },
             error,
@@ -357,29 +368,58 @@ fn parse_analyze_json(
             .and_then(|a| a.as_array())
             .cloned()
             .unwrap_or_default();
-        for iface in aggregates.iter().flat_map(|a| {
-            a.get("interfaces")
-                .and_then(|i| i.as_array())
-                .cloned()
-                .unwrap_or_default()
-        }) {
-            let num = |n: &str| iface.get(n).and_then(|x| x.as_f64());
-            let amplitude = num(measure.column()).or_else(|| num("amplitude_um"));
-            let error = match amplitude {
-                Some(a) if a >= 0.0 => None,
-                _ => Some("missing or negative amplitude".to_string()),
-            };
+        let before = out.len();
+        for agg in &aggregates {
+            let border = agg.get("touches_border").and_then(|b| b.as_bool()) == Some(true);
+            let interfaces = agg.get("interfaces").and_then(|i| i.as_array());
+            for iface in interfaces.into_iter().flatten() {
+                let num = |n: &str| iface.get(n).and_then(|x| x.as_f64());
+                let amplitude = num(measure.column()).or_else(|| num("amplitude_um"));
+                // The CSV table's `status` column, rebuilt from the fields
+                // it is made of, so both inputs give the same rows.
+                let mut status = String::from("ok");
+                match iface.get("quality").and_then(|q| q.as_str()) {
+                    Some("poor") => status.push_str("; poor fit"),
+                    Some("short") => status.push_str("; short fit"),
+                    _ => {}
+                }
+                if border {
+                    status.push_str("; touches border");
+                }
+                let error = if status != "ok" {
+                    Some(format!("analysis status `{status}`"))
+                } else {
+                    match amplitude {
+                        Some(a) if a >= 0.0 => None,
+                        _ => Some("missing or negative amplitude".to_string()),
+                    }
+                };
+                out.push(Measurement {
+                    row: out.len() + 1,
+                    file: file.clone(),
+                    amplitude_um: amplitude.filter(|a| *a >= 0.0),
+                    amplitude_low_um: num("amplitude_min_um"),
+                    amplitude_high_um: num("amplitude_max_um"),
+                    flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
+                    tau: None,
+                    kappa_scale: None,
+                    group: GroupKey::default(),
+                    error,
+                });
+            }
+        }
+        if out.len() == before {
             out.push(Measurement {
                 row: out.len() + 1,
                 file: file.clone(),
-                amplitude_um: amplitude.filter(|a| *a >= 0.0),
-                amplitude_low_um: num("amplitude_min_um"),
-                amplitude_high_um: num("amplitude_max_um"),
-                flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
+                amplitude_um: None,
+                amplitude_low_um: None,
+                amplitude_high_um: None,
+                flat: false,
                 tau: None,
                 kappa_scale: None,
                 group: GroupKey::default(),
-                error,
+                error: Some("analysis status `no interface`".into()),
             });
         }
     }
@@ -410,6 +450,27 @@ mod tests {
             .unwrap_err()
             .1
             .contains("amplitude_um"));
+    }
+
+    #[test]
+    fn present_values_must_be_numbers_and_intervals_ordered() {
+        let text = "amplitude_um,tau1,tau2,concentration_mg_ml,amplitude_min_um,amplitude_max_um\n\
+                    0.5,NaN,0.6,,,\n0.5,0.6,,,,\n0.5,,,forty,,\n0.5,,,,0.9,0.2\n0.5,0.6,0.62,40,0.4,0.6\n";
+        let rows = parse_csv(text, AmplitudeMeasure::AmplitudeFixed).unwrap();
+        let errors: Vec<&str> = rows
+            .iter()
+            .map(|r| r.error.as_deref().unwrap_or(""))
+            .collect();
+        assert!(
+            errors[0].contains("tau1") && errors[0].contains("NaN"),
+            "{errors:?}"
+        );
+        assert!(errors[1].contains("tau2"), "{errors:?}");
+        assert!(errors[2].contains("forty"), "{errors:?}");
+        assert!(errors[3].contains("exceeds"), "{errors:?}");
+        assert_eq!(rows[4].error, None);
+        assert_eq!(rows[4].tau, Some((0.6, 0.62)));
+        assert_eq!(rows[4].group.concentration_mg_ml, Some(40.0));
     }
 
     #[test]

@@ -79,6 +79,51 @@ pub fn read_contours(path: &Path) -> Result<Vec<CellContour>> {
 }
 
 /// Parse the CSV text; errors carry the 1-based data row.
+/// Largest |coordinate| read (µm): a hundred cell diameters from the origin.
+const MAX_COORD_UM: f64 = 1e3;
+/// Most points per cell read (the crossing check is quadratic in them).
+const MAX_POINTS_PER_CELL: usize = 10_000;
+
+/// The first pair of non-adjacent segments of the closed polyline `p` that
+/// cross or touch, by their starting points (a figure-8 outline).
+fn self_crossing(p: &[[f64; 2]]) -> Option<(usize, usize)> {
+    let n = p.len();
+    let orient = |a: [f64; 2], b: [f64; 2], c: [f64; 2]| {
+        (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
+    };
+    let seg = |i: usize| (p[i], p[(i + 1) % n]);
+    let boxes: Vec<[f64; 4]> = (0..n)
+        .map(|i| {
+            let (a, b) = seg(i);
+            [
+                a[0].min(b[0]),
+                a[0].max(b[0]),
+                a[1].min(b[1]),
+                a[1].max(b[1]),
+            ]
+        })
+        .collect();
+    for i in 0..n {
+        let (a, b) = seg(i);
+        for j in i + 2..n {
+            if i == 0 && j == n - 1 {
+                continue; // the closing segment is adjacent to the first
+            }
+            let (bi, bj) = (&boxes[i], &boxes[j]);
+            if bi[1] < bj[0] || bj[1] < bi[0] || bi[3] < bj[2] || bj[3] < bi[2] {
+                continue;
+            }
+            let (c, d) = seg(j);
+            let (o1, o2) = (orient(a, b, c), orient(a, b, d));
+            let (o3, o4) = (orient(c, d, a), orient(c, d, b));
+            if o1 * o2 <= 0.0 && o3 * o4 <= 0.0 && (o1 != 0.0 || o2 != 0.0) {
+                return Some((i, j));
+            }
+        }
+    }
+    None
+}
+
 pub(crate) fn parse_contours(
     text: &str,
 ) -> std::result::Result<Vec<CellContour>, (Option<usize>, String)> {
@@ -112,6 +157,12 @@ pub(crate) fn parse_contours(
             )
         })?;
         let p = [field(xi, "x_um")?, field(yi, "y_um")?];
+        if p[0].abs() > MAX_COORD_UM || p[1].abs() > MAX_COORD_UM {
+            return Err((
+                Some(row),
+                format!("({}, {}) µm is beyond ±{MAX_COORD_UM} µm: a cell is about 8 µm across (wrong unit?)", p[0], p[1]),
+            ));
+        }
         match cells.last_mut() {
             Some(c) if c.cell == cell => c.points_um.push(p),
             _ => {
@@ -136,6 +187,26 @@ pub(crate) fn parse_contours(
                     "cell {} has {} points; a closed outline needs at least 3",
                     c.cell,
                     c.points_um.len()
+                ),
+            ));
+        }
+        if c.points_um.len() > MAX_POINTS_PER_CELL {
+            return Err((
+                None,
+                format!(
+                    "cell {} has {} points; at most {MAX_POINTS_PER_CELL} are read",
+                    c.cell,
+                    c.points_um.len()
+                ),
+            ));
+        }
+        if let Some((i, j)) = self_crossing(&c.points_um) {
+            return Err((
+                None,
+                format!(
+                    "cell {}'s outline crosses itself (segments from points {i} and {j}): \
+                     a membrane cannot, and its area would be meaningless",
+                    c.cell
                 ),
             ));
         }
@@ -189,6 +260,18 @@ mod tests {
             (back[0].signed_area_um2() - 1.0).abs() < 1e-12,
             "reoriented to counter-clockwise"
         );
+    }
+
+    #[test]
+    fn a_figure_eight_and_absurd_coordinates_are_refused() {
+        // Two lobes through the origin: (0,0) → (2,2) → (2,-2)... a bow tie.
+        let eight = "cell,x_um,y_um\n0,0,0\n0,2,2\n0,2,-2\n0,0,0.0001\n0,-2,2\n0,-2,-2\n";
+        let e = parse_contours(eight).unwrap_err().1;
+        assert!(e.contains("crosses itself"), "{e}");
+        let square = "cell,x_um,y_um\n0,0,0\n0,1,0\n0,1,1\n0,0,1\n";
+        assert!(parse_contours(square).is_ok());
+        let huge = "cell,x_um,y_um\n0,0,0\n0,1e12,0\n0,1e12,1e12\n";
+        assert!(parse_contours(huge).unwrap_err().1.contains("wrong unit"));
     }
 
     #[test]

@@ -139,6 +139,10 @@ pub struct ImageSource {
     /// Reduced-resolution directories (thumbnails, pyramid levels) not read.
     pub skipped_pages: usize,
     backend: Backend,
+    /// Bounds on what is decoded, checked before each plane is allocated.
+    limits: crate::limits::ReadLimits,
+    /// Pixels decoded so far (against `limits.max_file_pixels`).
+    decoded_pixels: u64,
 }
 
 impl std::fmt::Debug for ImageSource {
@@ -232,6 +236,8 @@ impl ImageSource {
                 series,
                 skipped_pages: 0,
                 backend: Backend::Lif(Box::new(lif)),
+                limits: Default::default(),
+                decoded_pixels: 0,
             }
         } else if head.starts_with(b"\x89PNG\r\n\x1a\n") {
             png_source(reader, len, flag, default_um).map_err(err)?
@@ -247,6 +253,12 @@ impl ImageSource {
         };
         src.path = path.to_path_buf();
         Ok(src)
+    }
+
+    /// Bound what [`Self::read_plane`] decodes (checked before each plane is allocated).
+    pub fn with_limits(mut self, limits: crate::limits::ReadLimits) -> Self {
+        self.limits = limits;
+        self
     }
 
     /// Read one plane of series `series`.
@@ -270,6 +282,21 @@ impl ImageSource {
                 at.channel, at.z, at.t, at.tile, d.channels, d.z, d.t, d.tiles
             )));
         }
+        let pixels = s.width.saturating_mul(s.height);
+        if pixels > self.limits.max_page_pixels {
+            return Err(err(format!(
+                "{} x {} pixels is beyond --max-pixels {} per page",
+                s.width, s.height, self.limits.max_page_pixels
+            )));
+        }
+        let after = self.decoded_pixels.saturating_add(pixels as u64);
+        if after > self.limits.max_file_pixels {
+            return Err(err(format!(
+                "decoding this plane would pass --max-file-pixels {} for the file ({} decoded so far)",
+                self.limits.max_file_pixels, self.decoded_pixels
+            )));
+        }
+        self.decoded_pixels = after;
         let out = match (&s.planes, &mut self.backend) {
             (Planes::Tiff(map), Backend::Tiff(t)) => {
                 let k = at.channel + d.channels * (at.z + d.z * (at.t + d.t * at.tile));
@@ -357,6 +384,8 @@ fn png_source(
         }],
         skipped_pages: 0,
         backend: Backend::Png(gray),
+        limits: Default::default(),
+        decoded_pixels: 0,
     })
 }
 
@@ -464,6 +493,8 @@ fn tiff_source(tiff: TiffFile, path: &Path, flag: Option<f64>, default_um: f64) 
         series,
         skipped_pages,
         backend: Backend::Tiff(Box::new(tiff)),
+        limits: Default::default(),
+        decoded_pixels: 0,
     }
 }
 

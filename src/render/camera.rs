@@ -188,6 +188,15 @@ pub struct Placement {
 }
 
 impl Placement {
+    /// Reject a rotation or centre that is not a finite number.
+    pub fn validate(&self) -> Result<()> {
+        crate::limits::check_in("rotation-deg", self.rotation_deg, -1e6, 1e6, "°")?;
+        for c in self.centre_um {
+            crate::limits::check_in("centre_um", c, -1e6, 1e6, "µm")?;
+        }
+        Ok(())
+    }
+
     /// Image µm (y down) of an object point (µm, y up).
     pub(crate) fn apply(&self, p: [f64; 2]) -> [f64; 2] {
         let (s, c) = self.rotation_deg.to_radians().sin_cos();

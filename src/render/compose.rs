@@ -272,6 +272,9 @@ impl RenderJob {
     }
 
     /// The expected signal photons of the page at defocus `z_um` (no background).
+    ///
+    /// (The work grows with the outlines' length in pixels, so outlines are
+    /// checked against the field first: [`check_outlines_near_field`].)
     pub fn expected_signal(&self, outlines_px: &[Vec<[f64; 2]>], z_um: f64) -> Canvas {
         let cam = &self.camera;
         let mut canvas = Canvas::new(cam.width_px, cam.height_px);
@@ -294,7 +297,12 @@ impl RenderJob {
         self.optics.validate()?;
         self.camera.validate()?;
         self.stack.validate()?;
+        let placements = self.aggregates.iter().map(|a| &a.placement);
+        for placement in placements.chain(self.lone_cells.iter().map(|l| &l.placement)) {
+            placement.validate()?;
+        }
         let outlines = self.outlines_px();
+        check_outlines_near_field(&outlines, self.camera.width_px, self.camera.height_px)?;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let page_z = self.stack.page_z_um();
         let pages = page_z
@@ -423,4 +431,25 @@ fn thin_out(points: &[[f64; 2]], step_um: f64) -> Vec<[f64; 2]> {
         }
     }
     out
+}
+
+/// Outlines far beyond the field (a contour in the wrong unit, ×1e6) would
+/// be drawn point by point for hours: refuse any point not finite or more
+/// than ten fields away from the image.
+fn check_outlines_near_field(
+    outlines: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+) -> Result<()> {
+    let reach = 10.0 * width.max(height) as f64;
+    for p in outlines.iter().flatten() {
+        if !(p[0].is_finite() && p[1].is_finite() && p[0].abs() <= reach && p[1].abs() <= reach) {
+            return Err(Error::invalid(
+                "outline",
+                format!("({:.3e}, {:.3e}) px", p[0], p[1]),
+                format!("a cell outline lies far outside the {width} x {height} px image (check the contour units: µm)"),
+            ));
+        }
+    }
+    Ok(())
 }

@@ -47,7 +47,7 @@ impl Default for Optics {
 
 impl Optics {
     /// Reject non-physical values.
-    pub(crate) fn validate(&self) -> crate::Result<()> {
+    pub fn validate(&self) -> crate::Result<()> {
         use crate::error::Error;
         if !(self.psf_sigma_um.is_finite() && self.psf_sigma_um > 0.0 && self.psf_sigma_um <= 5.0) {
             return Err(Error::invalid(

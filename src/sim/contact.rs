@@ -49,12 +49,19 @@ fn extent_along(cell: &[[f64; 2]], u: [f64; 2]) -> f64 {
 }
 
 /// Find, order and measure the interfaces of `curves` (m). Interfaces that
-/// cannot be measured (too short) are left out.
+/// cannot be measured (too short) are left out. Cells that do not adhere
+/// (`eps_ad_uj_m2` = 0) have no contact zone however close they are: two
+/// free cells left 0.6–0.8 µm apart are within the cut-off but share no
+/// adhering membrane.
 pub(crate) fn measure_interfaces(
     curves: &[Curve],
+    eps_ad_uj_m2: f64,
     contact: &ContactSettings,
     measure: &MeasureSettings,
 ) -> Vec<InterfaceSummary> {
+    if !(eps_ad_uj_m2 > 0.0) {
+        return Vec::new();
+    }
     let cells: Vec<Vec<[f64; 2]>> = curves.iter().map(points_um).collect();
     let refs: Vec<&[[f64; 2]]> = cells.iter().map(|c| c.as_slice()).collect();
     find_contacts(&refs, contact)

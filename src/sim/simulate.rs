@@ -56,6 +56,8 @@ pub struct SimulationParams {
     pub stokes: StokesOptions,
     /// Fast-path options.
     pub fast: FastOptions,
+    /// Caps on cells and points per cell (lifted by `--force`).
+    pub limits: crate::limits::WorkLimits,
 }
 
 impl Default for SimulationParams {
@@ -68,6 +70,7 @@ impl Default for SimulationParams {
             initial: InitialShape::Ellipse,
             stokes: StokesOptions::default(),
             fast: FastOptions::default(),
+            limits: Default::default(),
         }
     }
 }
@@ -146,6 +149,7 @@ fn tau_of(params: &SimulationParams, i: usize) -> Result<f64> {
 /// The initial shapes (m), not yet placed.
 pub(crate) fn initial_shapes(model: &RbcModel, params: &SimulationParams) -> Result<Vec<Curve>> {
     check_points(params.n)?;
+    params.limits.check(params.cells, params.n)?;
     if params.cells == 0 {
         return Err(Error::invalid("cells", 0, "need at least one cell"));
     }

@@ -6,7 +6,7 @@
 //! the others go on, and the outcome counts the failures.
 
 use crate::analysis::batch::{
-    analyze_files, collect_files, BatchSettings, BatchSummary, PageReport,
+    analyze_files, collect_files, unread_report, BatchSettings, BatchSummary, PageReport,
 };
 use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
@@ -58,9 +58,10 @@ impl AnalyzeOutcome {
 /// Errors are about the job itself (no files, an output that cannot be
 /// written); a file that cannot be read or analysed is a failed report.
 pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutcome> {
+    job.batch.validate()?;
     let scan = collect_files(&job.paths)?;
     let files = scan.files;
-    if files.is_empty() {
+    if files.is_empty() && scan.problems.is_empty() {
         return Err(Error::invalid(
             "paths",
             job.paths
@@ -84,8 +85,13 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         }
     };
     progress.start("files", files.len() as u64);
-    let reports = analyze_files(&files, &job.batch, &on_page, &|| progress.step());
+    let mut reports = analyze_files(&files, &job.batch, &on_page, &|| progress.step());
     progress.finish();
+    if !scan.problems.is_empty() {
+        let unread = scan.problems.iter();
+        reports.extend(unread.map(|(p, e)| unread_report(p, &job.batch, e.clone())));
+        reports.sort_by(|a, b| a.file.cmp(&b.file));
+    }
     for table in &job.tables {
         results_table::write_results(table, &reports)?;
     }

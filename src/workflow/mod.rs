@@ -9,3 +9,4 @@
 pub mod analyze;
 pub mod invert;
 pub mod run;
+mod validate;

@@ -36,6 +36,16 @@ pub struct RunOutcome {
     pub inversion: InvertOutcome,
     /// ε_ad per concentration from the folder's `truth.csv` (rendered sets), else empty.
     pub truth: Vec<(f64, f64)>,
+    /// Files that rows of `design.csv` name but the folder does not hold.
+    pub missing_design_files: Vec<String>,
+}
+
+impl RunOutcome {
+    /// Whether any image failed or any design row names a missing file
+    /// (the outputs of the rest were written; the exit code says so).
+    pub fn incomplete(&self) -> bool {
+        self.analysis.summary.failed_files > 0 || !self.missing_design_files.is_empty()
+    }
 }
 
 /// Run the whole job. The amplitude tables are read before any image, so
@@ -69,10 +79,17 @@ pub fn run(job: &RunJob, model: &RbcModel, progress: &dyn Progress) -> Result<Ru
         ..job.invert.clone()
     };
     let inversion = invert(&invert_job, model, tables, &rows, progress)?;
+    let missing_design_files = crate::report::design_summary::read_design(&design)?
+        .rows
+        .into_iter()
+        .map(|r| r.file)
+        .filter(|f| !job.dir.join(f).exists())
+        .collect();
     Ok(RunOutcome {
         analysis,
         inversion,
         truth: truth_by_concentration(&job.dir),
+        missing_design_files,
     })
 }
 

@@ -97,6 +97,8 @@ pub struct AggregateParams {
     pub contact: ContactSettings,
     /// Interface measurement.
     pub measure: MeasureSettings,
+    /// Caps on cells and points per cell (lifted by `--force`).
+    pub limits: crate::limits::WorkLimits,
 }
 
 impl Default for AggregateParams {
@@ -122,6 +124,7 @@ impl Default for AggregateParams {
             energy_tol: 1e-8,
             contact: ContactSettings::default(),
             measure: MeasureSettings::default(),
+            limits: Default::default(),
         }
     }
 }
@@ -306,6 +309,7 @@ fn s_shaped(c: &Curve, amp: f64) -> Curve {
 /// contact flat, hence one level down only.)
 pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<AggregateResult> {
     model.validate()?;
+    p.limits.check(p.cells, p.n)?;
     if !(p.eps_ad_uj_m2.is_finite() && p.eps_ad_uj_m2 >= 0.0) {
         return Err(Error::invalid("eps-uj-m2", p.eps_ad_uj_m2, "must be >= 0"));
     }
@@ -409,7 +413,7 @@ pub fn relax_aggregate(model: &RbcModel, p: &AggregateParams) -> Result<Aggregat
         iterations,
         converged,
         stop_reason: reason,
-        interfaces: measure_interfaces(&curves, &p.contact, &p.measure),
+        interfaces: measure_interfaces(&curves, p.eps_ad_uj_m2, &p.contact, &p.measure),
         curves,
     })
 }

@@ -154,6 +154,7 @@ pub fn relax_aggregate_stokes(
     progress: Option<&(dyn Fn(&Progress) + Sync)>,
 ) -> Result<StokesAggregate> {
     model.validate()?;
+    p.limits.check(p.cells, p.n)?;
     if !(p.eps_ad_uj_m2.is_finite() && p.eps_ad_uj_m2 >= 0.0) {
         return Err(Error::invalid("eps-uj-m2", p.eps_ad_uj_m2, "must be >= 0"));
     }
@@ -235,7 +236,7 @@ fn summarise(
         iterations: run.steps,
         converged: run.converged,
         stop_reason: run.stop_reason.clone(),
-        interfaces: measure_interfaces(curves, &p.contact, &p.measure),
+        interfaces: measure_interfaces(curves, p.eps_ad_uj_m2, &p.contact, &p.measure),
         curves: curves.clone(),
     }
 }
