@@ -11,7 +11,7 @@ pub const DEFAULT_MAX_PAGE_PIXELS: usize = 1 << 26;
 /// Default cap on the pixels decoded from one file, over all its planes
 /// (`--max-file-pixels`): a stack of pages sharing one compressed strip
 /// stops here instead of decoding without end.
-pub const DEFAULT_MAX_FILE_PIXELS: u64 = 1 << 31;
+pub const DEFAULT_MAX_FILE_PIXELS: u64 = 1 << 29;
 /// Default cap on the points per simulated cell (`--n`), lifted by `--force`.
 pub const MAX_POINTS: usize = 1024;
 /// Default cap on the cells of a simulation (`--cells`), lifted by `--force`.

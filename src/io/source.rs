@@ -346,6 +346,18 @@ fn png_source(
     reader
         .read_to_end(&mut bytes)
         .map_err(|e| format!("cannot read PNG: {e}"))?;
+    // IHDR's width and height (bytes 16..24), checked before anything is
+    // inflated: a few kB of zeros can declare gigapixels.
+    if let Some(ihdr) = bytes.get(16..24) {
+        let w = u32::from_be_bytes([ihdr[0], ihdr[1], ihdr[2], ihdr[3]]) as u64;
+        let h = u32::from_be_bytes([ihdr[4], ihdr[5], ihdr[6], ihdr[7]]) as u64;
+        let cap = crate::limits::DEFAULT_MAX_PAGE_PIXELS as u64;
+        if w * h > cap {
+            return Err(format!(
+                "{w} x {h} pixels is beyond the PNG budget of {cap} pixels"
+            ));
+        }
+    }
     let img = image::load_from_memory_with_format(&bytes, image::ImageFormat::Png)
         .map_err(|e| format!("cannot decode PNG: {e}"))?;
     let (w, h) = (img.width() as usize, img.height() as usize);
