@@ -7,6 +7,7 @@ pub mod invert_outputs;
 pub mod mai_overlay;
 pub mod mai_plot;
 pub mod mai_tables;
+pub(crate) mod output_names;
 pub(crate) mod overlay;
 pub(crate) mod plot;
 pub mod results_table;

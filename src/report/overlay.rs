@@ -154,10 +154,10 @@ pub(crate) fn percentiles(page: &Gray) -> (f32, f32) {
     (lo, if hi > lo { hi } else { lo + 1.0 })
 }
 
-/// Overlay file name for page `page` of `file`: the path's components
-/// joined by `__` (so equal names in different folders do not collide).
-pub(crate) fn overlay_name(file: &Path, label: &str) -> String {
-    format!("{}_{label}.png", overlay_stem(file))
+/// Overlay file name for page `label` of the image named `stem` (unique
+/// in its batch: [`super::output_names`]).
+pub(crate) fn overlay_name(stem: &str, label: &str) -> String {
+    format!("{stem}_{label}.png")
 }
 
 /// The file's path components joined by `__` (without its extension), so
@@ -177,14 +177,14 @@ pub(crate) fn overlay_stem(file: &Path) -> String {
 /// Draw and write the overlay PNG (atomically) to `dir`.
 pub(crate) fn write_overlay(
     dir: &Path,
-    file: &Path,
+    stem: &str,
     label: &str,
     gray: &Gray,
     analysis: &PageAnalysis,
     pixel_um: f64,
 ) -> Result<()> {
     let img = overlay_image(gray, analysis, pixel_um)?;
-    write_png(&dir.join(overlay_name(file, label)), &img)
+    write_png(&dir.join(overlay_name(stem, label)), &img)
 }
 
 /// Encode `img` as PNG and write it to `path` (atomically).

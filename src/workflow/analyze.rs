@@ -12,9 +12,15 @@ use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
 use crate::io::page_origin::PageOrigin;
 use crate::progress::Progress;
+use crate::report::output_names::{replace_manifest, OutputNames};
 use crate::report::{design_plots, design_summary, overlay, results_table};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
 
 /// What to analyse and which outputs to write.
 #[derive(Debug, Clone)]
@@ -73,15 +79,18 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         ));
     }
     let overlay_errors = Mutex::new(Vec::new());
+    let names = OutputNames::new(&files);
+    let written = Mutex::new(BTreeSet::new());
     let on_page = |file: &Path, origin: &PageOrigin, gray: &_, analysis: &_| {
         if let Some(dir) = &job.overlay_dir {
-            let (label, px) = (origin.label(), origin.pixel_um);
-            if let Err(e) = overlay::write_overlay(dir, file, &label, gray, analysis, px) {
-                overlay_errors
-                    .lock()
-                    .unwrap_or_else(|p| p.into_inner())
-                    .push(e.to_string());
-            }
+            let (stem, label, px) = (names.of(file), origin.label(), origin.pixel_um);
+            match overlay::write_overlay(dir, &stem, &label, gray, analysis, px) {
+                Ok(()) => lock(&written).insert(overlay::overlay_name(&stem, &label)),
+                Err(e) => {
+                    lock(&overlay_errors).push(e.to_string());
+                    false
+                }
+            };
         }
     };
     progress.start("files", files.len() as u64);
@@ -91,6 +100,13 @@ pub fn analyze(job: &AnalyzeJob, progress: &dyn Progress) -> Result<AnalyzeOutco
         let unread = scan.problems.iter();
         reports.extend(unread.map(|(p, e)| unread_report(p, &job.batch, e.clone())));
         reports.sort_by(|a, b| a.file.cmp(&b.file));
+    }
+    if let Some(dir) = &job.overlay_dir {
+        // Overlays of a previous run into this folder that this run did
+        // not write again (images removed or renamed) are removed.
+        if let Err(e) = replace_manifest(dir, &lock(&written)) {
+            lock(&overlay_errors).push(e.to_string());
+        }
     }
     for table in &job.tables {
         results_table::write_results(table, &reports)?;

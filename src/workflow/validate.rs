@@ -81,8 +81,10 @@ mod tests {
             let e = b.validate().unwrap_err().to_string();
             assert!(e.contains("blur-sigma-px") && e.contains("px"), "{e}");
         }
-        let mut b = BatchSettings::default();
-        b.pixel_um_flag = Some(f64::NAN);
+        let b = BatchSettings {
+            pixel_um_flag: Some(f64::NAN),
+            ..Default::default()
+        };
         assert!(b.validate().unwrap_err().to_string().contains("µm"));
     }
 }
