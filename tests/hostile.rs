@@ -214,6 +214,24 @@ fn cases() -> Vec<Case> {
             "invert $D/nothing.csv --curve theory",
             Fail,
         ),
+        case(
+            "simulate eps 0: free cells have no contact",
+            "simulate --cells 2 --eps-uj-m2 0 --json",
+            Ok,
+        )
+        .says("\"interfaces\": []"),
+        case(
+            "run: design names a missing file",
+            "run $D/run_dir --out $D/run_out --curve theory --quiet",
+            Fail,
+        )
+        .says("missing.tif"),
+        case(
+            "run --tau-range reversed",
+            "run $D/run_dir --out $D/run_out2 --curve theory --tau-range 0.7:0.6 --quiet",
+            Fail,
+        )
+        .says("tau-range"),
         case("sweep absurd eps", "sweep --eps-uj-m2 NaN:1:3", Fail),
         case("theory NaN", "theory --tau NaN", Fail),
     ]);

@@ -168,6 +168,15 @@ pub fn write_corpus(dir: &Path, good_tif: &Path) -> PathBuf {
         "contour_nan.csv",
         b"cell,x_um,y_um\n0,0,0\n0,NaN,1\n0,1,1\n",
     );
+    // A run folder whose design names a file it does not hold.
+    let run = dir.join("run_dir");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(run.join("good.tif"), &good).unwrap();
+    std::fs::write(
+        run.join("design.csv"),
+        "file,agent,concentration_mg_ml,cell_state\ngood.tif,dextran,40,discocyte\nmissing.tif,dextran,40,discocyte\n",
+    )
+    .unwrap();
     // Output targets: a symlink to a FIFO (a special file of the corpus's
     // own, so that a build that replaces its target harms nothing else).
     let out_fifo = dir.join("out.fifo");
