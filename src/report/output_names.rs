@@ -153,8 +153,8 @@ mod tests {
         }
         assert_eq!(n.of(Path::new("/d/y.tif")), "y");
         assert_eq!(n.of(Path::new("/d/x.png")), "x.png");
-        assert_eq!(n.of(Path::new("/d/a/b__c.tif")), "a__b__c");
-        assert_eq!(n.of(Path::new("/d/a__b/c.tif")), "a__b__c~2");
+        assert_eq!(n.of(Path::new("/d/a/b__c.tif")), "a__b__c.tif");
+        assert_eq!(n.of(Path::new("/d/a__b/c.tif")), "a__b__c.tif~2");
     }
 
     #[test]
