@@ -77,25 +77,28 @@ impl WorkLimits {
 
     /// Refuse `cells` cells of `points` points beyond the caps.
     pub(crate) fn check(&self, cells: usize, points: usize) -> Result<()> {
-        if points > self.max_points {
-            return Err(Error::invalid(
+        let caps = [
+            (
                 "n",
                 points,
-                format!(
-                    "at most {} points per cell (the work grows with n^2 to n^3); pass --force to lift the cap",
-                    self.max_points
-                ),
-            ));
-        }
-        if cells > self.max_cells {
-            return Err(Error::invalid(
+                self.max_points,
+                "points per cell (the work grows with n^2 to n^3)",
+            ),
+            (
                 "cells",
                 cells,
-                format!(
-                    "at most {} cells (the work grows with the cells squared); pass --force to lift the cap",
-                    self.max_cells
-                ),
-            ));
+                self.max_cells,
+                "cells (the work grows with the cells squared)",
+            ),
+        ];
+        for (name, value, cap, what) in caps {
+            if value > cap {
+                return Err(Error::invalid(
+                    name,
+                    value,
+                    format!("at most {cap} {what}; pass --force to lift the cap"),
+                ));
+            }
         }
         Ok(())
     }

@@ -126,8 +126,17 @@ fn batch_outputs_and_failure_exit() {
         .unwrap();
     assert_eq!(broken["status"], "error");
     assert!(broken["error"].as_str().unwrap().contains("not a TIFF"));
-    // One overlay per analysed page.
-    let n_overlays = std::fs::read_dir(&overlay).unwrap().count();
+    // One overlay per analysed page (beside the list of what was written).
+    let n_overlays = std::fs::read_dir(&overlay)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref()
+                .unwrap()
+                .path()
+                .extension()
+                .is_some_and(|x| x == "png")
+        })
+        .count();
     assert_eq!(n_overlays, 3);
     let summary = std::fs::read_to_string(dir.join("summary.csv")).unwrap();
     let s: Vec<&str> = summary.lines().collect();

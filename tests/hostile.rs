@@ -150,11 +150,11 @@ fn cases() -> Vec<Case> {
         .writes("out_special.csv", "good.tif,")
         .says("fifo.tif"),
         case(
-            "analyze --out symlink to /dev/null",
-            "analyze $D/good.tif --quiet --out $D/out_to_device.csv",
+            "analyze --out symlink to a FIFO",
+            "analyze $D/good.tif --quiet --out $D/out_to_fifo.csv",
             Fail,
         )
-        .says("character device"),
+        .says("a FIFO"),
         case(
             "analyze --max-pixels 0",
             "analyze $D/good.tif --quiet --max-pixels 0",
