@@ -8,7 +8,7 @@
 //! counts the failures.
 
 use crate::analysis::batch::{
-    analyze_files, collect_files, BatchSettings, BatchSummary, PageReport,
+    analyze_files, collect_files, unread_report, BatchSettings, BatchSummary, PageReport,
 };
 use crate::error::{Error, Result};
 use crate::io::atomic::write_text_atomic;
@@ -17,9 +17,15 @@ use crate::progress::Progress;
 use crate::report::html::gallery::GalleryPage;
 use crate::report::html::provenance::Provenance;
 use crate::report::html::{write_report, ReportInput};
+use crate::report::output_names::{replace_manifest, OutputNames};
 use crate::report::{design_plots, design_summary, overlay, results_table, roi};
+use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
-use std::sync::Mutex;
+use std::sync::{Mutex, MutexGuard};
+
+fn lock<T>(m: &Mutex<T>) -> MutexGuard<'_, T> {
+    m.lock().unwrap_or_else(|p| p.into_inner())
+}
 
 /// What to analyse and which outputs to write.
 #[derive(Debug, Clone)]
@@ -173,9 +179,10 @@ pub(crate) fn analyze_with_gallery(
     progress: &dyn Progress,
     gallery: bool,
 ) -> Result<(AnalyzeOutcome, Vec<GalleryPage>)> {
+    job.batch.validate()?;
     let scan = collect_files(&job.paths)?;
     let files = scan.files;
-    if files.is_empty() {
+    if files.is_empty() && scan.problems.is_empty() {
         return Err(Error::invalid(
             "paths",
             job.paths
@@ -189,31 +196,46 @@ pub(crate) fn analyze_with_gallery(
     let overlay_errors = Mutex::new(Vec::new());
     let page_output_errors = Mutex::new(Vec::new());
     let pictures = Mutex::new(Vec::new());
-    let push = |m: &Mutex<Vec<String>>, e: String| {
-        m.lock().unwrap_or_else(|p| p.into_inner()).push(e);
-    };
+    let names = OutputNames::new(&files);
+    let written = Mutex::new(BTreeSet::new());
     let on_page = |file: &Path, origin: &PageOrigin, gray: &_, analysis: &_| {
         if let Some(dir) = &job.overlay_dir {
-            let (label, px) = (origin.label(), origin.pixel_um);
-            if let Err(e) = overlay::write_overlay(dir, file, &label, gray, analysis, px) {
-                push(&overlay_errors, e.to_string());
-            }
+            let (stem, label, px) = (names.of(file), origin.label(), origin.pixel_um);
+            match overlay::write_overlay(dir, &stem, &label, gray, analysis, px) {
+                Ok(()) => lock(&written).insert(overlay::overlay_name(&stem, &label)),
+                Err(e) => {
+                    lock(&overlay_errors).push(e.to_string());
+                    false
+                }
+            };
         }
         if let Some(dir) = &job.roi_dir {
             if let Err(e) = roi::write_roi_set(dir, file, origin, analysis) {
-                push(&page_output_errors, format!("ROI set: {e}"));
+                lock(&page_output_errors).push(format!("ROI set: {e}"));
             }
         }
         if gallery {
             match GalleryPage::of(file, origin, gray, analysis) {
-                Ok(g) => pictures.lock().unwrap_or_else(|p| p.into_inner()).push(g),
-                Err(e) => push(&page_output_errors, format!("report picture: {e}")),
+                Ok(g) => lock(&pictures).push(g),
+                Err(e) => lock(&page_output_errors).push(format!("report picture: {e}")),
             }
         }
     };
     progress.start("files", files.len() as u64);
-    let reports = analyze_files(&files, &job.batch, &on_page, &|| progress.step());
+    let mut reports = analyze_files(&files, &job.batch, &on_page, &|| progress.step());
     progress.finish();
+    if !scan.problems.is_empty() {
+        let unread = scan.problems.iter();
+        reports.extend(unread.map(|(p, e)| unread_report(p, &job.batch, e.clone())));
+        reports.sort_by(|a, b| a.file.cmp(&b.file));
+    }
+    if let Some(dir) = &job.overlay_dir {
+        // Overlays of a previous run into this folder that this run did
+        // not write again (images removed or renamed) are removed.
+        if let Err(e) = replace_manifest(dir, &lock(&written)) {
+            lock(&overlay_errors).push(e.to_string());
+        }
+    }
     for table in &job.tables {
         results_table::write_results(table, &reports)?;
     }
