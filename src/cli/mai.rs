@@ -8,7 +8,7 @@ use anyhow::Context;
 use clap::Args;
 use rouleau::analysis::batch::{collect_files, PageSelect};
 use rouleau::model::RbcModel;
-use rouleau::report::{design_summary, mai_overlay, mai_plot, mai_tables};
+use rouleau::report::{mai_overlay, mai_plot, mai_tables};
 use rouleau::topview::batch::{analyze_files, MaiBatchSettings};
 use rouleau::topview::groups::group;
 use rouleau::topview::settings::MaiSettings;
@@ -76,10 +76,14 @@ pub fn run(args: MaiArgs) -> anyhow::Result<()> {
         default_pixel_um: model.imaging.pixel_um,
     };
     let design = match &args.design {
-        Some(p) => Some(design_summary::read_design(p)?),
+        Some(p) => Some(rouleau::io::design::read_design(p)?),
         None => None,
     };
-    let files = collect_files(&args.paths)?.files;
+    let scan = collect_files(&args.paths)?;
+    for (p, e) in &scan.problems {
+        eprintln!("failed: {}: {e}", p.display());
+    }
+    let files = scan.files;
     anyhow::ensure!(!files.is_empty(), "no image files found");
     std::fs::create_dir_all(&args.out)
         .with_context(|| format!("creating {}", args.out.display()))?;
@@ -144,5 +148,10 @@ pub fn run(args: MaiArgs) -> anyhow::Result<()> {
         }
         anyhow::bail!("{} of {} files failed", failed.len(), reports.len());
     }
+    anyhow::ensure!(
+        scan.problems.is_empty(),
+        "{} path(s) could not be read",
+        scan.problems.len()
+    );
     Ok(())
 }

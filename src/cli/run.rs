@@ -3,9 +3,10 @@
 //! adhesion energies, and write tables and plots into one output folder:
 //! `results.csv` (one row per interface), `summary.csv` and the amplitude /
 //! shape-fraction plots per concentration, `overlays/`, `energies.csv`,
-//! `energies_groups.csv` and `eps_vs_concentration.{png,svg}` (the bell curve
-//! beside the paper's heuristic mapping): `rouleau::workflow::run`, with the
-//! settings `analyze` and `invert` take by default.
+//! `energies_groups.csv`, `eps_vs_concentration.{png,svg}` (the bell curve
+//! beside the paper's heuristic mapping), `rois/` (Fiji ROI sets) and
+//! `report.html` (everything on one page): `rouleau::workflow::run`, with
+//! the settings `analyze` and `invert` take by default.
 
 use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
 use super::invert::{self, CurveArg, InvertArgs};
@@ -47,6 +48,10 @@ pub struct RunArgs {
     /// Parameter file.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Draw every variant of the paper's mapping on the ε plot (the
+    /// caption's 22.5 µJ/m² maximum too); default: the text's only.
+    #[arg(long)]
+    pub all_mapping_variants: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -83,6 +88,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         amplitude_error_um: 0.0,
         model: args.model.clone(),
         mapping: None,
+        all_mapping_variants: args.all_mapping_variants,
         seed: 1,
         quiet: args.quiet,
     };
@@ -93,16 +99,30 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         invert: invert::job(&inv, &model)?,
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
-    // A failed image is reported and left out of the inversion; the job goes on.
+    // A failed image is reported and left out of the inversion; the job
+    // goes on, and the exit code says that something was left out.
     if let Err(e) = analyze::report(&outcome.analysis, args.quiet) {
         eprintln!("analyze: {e:#}");
+    }
+    for f in &outcome.missing_design_files {
+        eprintln!("design.csv names {f}, which is not in {}", dir.display());
     }
     invert::print_summary(&outcome.inversion);
     print!(
         "{}",
         groups_table(&outcome.inversion.report, &outcome.truth)
     );
-    println!("outputs in {}", args.out.display());
+    println!(
+        "outputs in {} (open report.html in a browser)",
+        args.out.display()
+    );
+    anyhow::ensure!(
+        !outcome.incomplete(),
+        "{} image(s) failed, {} design row(s) name missing files; the other outputs are in {}",
+        outcome.analysis.summary.failed_files,
+        outcome.missing_design_files.len(),
+        args.out.display()
+    );
     Ok(())
 }
 
@@ -114,6 +134,8 @@ fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
         overlay: None,
         design: None,
         summary_dir: None,
+        roi: None,
+        report: None,
         page: Default::default(),
         channel: Default::default(),
         series: Default::default(),
@@ -122,6 +144,8 @@ fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
         threshold: ThresholdArg::Otsu,
         prune_um: 1.0,
         blur_sigma_px: 1.0,
+        max_pixels: rouleau::limits::DEFAULT_MAX_PAGE_PIXELS,
+        max_file_pixels: rouleau::limits::DEFAULT_MAX_FILE_PIXELS,
         model: args.model.clone(),
         threads: None,
         quiet: args.quiet,

@@ -80,27 +80,7 @@ pub(crate) fn overlay_image(
                 draw_line_segment_mut(&mut img, at(seg[0]), at(seg[1]), INTERFACE);
             }
             let z = &itf.zone;
-            let frame = &itf.frame;
-            let xs: Vec<f64> = itf
-                .polyline_px
-                .iter()
-                .map(|p| frame.to_local([p[0] * pixel_um, p[1] * pixel_um])[0])
-                .collect();
-            let (x0, x1) = xs
-                .iter()
-                .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &x| {
-                    (a.min(x), b.max(x))
-                });
-            let sine: Vec<[f64; 2]> = (0..=60)
-                .map(|k| {
-                    let x = x0 + (x1 - x0) * k as f64 / 60.0;
-                    let y = z.amplitude_um
-                        * (2.0 * std::f64::consts::PI * x / z.wavelength_um + z.phase_rad).sin()
-                        + z.offset_um;
-                    let g = frame.to_global([x, y]);
-                    [g[0] / pixel_um, g[1] / pixel_um]
-                })
-                .collect();
+            let sine = super::fit_path::fitted_sine_px(itf, pixel_um, 60);
             for seg in sine.windows(2) {
                 draw_line_segment_mut(&mut img, at(seg[0]), at(seg[1]), SINE);
             }
@@ -166,10 +146,10 @@ pub(crate) fn percentiles(page: &Gray) -> (f32, f32) {
     (lo, if hi > lo { hi } else { lo + 1.0 })
 }
 
-/// Overlay file name for page `page` of `file`: the path's components
-/// joined by `__` (so equal names in different folders do not collide).
-pub(crate) fn overlay_name(file: &Path, label: &str) -> String {
-    format!("{}_{label}.png", overlay_stem(file))
+/// Overlay file name for page `label` of the image named `stem` (unique
+/// in its batch: [`super::output_names`]).
+pub(crate) fn overlay_name(stem: &str, label: &str) -> String {
+    format!("{stem}_{label}.png")
 }
 
 /// The file's path components joined by `__` (without its extension), so
@@ -189,14 +169,14 @@ pub(crate) fn overlay_stem(file: &Path) -> String {
 /// Draw and write the overlay PNG (atomically) to `dir`.
 pub(crate) fn write_overlay(
     dir: &Path,
-    file: &Path,
+    stem: &str,
     label: &str,
     gray: &Gray,
     analysis: &PageAnalysis,
     pixel_um: f64,
 ) -> Result<()> {
     let img = overlay_image(gray, analysis, pixel_um)?;
-    write_png(&dir.join(overlay_name(file, label)), &img)
+    write_png(&dir.join(overlay_name(stem, label)), &img)
 }
 
 /// Encode `img` as PNG and write it to `path` (atomically).

@@ -10,3 +10,4 @@ pub mod analyze;
 pub mod evaluate;
 pub mod invert;
 pub mod run;
+mod validate;
