@@ -1,6 +1,7 @@
 //! Outputs for people and other tools: plots (PNG + SVG), tables, overlays,
 //! the self-contained `report.html` ([`html`]) and Fiji ROI sets ([`roi`]).
 
+pub(crate) mod cells_table;
 pub mod design_plots;
 pub mod design_summary;
 pub(crate) mod fit_path;
