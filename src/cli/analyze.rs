@@ -55,6 +55,12 @@ pub struct AnalyzeArgs {
     /// Folder for summary.csv and the plots (default: beside the first --out, else .).
     #[arg(long)]
     pub summary_dir: Option<PathBuf>,
+    /// Folder for one Fiji RoiSet .zip per page (interfaces, fitted sines, junctions).
+    #[arg(long, value_name = "DIR")]
+    pub roi: Option<PathBuf>,
+    /// Self-contained HTML report of the analysis (tables, plots, gallery).
+    #[arg(long, value_name = "FILE")]
+    pub report: Option<PathBuf>,
     /// Stack page: best (focus measure), all, or a 0-based page number.
     #[arg(long, default_value = "best")]
     pub page: PageSelect,
@@ -79,6 +85,13 @@ pub struct AnalyzeArgs {
     /// Gaussian denoise σ (pixels).
     #[arg(long, default_value_t = 1.0)]
     pub blur_sigma_px: f64,
+    /// Largest page decoded (pixels); larger pages are failed rows.
+    #[arg(long, default_value_t = rouleau::limits::DEFAULT_MAX_PAGE_PIXELS)]
+    pub max_pixels: usize,
+    /// Most pixels decoded from one file over all its pages; the pages
+    /// beyond are failed rows (a guard against decompression bombs).
+    #[arg(long, default_value_t = rouleau::limits::DEFAULT_MAX_FILE_PIXELS)]
+    pub max_file_pixels: u64,
     /// Model file (TOML) for the default pixel size.
     #[arg(long)]
     pub model: Option<PathBuf>,
@@ -91,11 +104,37 @@ pub struct AnalyzeArgs {
 }
 
 /// The batch settings the arguments describe.
-pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<BatchSettings> {
-    if let Some(p) = args.pixel_um {
-        anyhow::ensure!(p.is_finite() && p > 0.0, "--pixel-um must be > 0, got {p}");
+impl AnalyzeArgs {
+    /// The arguments of `rouleau analyze PATHS` with every setting at its
+    /// default: what `run` and `calibrate` analyse with.
+    pub fn defaults(paths: Vec<PathBuf>, model: Option<PathBuf>, quiet: bool) -> Self {
+        AnalyzeArgs {
+            paths,
+            out: vec![],
+            json: false,
+            overlay: None,
+            design: None,
+            summary_dir: None,
+            roi: None,
+            report: None,
+            page: Default::default(),
+            channel: Default::default(),
+            series: Default::default(),
+            pixel_um: None,
+            frame: FrameArg::Chord,
+            threshold: ThresholdArg::Otsu,
+            prune_um: 1.0,
+            blur_sigma_px: 1.0,
+            max_pixels: rouleau::limits::DEFAULT_MAX_PAGE_PIXELS,
+            max_file_pixels: rouleau::limits::DEFAULT_MAX_FILE_PIXELS,
+            model,
+            threads: None,
+            quiet,
+        }
     }
-    anyhow::ensure!(args.prune_um >= 0.0, "--prune-um must be >= 0");
+}
+
+pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<BatchSettings> {
     let mut analyze = AnalyzeSettings {
         blur_sigma_px: args.blur_sigma_px,
         prune_um: args.prune_um,
@@ -116,6 +155,10 @@ pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<Ba
         pixel_um_flag: args.pixel_um,
         default_pixel_um: model.imaging.pixel_um,
         analyze,
+        limits: rouleau::limits::ReadLimits {
+            max_page_pixels: args.max_pixels,
+            max_file_pixels: args.max_file_pixels,
+        },
     })
 }
 
@@ -129,6 +172,8 @@ pub fn run(args: AnalyzeArgs) -> anyhow::Result<()> {
         overlay_dir: args.overlay.clone(),
         design: args.design.clone(),
         summary_dir: args.summary_dir.clone(),
+        roi_dir: args.roi.clone(),
+        report: args.report.clone(),
     };
     let bars = Bars::new(args.quiet);
     let outcome = in_pool(args.threads, || analyze(&job, &bars))??;
@@ -157,6 +202,9 @@ pub fn report(outcome: &AnalyzeOutcome, quiet: bool) -> anyhow::Result<()> {
     eprintln!("{}", outcome.summary);
     for e in &outcome.overlay_errors {
         eprintln!("overlay: {e}");
+    }
+    for e in &outcome.page_output_errors {
+        eprintln!("{e}");
     }
     if outcome.summary.failed_files > 0 {
         for r in outcome.failures() {

@@ -4,7 +4,7 @@
 //! with `rouleau analyze`'s default pipeline and compared with the forward
 //! table.
 
-use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
+use super::analyze::{self, AnalyzeArgs};
 use super::progress::Bars;
 use super::shipped::shipped;
 use anyhow::Context;
@@ -48,25 +48,7 @@ pub fn run(args: CalibrateArgs) -> anyhow::Result<()> {
     let model = RbcModel::load_or_default(args.model.as_deref())?;
     let measure = AmplitudeMeasure::parse(&args.measure)
         .with_context(|| format!("--measure `{}`", args.measure))?;
-    let a = AnalyzeArgs {
-        paths: args.sets.clone(),
-        out: vec![],
-        json: false,
-        overlay: None,
-        design: None,
-        summary_dir: None,
-        page: Default::default(),
-        channel: Default::default(),
-        series: Default::default(),
-        pixel_um: None,
-        frame: FrameArg::Chord,
-        threshold: ThresholdArg::Otsu,
-        prune_um: 1.0,
-        blur_sigma_px: 1.0,
-        model: args.model.clone(),
-        threads: None,
-        quiet: args.quiet,
-    };
+    let a = AnalyzeArgs::defaults(args.sets.clone(), args.model.clone(), args.quiet);
     let job = CalibrationJob {
         sets: args.sets.clone(),
         forward_table: match &args.forward_table {

@@ -5,6 +5,7 @@ use super::shipped::shipped;
 use anyhow::{bail, Context};
 use clap::{Args, ValueEnum};
 use rouleau::inverse::bayes::{BayesSettings, PosteriorReport};
+use rouleau::inverse::posterior::interval_text;
 use rouleau::inverse::AmplitudeMeasure;
 use rouleau::model::{AgentMapping, RbcModel};
 use rouleau::workflow::posterior::PosteriorJob;
@@ -127,11 +128,11 @@ pub fn print_posterior(r: &PosteriorReport, truth: &[(f64, f64)]) {
             g.group.agent.as_deref().unwrap_or("-"),
             c.map_or("-".into(), |c| format!("{c}")),
             g.n_cells,
-            format!("{:?}", s.kind),
+            s.kind.as_str(),
             opt(s.median),
             opt(s.mean),
-            format!("{}–{}", opt(s.ci68.0), opt(s.ci68.1)),
-            format!("{}–{}", opt(s.ci95.0), opt(s.ci95.1)),
+            interval_text(s.ci68.0, s.ci68.1),
+            interval_text(s.ci95.0, s.ci95.1),
             opt(t)
         );
     }

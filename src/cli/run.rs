@@ -3,11 +3,12 @@
 //! adhesion energies, and write tables and plots into one output folder:
 //! `results.csv` (one row per interface), `summary.csv` and the amplitude /
 //! shape-fraction plots per concentration, `overlays/`, `energies.csv`,
-//! `energies_groups.csv` and `eps_vs_concentration.{png,svg}` (the bell curve
-//! beside the paper's heuristic mapping): `rouleau::workflow::run`, with the
-//! settings `analyze` and `invert` take by default.
+//! `energies_groups.csv`, `eps_vs_concentration.{png,svg}` (the bell curve
+//! beside the paper's heuristic mapping), `rois/` (Fiji ROI sets) and
+//! `report.html` (everything on one page): `rouleau::workflow::run`, with
+//! the settings `analyze` and `invert` take by default.
 
-use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
+use super::analyze::{self, AnalyzeArgs};
 use super::invert::{self, CurveArg, InvertArgs};
 use super::posterior_args::{print_posterior, MethodArg, PosteriorArgs};
 use super::progress::Bars;
@@ -48,6 +49,10 @@ pub struct RunArgs {
     /// Parameter file.
     #[arg(long)]
     pub model: Option<PathBuf>,
+    /// Draw every variant of the paper's mapping on the ε plot (the
+    /// caption's 22.5 µJ/m² maximum too); default: the text's only.
+    #[arg(long)]
+    pub all_mapping_variants: bool,
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
@@ -87,6 +92,7 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         amplitude_error_um: 0.0,
         model: args.model.clone(),
         mapping: None,
+        all_mapping_variants: args.all_mapping_variants,
         seed: 1,
         quiet: args.quiet,
         posterior: args.posterior.clone(),
@@ -102,9 +108,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         },
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
-    // A failed image is reported and left out of the inversion; the job goes on.
+    // A failed image is reported and left out of the inversion; the job
+    // goes on, and the exit code says that something was left out.
     if let Err(e) = analyze::report(&outcome.analysis, args.quiet) {
         eprintln!("analyze: {e:#}");
+    }
+    for f in &outcome.missing_design_files {
+        eprintln!("design.csv names {f}, which is not in {}", dir.display());
     }
     if let Some(inv) = &outcome.inversion {
         invert::print_summary(inv);
@@ -113,28 +123,20 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     if let Some(p) = &outcome.posterior {
         print_posterior(p, &outcome.truth);
     }
-    println!("outputs in {}", args.out.display());
+    println!(
+        "outputs in {} (open report.html in a browser)",
+        args.out.display()
+    );
+    anyhow::ensure!(
+        !outcome.incomplete(),
+        "{} image(s) failed, {} design row(s) name missing files; the other outputs are in {}",
+        outcome.analysis.summary.failed_files,
+        outcome.missing_design_files.len(),
+        args.out.display()
+    );
     Ok(())
 }
 
 fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
-    AnalyzeArgs {
-        paths: vec![dir.to_path_buf()],
-        out: vec![],
-        json: false,
-        overlay: None,
-        design: None,
-        summary_dir: None,
-        page: Default::default(),
-        channel: Default::default(),
-        series: Default::default(),
-        pixel_um: None,
-        frame: FrameArg::Chord,
-        threshold: ThresholdArg::Otsu,
-        prune_um: 1.0,
-        blur_sigma_px: 1.0,
-        model: args.model.clone(),
-        threads: None,
-        quiet: args.quiet,
-    }
+    AnalyzeArgs::defaults(vec![dir.to_path_buf()], args.model.clone(), args.quiet)
 }

@@ -39,7 +39,7 @@ pub enum PosteriorKind {
 
 impl PosteriorKind {
     /// The name in tables.
-    pub(crate) fn as_str(&self) -> &'static str {
+    pub fn as_str(&self) -> &'static str {
         match self {
             PosteriorKind::Interval => "interval",
             PosteriorKind::LowerBound => "lower_bound",
@@ -47,6 +47,17 @@ impl PosteriorKind {
             PosteriorKind::Unconstrained => "unconstrained",
             PosteriorKind::Error => "error",
         }
+    }
+}
+
+/// An interval as text with two decimals: `a – b`, an open end as `≥ a`
+/// or `≤ b`, nothing as `–`.
+pub fn interval_text(lo: Option<f64>, hi: Option<f64>) -> String {
+    match (lo, hi) {
+        (Some(l), Some(h)) => format!("{l:.2} – {h:.2}"),
+        (Some(l), None) => format!("≥ {l:.2}"),
+        (None, Some(h)) => format!("≤ {h:.2}"),
+        (None, None) => "–".into(),
     }
 }
 

@@ -17,6 +17,7 @@ use super::truth::{
 use crate::error::{Error, Result};
 use crate::io::contours::CellContour;
 use crate::measure::contour_contacts::{feret_diameter_um, find_contacts, ContactSettings};
+use crate::measure::reduced_area::{polygon_centroid, CellGeometry};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
@@ -272,6 +273,9 @@ impl RenderJob {
     }
 
     /// The expected signal photons of the page at defocus `z_um` (no background).
+    ///
+    /// (The work grows with the outlines' length in pixels, so outlines are
+    /// checked against the field first: [`check_outlines_near_field`].)
     pub fn expected_signal(&self, outlines_px: &[Vec<[f64; 2]>], z_um: f64) -> Canvas {
         let cam = &self.camera;
         let mut canvas = Canvas::new(cam.width_px, cam.height_px);
@@ -294,7 +298,12 @@ impl RenderJob {
         self.optics.validate()?;
         self.camera.validate()?;
         self.stack.validate()?;
+        let placements = self.aggregates.iter().map(|a| &a.placement);
+        for placement in placements.chain(self.lone_cells.iter().map(|l| &l.placement)) {
+            placement.validate()?;
+        }
         let outlines = self.outlines_px();
+        check_outlines_near_field(&outlines, self.camera.width_px, self.camera.height_px)?;
         let mut rng = ChaCha8Rng::seed_from_u64(self.seed);
         let page_z = self.stack.page_z_um();
         let pages = page_z
@@ -326,6 +335,7 @@ impl RenderJob {
                 diameter_um: l.cell.diameter_um,
                 thickness_um: l.cell.thickness_um,
                 rotation_deg: l.placement.rotation_deg,
+                shape: CellGeometry::of_polygon(&lone_cell(l.cell)),
             })
             .collect();
         let debris = self
@@ -407,6 +417,16 @@ fn aggregate_truth(a: &PlacedAggregate, cam: &Camera) -> AggregateTruth {
         centre_px: a.placement.to_px([0.0, 0.0], p),
         bbox_px,
         touches_border,
+        cell_shapes: agg
+            .cells
+            .iter()
+            .filter_map(|c| CellGeometry::of_polygon(c))
+            .collect(),
+        cell_centres_px: agg
+            .cells
+            .iter()
+            .map(|c| a.placement.to_px(polygon_centroid(c), p))
+            .collect(),
         interfaces,
     }
 }
@@ -423,4 +443,25 @@ fn thin_out(points: &[[f64; 2]], step_um: f64) -> Vec<[f64; 2]> {
         }
     }
     out
+}
+
+/// Outlines far beyond the field (a contour in the wrong unit, ×1e6) would
+/// be drawn point by point for hours: refuse any point not finite or more
+/// than ten fields away from the image.
+fn check_outlines_near_field(
+    outlines: &[Vec<[f64; 2]>],
+    width: usize,
+    height: usize,
+) -> Result<()> {
+    let reach = 10.0 * width.max(height) as f64;
+    for p in outlines.iter().flatten() {
+        if !(p[0].is_finite() && p[1].is_finite() && p[0].abs() <= reach && p[1].abs() <= reach) {
+            return Err(Error::invalid(
+                "outline",
+                format!("({:.3e}, {:.3e}) px", p[0], p[1]),
+                format!("a cell outline lies far outside the {width} x {height} px image (check the contour units: µm)"),
+            ));
+        }
+    }
+    Ok(())
 }

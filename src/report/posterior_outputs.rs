@@ -133,8 +133,10 @@ pub(crate) fn write_posterior_outputs(
         write_atomic(&path.with_extension("json"), json.as_bytes())?;
     }
     if let Some(dir) = plot_dir {
-        ridgeline(r, dir)?;
-        eps_vs_concentration(r, plot, dir)?;
+        write_figure(&ridgeline_figure(r), &dir.join("posterior_groups"))?;
+        if let Some(f) = eps_figure(r, plot) {
+            write_figure(&f, &dir.join("eps_vs_concentration"))?;
+        }
     }
     Ok(())
 }
@@ -151,7 +153,7 @@ fn label(g: &crate::inverse::GroupKey) -> String {
 }
 
 /// Each group's posterior, scaled to a common peak height and stacked.
-fn ridgeline(r: &PosteriorReport, dir: &Path) -> Result<()> {
+pub(crate) fn ridgeline_figure(r: &PosteriorReport) -> Figure {
     let series: Vec<Series> = r
         .groups
         .iter()
@@ -179,19 +181,19 @@ fn ridgeline(r: &PosteriorReport, dir: &Path) -> Result<()> {
         series,
         ..Default::default()
     };
-    write_figure(&Figure::new(vec![panel]), &dir.join("posterior_groups"))?;
-    Ok(())
+    Figure::new(vec![panel])
 }
 
-/// Medians and credible intervals per concentration, the mapping beside them.
-fn eps_vs_concentration(r: &PosteriorReport, plot: &PlotOptions, dir: &Path) -> Result<()> {
+/// Medians and credible intervals per concentration, the mapping beside
+/// them; `None` without concentrations.
+pub(crate) fn eps_figure(r: &PosteriorReport, plot: &PlotOptions) -> Option<Figure> {
     let groups: Vec<(f64, &PosteriorSummary)> = r
         .groups
         .iter()
         .filter_map(|g| Some((g.group.concentration_mg_ml?, &g.summary)))
         .collect();
     if groups.is_empty() {
-        return Ok(());
+        return None;
     }
     let (_, eps_max) = (
         r.eps_grid_uj_m2[0],
@@ -258,6 +260,5 @@ fn eps_vs_concentration(r: &PosteriorReport, plot: &PlotOptions, dir: &Path) -> 
         y_range: Some((0.0, (1.1 * top).min(eps_max * 1.05).max(1.0))),
         ..Default::default()
     };
-    write_figure(&Figure::new(vec![panel]), &dir.join("eps_vs_concentration"))?;
-    Ok(())
+    Some(Figure::new(vec![panel]))
 }

@@ -116,6 +116,8 @@ pub fn calibrate(job: &CalibrationJob, progress: &dyn Progress) -> Result<ImageE
                 overlay_dir: None,
                 design: None,
                 summary_dir: None,
+                roi_dir: None,
+                report: None,
             },
             progress,
         )?;

@@ -10,22 +10,7 @@ pub type Outline = Vec<[f64; 2]>;
 
 /// [xmin, ymin, xmax, ymax].
 pub fn bbox(p: &[[f64; 2]]) -> [f64; 4] {
-    p.iter().fold(
-        [
-            f64::INFINITY,
-            f64::INFINITY,
-            f64::NEG_INFINITY,
-            f64::NEG_INFINITY,
-        ],
-        |b, q| {
-            [
-                b[0].min(q[0]),
-                b[1].min(q[1]),
-                b[2].max(q[0]),
-                b[3].max(q[1]),
-            ]
-        },
-    )
+    crate::measure::contour_contacts::bounds(p.iter())
 }
 
 /// Whether two boxes come within `gap` of each other.
