@@ -104,6 +104,36 @@ pub struct AnalyzeArgs {
 }
 
 /// The batch settings the arguments describe.
+impl AnalyzeArgs {
+    /// The arguments of `rouleau analyze PATHS` with every setting at its
+    /// default: what `run` and `calibrate` analyse with.
+    pub fn defaults(paths: Vec<PathBuf>, model: Option<PathBuf>, quiet: bool) -> Self {
+        AnalyzeArgs {
+            paths,
+            out: vec![],
+            json: false,
+            overlay: None,
+            design: None,
+            summary_dir: None,
+            roi: None,
+            report: None,
+            page: Default::default(),
+            channel: Default::default(),
+            series: Default::default(),
+            pixel_um: None,
+            frame: FrameArg::Chord,
+            threshold: ThresholdArg::Otsu,
+            prune_um: 1.0,
+            blur_sigma_px: 1.0,
+            max_pixels: rouleau::limits::DEFAULT_MAX_PAGE_PIXELS,
+            max_file_pixels: rouleau::limits::DEFAULT_MAX_FILE_PIXELS,
+            model,
+            threads: None,
+            quiet,
+        }
+    }
+}
+
 pub fn batch_settings(args: &AnalyzeArgs, model: &RbcModel) -> anyhow::Result<BatchSettings> {
     let mut analyze = AnalyzeSettings {
         blur_sigma_px: args.blur_sigma_px,

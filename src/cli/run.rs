@@ -8,8 +8,9 @@
 //! `report.html` (everything on one page): `rouleau::workflow::run`, with
 //! the settings `analyze` and `invert` take by default.
 
-use super::analyze::{self, AnalyzeArgs, FrameArg, ThresholdArg};
+use super::analyze::{self, AnalyzeArgs};
 use super::invert::{self, CurveArg, InvertArgs};
+use super::posterior_args::{print_posterior, MethodArg, PosteriorArgs};
 use super::progress::Bars;
 use super::shipped::shipped;
 use clap::Args;
@@ -55,6 +56,9 @@ pub struct RunArgs {
     /// No progress bars.
     #[arg(long)]
     pub quiet: bool,
+    /// The posterior inversion's options (the default method).
+    #[command(flatten)]
+    pub posterior: PosteriorArgs,
 }
 
 /// Run the whole job.
@@ -91,12 +95,17 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
         all_mapping_variants: args.all_mapping_variants,
         seed: 1,
         quiet: args.quiet,
+        posterior: args.posterior.clone(),
     };
     let job = RunJob {
         dir: dir.clone(),
         out: args.out.clone(),
         batch: analyze::batch_settings(&analyze_args(&args, &dir), &model)?,
         invert: invert::job(&inv, &model)?,
+        posterior: match args.posterior.method {
+            MethodArg::Posterior => Some(invert::posterior(&inv, &model)?),
+            MethodArg::Roots => None,
+        },
     };
     let outcome = workflow::run::run(&job, &model, &Bars::new(args.quiet))?;
     // A failed image is reported and left out of the inversion; the job
@@ -107,11 +116,13 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
     for f in &outcome.missing_design_files {
         eprintln!("design.csv names {f}, which is not in {}", dir.display());
     }
-    invert::print_summary(&outcome.inversion);
-    print!(
-        "{}",
-        groups_table(&outcome.inversion.report, &outcome.truth)
-    );
+    if let Some(inv) = &outcome.inversion {
+        invert::print_summary(inv);
+        print!("{}", groups_table(&inv.report, &outcome.truth));
+    }
+    if let Some(p) = &outcome.posterior {
+        print_posterior(p, &outcome.truth);
+    }
     println!(
         "outputs in {} (open report.html in a browser)",
         args.out.display()
@@ -127,27 +138,5 @@ pub fn run(args: RunArgs) -> anyhow::Result<()> {
 }
 
 fn analyze_args(args: &RunArgs, dir: &Path) -> AnalyzeArgs {
-    AnalyzeArgs {
-        paths: vec![dir.to_path_buf()],
-        out: vec![],
-        json: false,
-        overlay: None,
-        design: None,
-        summary_dir: None,
-        roi: None,
-        report: None,
-        page: Default::default(),
-        channel: Default::default(),
-        series: Default::default(),
-        pixel_um: None,
-        frame: FrameArg::Chord,
-        threshold: ThresholdArg::Otsu,
-        prune_um: 1.0,
-        blur_sigma_px: 1.0,
-        max_pixels: rouleau::limits::DEFAULT_MAX_PAGE_PIXELS,
-        max_file_pixels: rouleau::limits::DEFAULT_MAX_FILE_PIXELS,
-        model: args.model.clone(),
-        threads: None,
-        quiet: args.quiet,
-    }
+    AnalyzeArgs::defaults(vec![dir.to_path_buf()], args.model.clone(), args.quiet)
 }

@@ -14,6 +14,7 @@ pub mod mai_tables;
 pub(crate) mod output_names;
 pub(crate) mod overlay;
 pub(crate) mod plot;
+pub(crate) mod posterior_outputs;
 pub mod results_table;
 pub(crate) mod roi;
 pub mod sim_plots;

@@ -9,5 +9,6 @@
 pub mod analyze;
 pub mod evaluate;
 pub mod invert;
+pub mod posterior;
 pub mod run;
 mod validate;

@@ -5,10 +5,13 @@
 //! Today's estimate is the inversion's group mean with the 95% bootstrap
 //! interval of the mean ([`crate::inverse::groups`]); a group without
 //! values states the mean of its bounds. [`group_estimate`] is the one place
-//! that reads a group's statistics: an estimator with credible intervals
-//! and its own kind fills [`GroupEstimate`] there and the table follows.
+//! that reads a group's statistics. The posterior inversion (the default)
+//! has its own table, [`posterior_groups_table_html`]: kind, median, mean
+//! and the 68% / 95% credible intervals, an open end shown as such.
 
 use super::escape;
+use crate::inverse::bayes::GroupPosterior;
+use crate::inverse::posterior::interval_text;
 use crate::inverse::GroupSummary;
 
 /// What a group's estimate says.
@@ -121,6 +124,54 @@ pub(crate) fn groups_table_html(groups: &[GroupSummary], truth: &[(f64, f64)]) -
             ub = g.n_upper_bound,
             lb = g.n_lower_bound,
             err = g.n_error,
+        ));
+        if with_truth {
+            let t = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));
+            h.push_str(&td_num(t, 2));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+    h
+}
+
+/// The per-group table of the posterior inversion, with the truth of a
+/// rendered set when known.
+pub(crate) fn posterior_groups_table_html(
+    groups: &[GroupPosterior],
+    truth: &[(f64, f64)],
+) -> String {
+    let mut h = String::from(
+        "<table id=\"groups\" class=\"sortable\"><thead><tr>\
+         <th>agent</th><th data-type=\"n\">c (mg/ml)</th><th>kind</th>\
+         <th data-type=\"n\">median (µJ/m²)</th><th data-type=\"n\">mean (µJ/m²)</th>\
+         <th>68% interval</th><th>95% interval</th><th data-type=\"n\">cells</th>",
+    );
+    let with_truth = !truth.is_empty();
+    if with_truth {
+        h.push_str("<th data-type=\"n\">truth</th>");
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for g in groups {
+        let s = &g.summary;
+        let c = g.group.concentration_mg_ml;
+        let kind = s.kind.as_str();
+        h.push_str(&format!(
+            "<tr class=\"kind-{kind}\"><td>{agent}</td>{c}<td>{kind}</td>{median}{mean}\
+             <td>{ci68}</td><td>{ci95}</td><td class=\"n\">{n}</td>",
+            agent = escape(
+                g.group
+                    .agent
+                    .as_deref()
+                    .or(g.group.label.as_deref())
+                    .unwrap_or("–")
+            ),
+            c = td_num(c, 1),
+            median = td_num(s.median, 2),
+            mean = td_num(s.mean, 2),
+            ci68 = interval_text(s.ci68.0, s.ci68.1),
+            ci95 = interval_text(s.ci95.0, s.ci95.1),
+            n = g.n_cells,
         ));
         if with_truth {
             let t = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));

@@ -19,7 +19,9 @@ pub mod provenance;
 
 use crate::analysis::batch::PageReport;
 use crate::error::Result;
-use crate::inverse::{InvertReport, ResultKind, RowResult};
+use crate::inverse::bayes::PosteriorReport;
+use crate::inverse::posterior::PosteriorKind;
+use crate::inverse::{InvertReport, ResultKind};
 use crate::io::atomic::write_text_atomic;
 use crate::io::design::Design;
 use crate::measure::contact_zone::FitQuality;
@@ -51,7 +53,7 @@ pub(crate) struct ReportInput<'a> {
     /// The sample design, when there is one.
     pub(crate) design: Option<&'a Design>,
     /// The inversion, when one was run.
-    pub(crate) inversion: Option<&'a InvertReport>,
+    pub(crate) inversion: Option<Estimates<'a>>,
     /// ε_ad per concentration of a rendered set (its truth), else empty.
     pub(crate) truth: &'a [(f64, f64)],
     /// Plots, in order (title, figure).
@@ -121,6 +123,72 @@ impl Doubt {
     }
 }
 
+/// The inversion a report shows: the posterior (the default) or the
+/// per-row roots (`--method roots`).
+#[derive(Debug, Clone, Copy)]
+pub(crate) enum Estimates<'a> {
+    /// Per-row roots and group means.
+    Roots(&'a InvertReport),
+    /// Per-cell and group posteriors.
+    Posterior(&'a PosteriorReport),
+}
+
+/// What the inversion said of one interface, whichever method.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct RowEstimate {
+    /// The file of the row.
+    pub(crate) file: Option<String>,
+    /// The value, or the bound for a one-sided result (µJ/m²).
+    pub(crate) eps_uj_m2: Option<f64>,
+    /// The kind of result, in the tables' words.
+    pub(crate) kind: &'static str,
+    /// The flag it raises, if any.
+    pub(crate) doubt: Option<Doubt>,
+}
+
+impl Estimates<'_> {
+    /// One estimate per inversion row, in row order.
+    pub(crate) fn rows(&self) -> Vec<RowEstimate> {
+        match self {
+            Estimates::Roots(r) => r
+                .rows
+                .iter()
+                .map(|e| RowEstimate {
+                    file: e.file.clone(),
+                    eps_uj_m2: e.eps_ad_uj_m2,
+                    kind: e.result.as_str(),
+                    doubt: match e.result {
+                        ResultKind::UpperBound => Some(Doubt::UpperBound),
+                        ResultKind::LowerBound => Some(Doubt::LowerBound),
+                        ResultKind::Error => Some(Doubt::Error),
+                        _ => None,
+                    },
+                })
+                .collect(),
+            Estimates::Posterior(p) => p
+                .cells
+                .iter()
+                .map(|c| {
+                    let s = &c.summary;
+                    let (eps, doubt) = match s.kind {
+                        PosteriorKind::Interval => (s.median, None),
+                        PosteriorKind::LowerBound => (s.ci95.0, Some(Doubt::LowerBound)),
+                        PosteriorKind::UpperBound => (s.ci95.1, Some(Doubt::UpperBound)),
+                        PosteriorKind::Unconstrained => (None, None),
+                        PosteriorKind::Error => (None, Some(Doubt::Error)),
+                    };
+                    RowEstimate {
+                        file: c.file.clone(),
+                        eps_uj_m2: eps,
+                        kind: s.kind.as_str(),
+                        doubt,
+                    }
+                })
+                .collect(),
+        }
+    }
+}
+
 /// One measured interface with what the inversion made of it.
 #[derive(Debug, Clone)]
 pub(crate) struct InterfaceRow<'a> {
@@ -135,7 +203,7 @@ pub(crate) struct InterfaceRow<'a> {
     /// The interface.
     pub(crate) itf: &'a crate::analysis::pipeline::InterfaceResult,
     /// The inversion's row, when the run inverted it.
-    pub(crate) eps: Option<&'a RowResult>,
+    pub(crate) eps: Option<RowEstimate>,
     /// Flags, sorted.
     pub(crate) doubts: Vec<Doubt>,
 }
@@ -147,7 +215,7 @@ pub(crate) struct InterfaceRow<'a> {
 /// their count and files agree.
 pub(crate) fn interface_rows<'a>(
     reports: &'a [PageReport],
-    inversion: Option<&'a InvertReport>,
+    inversion: Option<Estimates<'a>>,
 ) -> Vec<InterfaceRow<'a>> {
     let mut out = Vec::new();
     let mut inv_index = 0usize;
@@ -174,7 +242,7 @@ pub(crate) fn interface_rows<'a>(
             _ => inv_index += 1,
         }
     }
-    let rows = inversion.map(|i| i.rows.as_slice()).unwrap_or(&[]);
+    let rows = inversion.map(|i| i.rows()).unwrap_or_default();
     let joined = rows.len() == inv_index
         && out.iter().zip(&inv_slots).all(|(row, slot)| {
             slot.and_then(|k| rows[k].file.as_deref())
@@ -182,7 +250,7 @@ pub(crate) fn interface_rows<'a>(
         });
     for (row, slot) in out.iter_mut().zip(&inv_slots) {
         if joined {
-            row.eps = slot.map(|k| &rows[k]);
+            row.eps = slot.map(|k| rows[k].clone());
         }
         let z = &row.itf.zone;
         let mut d = Vec::new();
@@ -197,12 +265,7 @@ pub(crate) fn interface_rows<'a>(
         if z.flat {
             d.push(Doubt::Flat);
         }
-        match row.eps.map(|e| e.result) {
-            Some(ResultKind::UpperBound) => d.push(Doubt::UpperBound),
-            Some(ResultKind::LowerBound) => d.push(Doubt::LowerBound),
-            Some(ResultKind::Error) => d.push(Doubt::Error),
-            _ => {}
-        }
+        d.extend(row.eps.as_ref().and_then(|e| e.doubt));
         row.doubts = d;
     }
     out
@@ -246,14 +309,9 @@ fn row_cells(row: &InterfaceRow<'_>, full: bool) -> String {
         s.push_str(&td_num(Some(z.cell_diameter_um), 2));
         s.push_str(&td_num(Some(z.r2), 3));
     }
-    match row.eps {
+    match &row.eps {
         Some(e) => {
-            let _ = write!(
-                s,
-                "{}<td>{}</td>",
-                td_num(e.eps_ad_uj_m2, 2),
-                e.result.as_str()
-            );
+            let _ = write!(s, "{}<td>{}</td>", td_num(e.eps_uj_m2, 2), e.kind);
         }
         None => s.push_str("<td class=\"n\" data-v=\"\">–</td><td>–</td>"),
     }
@@ -340,7 +398,17 @@ pub(crate) fn render(input: &ReportInput<'_>) -> Result<String> {
 fn results_section(input: &ReportInput<'_>) -> String {
     let mut h = String::from("<section id=\"results\"><h2>Results per group</h2>\n");
     match input.inversion {
-        Some(inv) if !inv.groups.is_empty() => {
+        Some(Estimates::Posterior(p)) if !p.groups.is_empty() => {
+            h.push_str(
+                "<p class=\"lead\">ε<sub>ad</sub> per group: the posterior of the product of the \
+                 cells' likelihoods (each over its two cells' τ, measured or from the prior) under a \
+                 flat prior on the forward table's range; median, mean and the 68% / 95% credible \
+                 intervals. A posterior that runs to the prior's upper edge is a lower bound (its \
+                 one-sided 95% bound is shown), one that runs to zero an upper bound.</p>",
+            );
+            h.push_str(&groups::posterior_groups_table_html(&p.groups, input.truth));
+        }
+        Some(Estimates::Roots(inv)) if !inv.groups.is_empty() => {
             h.push_str(
                 "<p class=\"lead\">ε<sub>ad</sub>: the group mean of the cells that gave a value, \
                  with the 95% bootstrap interval of the mean; a group without values states the \
