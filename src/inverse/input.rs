@@ -12,9 +12,9 @@
 use super::table::AmplitudeMeasure;
 use crate::analysis::batch::PageReport;
 use crate::error::{Error, Result};
+use crate::io::design::{match_row, read_design, Design};
 use crate::measure::ContactZone;
 use serde::Serialize;
-use std::collections::BTreeMap;
 use std::path::Path;
 
 /// What a measurement belongs to, for per-group statistics.
@@ -167,80 +167,27 @@ pub(crate) fn from_reports(
 /// Both cells' (τ, τ error) of an interface, when both outlines were fitted.
 type CellTaus = Option<[(f64, f64); 2]>;
 
-type Design = BTreeMap<String, GroupKey>;
-
-/// Read a design CSV: `file, agent, concentration_mg_ml[, cell_state, ...]`.
-pub(crate) fn read_design(path: &Path) -> Result<Design> {
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
-    let mut rdr = csv::ReaderBuilder::new()
-        .trim(csv::Trim::All)
-        .from_reader(text.as_bytes());
-    let headers = rdr
-        .headers()
-        .map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            row: None,
-            message: e.to_string(),
-        })?
-        .clone();
-    let col = |n: &str| headers.iter().position(|h| h == n);
-    let file = col("file").ok_or_else(|| Error::Input {
-        path: path.to_path_buf(),
-        row: None,
-        message: "design needs a `file` column".into(),
-    })?;
-    let mut out = Design::new();
-    for (k, rec) in rdr.records().enumerate() {
-        let rec = rec.map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            row: Some(k + 1),
-            message: e.to_string(),
-        })?;
-        let conc = match col("concentration_mg_ml")
-            .and_then(|i| rec.get(i))
-            .filter(|s| !s.is_empty())
-        {
-            Some(s) => Some(s.parse::<f64>().map_err(|_| Error::Input {
-                path: path.to_path_buf(),
-                row: Some(k + 1),
-                message: format!("concentration_mg_ml = `{s}` is not a number"),
-            })?),
-            None => None,
-        };
-        let key = GroupKey {
-            agent: col("agent")
-                .and_then(|i| rec.get(i))
-                .filter(|s| !s.is_empty())
-                .map(str::to_string),
-            concentration_mg_ml: conc,
-            label: col("group")
-                .and_then(|i| rec.get(i))
-                .filter(|s| !s.is_empty())
-                .map(str::to_string),
-        };
-        out.insert(normalise_file(rec.get(file).unwrap_or("")), key);
-    }
-    Ok(out)
-}
-
-/// Design files name images relative to wherever; match on the file name.
-fn normalise_file(f: &str) -> String {
-    Path::new(f)
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default()
-}
-
+/// Each row's group from the design row of its file
+/// ([`crate::io::design::match_row`]: the path, its end, or the file name);
+/// a `group` column of the design is the group's label.
 fn apply_design(rows: &mut [Measurement], design: &Design) {
+    let label = design.extra_columns.iter().position(|c| c == "group");
     for r in rows {
-        if let Some(g) = r
+        let Some(d) = r
             .file
             .as_deref()
-            .map(normalise_file)
-            .and_then(|f| design.get(&f))
-        {
-            r.group = g.clone();
-        }
+            .and_then(|f| match_row(design, Path::new(f)))
+        else {
+            continue;
+        };
+        r.group = GroupKey {
+            agent: Some(d.agent.clone()).filter(|a| !a.is_empty()),
+            concentration_mg_ml: Some(d.concentration_mg_ml),
+            label: label
+                .and_then(|i| d.extra.get(i))
+                .filter(|s| !s.is_empty())
+                .cloned(),
+        };
     }
 }
 

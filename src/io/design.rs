@@ -1,6 +1,7 @@
 //! The sample design of a batch: a CSV with columns file, agent,
-//! concentration_mg_ml, cell_state (extra columns kept), read by `analyze
-//! --design`, `run`, `invert --design` and `mai --design`.
+//! concentration_mg_ml and optionally cell_state (extra columns kept, e.g.
+//! `group`, the label `invert` groups by), read by `analyze --design`,
+//! `run`, `invert --design` and `mai --design`.
 //!
 //! A design row matches a result's file when the paths are equal, when the
 //! result's path ends with the design's (relative) path, or, failing both,
@@ -52,14 +53,11 @@ pub fn read_design(path: &Path) -> Result<Design> {
             .position(|h| h == name)
             .ok_or_else(|| err(None, format!("missing column {name}")))
     };
-    let (cf, ca, cc, cs) = (
-        col("file")?,
-        col("agent")?,
-        col("concentration_mg_ml")?,
-        col("cell_state")?,
-    );
+    let (cf, ca, cc) = (col("file")?, col("agent")?, col("concentration_mg_ml")?);
+    // The cell state may be left out (empty for every row).
+    let cs = col("cell_state").ok();
     let extra_idx: Vec<usize> = (0..header.len())
-        .filter(|i| ![cf, ca, cc, cs].contains(i))
+        .filter(|i| ![Some(cf), Some(ca), Some(cc), cs].contains(&Some(*i)))
         .collect();
     let mut rows = Vec::new();
     for (k, rec) in rd.records().enumerate() {
@@ -75,7 +73,7 @@ pub fn read_design(path: &Path) -> Result<Design> {
             file: get(cf),
             agent: get(ca),
             concentration_mg_ml: conc,
-            cell_state: get(cs),
+            cell_state: cs.map(get).unwrap_or_default(),
             extra: extra_idx.iter().map(|&i| get(i)).collect(),
         });
     }
