@@ -204,29 +204,43 @@ pub(crate) fn eps_figure(r: &PosteriorReport, plot: &PlotOptions) -> Option<Figu
         .iter()
         .filter_map(|(c, s)| Some((*c, s.median?)))
         .collect();
-    series.push(Series::line("posterior median", medians, 0).with_kind(SeriesKind::LinePoints));
+    // Points, not a line: a line would run through the groups that have
+    // only a bound, below their bound.
+    series.push(Series::line("posterior median", medians, 0).with_kind(SeriesKind::Points));
     let mut top: f64 = 1.0;
-    for (c, s) in &groups {
-        // 95% as a thin segment, 68% beside it; an open end drawn to the
-        // prior's edge with a marker at the bound.
+    for (k, (c, s)) in groups.iter().enumerate() {
+        // 95% as a segment, 68% beside it; an open end drawn to the prior's
+        // edge with a marker at the bound. One legend entry per level.
         let (lo95, hi95) = (s.ci95.0.unwrap_or(0.0), s.ci95.1.unwrap_or(eps_max));
         let (lo68, hi68) = (s.ci68.0.unwrap_or(0.0), s.ci68.1.unwrap_or(eps_max));
         top = top.max(if s.ci95.1.is_some() { hi95 } else { lo95 + 1.5 });
+        let first = |name: &str| {
+            if k == 0 {
+                name.to_string()
+            } else {
+                String::new()
+            }
+        };
         series.push(Series::line(
-            format!("95% {c}"),
+            first("95% credible interval"),
             vec![(*c, lo95), (*c, hi95)],
             1,
         ));
         series.push(Series::line(
-            format!("68% {c}"),
+            first("68% credible interval"),
             vec![(*c + 1.0, lo68), (*c + 1.0, hi68)],
             2,
         ));
         if s.kind == PosteriorKind::LowerBound {
-            series.push(
-                Series::line(format!("lower bound {c}"), vec![(*c, lo95)], 3)
-                    .with_kind(SeriesKind::Points),
-            );
+            let name = if groups[..k]
+                .iter()
+                .any(|(_, g)| g.kind == PosteriorKind::LowerBound)
+            {
+                String::new()
+            } else {
+                "95% lower bound".to_string()
+            };
+            series.push(Series::line(name, vec![(*c, lo95)], 3).with_kind(SeriesKind::Points));
         }
     }
     let cmax = groups.iter().map(|g| g.0).fold(1.0, f64::max);
