@@ -3,7 +3,8 @@
 //! judge and overlaid in vector form: the page itself (contrast-stretched
 //! gray) as a PNG at its own resolution, scaled up without smoothing to at
 //! least [`MIN_SIDE_PX`] on screen, and over it as SVG the pruned skeleton
-//! (blue dots at the pixel centres, the membrane visible around them), the
+//! (blue dots at the pixel centres, the membrane visible around them),
+//! each cell's fitted outline (magenta, its τ as the tooltip), the
 //! measured interface (yellow), the fitted sine (red, dashed), the
 //! junctions (green rings) and each interface's index, placed beyond its
 //! first junction, off the contact.
@@ -185,6 +186,19 @@ fn crop_svg(
     );
     s.push_str(&skeleton_path(analysis, gray.width, r, u));
     if let Some((_, agg)) = agg {
+        // Each cell's fitted outline under the interfaces, with its τ.
+        for o in &agg.outlines {
+            let _ = write!(
+                s,
+                "<polygon class=\"outline\" points=\"{}\" fill=\"none\" stroke=\"#ff40ff\" \
+                 stroke-width=\"{:.3}\"><title>cell {}: τ = {:.3} ± {:.3}</title></polygon>",
+                svg_points(&o.points_px),
+                1.2 * u,
+                o.index,
+                o.geometry.tau,
+                o.tau_err
+            );
+        }
         for itf in &agg.interfaces {
             let sine = fitted_sine_px(itf, pixel_um, 60);
             let _ = write!(
