@@ -102,33 +102,11 @@ fn run_recovers_the_series() {
     std::fs::remove_dir_all(&out).ok();
 }
 
-/// The default method (posterior), τ per cell joined from the render truth:
-/// every group's 95% statement holds its truth, interval groups' medians
-/// are within 15%, and the 60 mg/ml group (6.9 µJ/m²) is an interval or a
-/// lower bound whose 95% lower end is at least 3 µJ/m².
-#[test]
-#[ignore = "acceptance check, not yet met: 110 mg/ml's 95% interval ends at 1.145 against the truth 1.15 (docs/inverse.md)"]
-fn posterior_run_holds_the_truth() {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let out = std::env::temp_dir().join(format!("rouleau-run-post-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
-        .current_dir(root)
-        .args([
-            "run",
-            "fixtures/dextran",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--tau-table",
-            "fixtures/dextran/truth.csv",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+/// Every group's 95% statement of a posterior run in `out` holds its truth
+/// (`truth_csv`: ε_ad per file and concentration); interval groups'
+/// medians are within 15%; the peak group (6.9 µJ/m², 60 mg/ml) is an
+/// interval or a lower bound whose 95% lower end is at least 3 µJ/m².
+fn check_posterior_groups(out: &Path, truth_csv: &Path) {
     for f in [
         "energies.csv",
         "energies_groups.csv",
@@ -138,16 +116,15 @@ fn posterior_run_holds_the_truth() {
     ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
-    let truth: HashMap<String, f64> =
-        csv::Reader::from_path(root.join("fixtures/dextran/truth.csv"))
-            .unwrap()
-            .deserialize::<HashMap<String, String>>()
-            .map(|r| {
-                let r = r.unwrap();
-                let c: f64 = r["concentration_mg_ml"].parse().unwrap();
-                (format!("{c}"), r["eps_ad_uj_m2"].parse().unwrap())
-            })
-            .collect();
+    let truth: HashMap<String, f64> = csv::Reader::from_path(truth_csv)
+        .unwrap()
+        .deserialize::<HashMap<String, String>>()
+        .map(|r| {
+            let r = r.unwrap();
+            let c: f64 = r["concentration_mg_ml"].parse().unwrap();
+            (format!("{c}"), r["eps_ad_uj_m2"].parse().unwrap())
+        })
+        .collect();
     let num = |s: &str| s.parse::<f64>().ok();
     let mut checked = 0;
     for g in csv::Reader::from_path(out.join("energies_groups.csv"))
@@ -176,12 +153,67 @@ fn posterior_run_holds_the_truth() {
                 "{c} mg/ml: a {kind} with a median"
             );
         }
-        if c == 60.0 {
+        if t > 6.0 {
             assert!(kind == "interval" || kind == "lower_bound", "{kind}");
-            assert!(lo >= 3.0, "60 mg/ml: 95% lower end {lo}");
+            assert!(lo >= 3.0, "{c} mg/ml: 95% lower end {lo}");
         }
         checked += 1;
     }
     assert_eq!(checked, 5);
+}
+
+fn run_posterior(dir: &Path, out: &Path) {
+    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "run",
+            dir.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--quiet",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+}
+
+/// The default method (posterior) on the shipped series, each cell's τ
+/// measured from its outline in the image.
+#[test]
+#[ignore = "acceptance check, not met: 10 mg/ml's 95% interval ends at 1.12 against the truth 1.15"]
+fn posterior_run_holds_the_truth() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let out = std::env::temp_dir().join(format!("rouleau-run-post-{}", std::process::id()));
+    run_posterior(&root.join("fixtures/dextran"), &out);
+    check_posterior_groups(&out, &root.join("fixtures/dextran/truth.csv"));
+    std::fs::remove_dir_all(&out).ok();
+}
+
+/// The same on a series the tests render here with another seed and τ per
+/// cell across 0.58–0.67 (simulated doublets, ~15 s), τ measured.
+#[test]
+#[ignore = "acceptance check, not met: 110 mg/ml's 95% interval ends at 1.12 against the truth 1.15"]
+fn posterior_run_holds_the_truth_on_a_fresh_series() {
+    let dir = std::env::temp_dir().join(format!("rouleau-fresh-{}", std::process::id()));
+    // Beside the set, not inside it: the run reads every image under it.
+    let out = dir.with_extension("out");
+    let _ = std::fs::remove_dir_all(&dir);
+    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
+        .args(["render", "--design-set", dir.to_str().unwrap()])
+        .args(["--seed", "77", "--tau-range", "0.58:0.67"])
+        .output()
+        .unwrap();
+    assert!(
+        status.status.success(),
+        "{}",
+        String::from_utf8_lossy(&status.stderr)
+    );
+    run_posterior(&dir, &out);
+    check_posterior_groups(&out, &dir.join("truth.csv"));
+    std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&out).ok();
 }
