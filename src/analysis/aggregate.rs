@@ -9,7 +9,11 @@
 //!   each branch pixel votes with the regions of its 4-neighbours, and the
 //!   two leading votes must both be cells (the second at least a quarter of
 //!   the first). Several branches separating the same pair (a spur left on
-//!   the interface) are chained through their shared nodes.
+//!   the interface, pieces of a contact split by a fragment) are chained
+//!   through their shared nodes: one contact per touching pair.
+//! - **Fragments** of a cell (a face cut off where its interior pinches
+//!   shut) are merged into the cell first ([`super::fragments`]): no
+//!   interface inside a cell.
 //! - Interfaces are **ordered from one tip**: the cells and interfaces form a
 //!   graph; the walk starts at a cell with one neighbour (the one with the
 //!   smallest centroid x, then y) and visits cells breadth first, so in a
@@ -17,6 +21,7 @@
 
 use super::cell_outline::trace_region;
 use super::components::{components_8, LocalComplement, OUTSIDE, WALL};
+use super::fragments::merge_fragments;
 use super::grid_search::first_minimum;
 use super::skeleton_graph::SkeletonGraph;
 use super::subpixel::{refine_point, refine_polyline};
@@ -48,6 +53,10 @@ pub(crate) struct FoundInterface {
     /// leaving that junction: where the interface meets them
     /// is the junction ([`super::pipeline`] slides the ends along the fitted sine to them).
     pub(crate) end_lines_px: [Vec<Line>; 2],
+    /// At each end, the other branches leaving its junction (refined
+    /// pixels, ordered away from it), along which the contact may go on
+    /// ([`super::contact_end::continuation`]).
+    pub(crate) continuations_px: [Vec<Vec<[f64; 2]>>; 2],
 }
 
 /// A membrane near a junction, as a parabola in its own frame (pixels).
@@ -97,7 +106,8 @@ pub(crate) fn find_aggregates(
     }
     let mut out = Vec::new();
     for (c, comp) in comps.iter().enumerate() {
-        let lc = LocalComplement::new(comp, width);
+        let mut lc = LocalComplement::new(comp, width);
+        merge_fragments(&mut lc, min_cell_area_px);
         // Enclosed regions large enough to be cells, in label order.
         let cell_of_label: Vec<Option<usize>> = {
             let mut next = 0;
@@ -129,6 +139,7 @@ pub(crate) fn find_aggregates(
             }
         }
         pair_branches.sort_unstable();
+        let interface_branches: Vec<usize> = pair_branches.iter().map(|p| p.1).collect();
         let mut interfaces = Vec::new();
         let mut i = 0;
         while i < pair_branches.len() {
@@ -138,6 +149,8 @@ pub(crate) fn find_aggregates(
                 .unwrap_or(pair_branches.len());
             let ks: Vec<usize> = pair_branches[i..j].iter().map(|p| p.1).collect();
             let (poly, ends) = chain_branches(graph, &ks);
+            let continuations_px =
+                ends.map(|n| continuations(graph, image, n, &interface_branches));
             let poly = match image {
                 Some(img) => refine_polyline(img, &poly),
                 None => poly,
@@ -147,6 +160,7 @@ pub(crate) fn find_aggregates(
                 cells: pair,
                 polyline_px: refine_ends(graph, image, poly, ends, &end_lines_px),
                 end_lines_px,
+                continuations_px,
             });
             i = j;
         }
@@ -325,6 +339,50 @@ fn chain_branches(graph: &SkeletonGraph, ks: &[usize]) -> (Vec<[f64; 2]>, [usize
         out.extend(p);
     }
     (out, [start, node])
+}
+
+/// Longest stretch of a branch followed past a junction (pixels).
+const CONTINUATION_PX: f64 = 30.0;
+
+/// The branches at `node` other than interfaces, each as its pixels up to
+/// `CONTINUATION_PX` ordered away from the node (moved to the sub-pixel
+/// membrane centre with `image`): where the contact may go on past the
+/// junction ([`super::contact_end::continuation`]).
+fn continuations(
+    graph: &SkeletonGraph,
+    image: Option<&Gray>,
+    node: usize,
+    interface_branches: &[usize],
+) -> Vec<Vec<[f64; 2]>> {
+    let mut out = Vec::new();
+    for (bk, b) in graph.branches.iter().enumerate() {
+        if interface_branches.contains(&bk) {
+            continue;
+        }
+        for (side, &e) in b.ends.iter().enumerate() {
+            if e != node {
+                continue;
+            }
+            let mut pts = graph.polyline(b);
+            if side == 1 {
+                pts.reverse();
+            }
+            let mut len = 0.0;
+            let mut kept = vec![pts[0]];
+            for w in pts.windows(2) {
+                len += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
+                if len > CONTINUATION_PX {
+                    break;
+                }
+                kept.push(w[1]);
+            }
+            out.push(match image {
+                Some(img) if kept.len() >= 3 => refine_polyline(img, &kept),
+                _ => kept,
+            });
+        }
+    }
+    out
 }
 
 /// Radii (pixels) of the ring around a junction whose branch pixels define

@@ -11,6 +11,7 @@ pub(crate) mod contact_end;
 pub mod enhance;
 pub(crate) mod flat_evidence;
 pub(crate) mod focus;
+pub(crate) mod fragments;
 pub(crate) mod grid_search;
 pub(crate) mod mask_clean;
 pub(crate) mod membrane_channel;

@@ -70,6 +70,7 @@ const BELOW_RUN_PX: f64 = 0.75;
 /// faint to tell one membrane from two).
 const MIN_CONTRAST: f64 = 0.15;
 
+pub(crate) mod continuation;
 mod free_membranes;
 #[cfg(test)]
 mod reference;

@@ -6,7 +6,8 @@
 //! extrapolates the last pixels into the junction, where the thinning is
 //! distorted, better than any local fit.
 
-use super::{EndBound, FreeMembranes};
+use super::continuation::extension;
+use super::{EndBound, FreeMembranes, RidgeLevels};
 use crate::analysis::aggregate::{lines_cost, FoundInterface, Line};
 use crate::analysis::grid_search::first_minimum;
 use crate::measure::contact_zone::{fitted_wavelength_um, MeasureSettings};
@@ -44,13 +45,41 @@ pub(crate) fn place_ends(
     settings: &MeasureSettings,
 ) -> Option<Vec<[f64; 2]>> {
     let to_um = |p: &[f64; 2]| [p[0] * pixel_um, p[1] * pixel_um];
-    let mut points: Vec<[f64; 2]> = f.polyline_px.iter().map(to_um).collect();
-    let lines_px: &[Vec<Line>; 2] = &f.end_lines_px;
     let to_px = |p: &[f64; 2]| [p[0] / pixel_um, p[1] / pixel_um];
-    let bounds = match bound_on {
-        Some((image, free)) => end_bounds(image, f, free),
+    let mut poly_px = f.polyline_px.clone();
+    let mut lines_px: [&[Line]; 2] = [&f.end_lines_px[0], &f.end_lines_px[1]];
+    let levels = bound_on.and_then(|(image, free)| {
+        free.levels(&f.polyline_px, &f.cells)
+            .map(|levels| (image, levels))
+    });
+    let mut bounds = match levels {
+        Some((image, levels)) => end_bounds(image, f, &levels),
         None => [None, None],
     };
+    // Where the contact goes on along a fused membrane, the end found there
+    // is the meeting point: neither bounded nor slid to the skeleton's lines.
+    {
+        if let Some((image, levels)) = levels {
+            for k in 0..2 {
+                if k == 1 {
+                    poly_px.reverse();
+                }
+                let longest = f.continuations_px[k]
+                    .iter()
+                    .filter_map(|c| extension(image, &poly_px, c, &levels))
+                    .max_by_key(|e| e.len());
+                if let Some(ext) = longest {
+                    poly_px.splice(0..0, ext.into_iter().rev());
+                    lines_px[k] = &[];
+                    bounds[k] = None;
+                }
+                if k == 1 {
+                    poly_px.reverse();
+                }
+            }
+        }
+    }
+    let mut points: Vec<[f64; 2]> = poly_px.iter().map(to_um).collect();
     clip_to_bounds(&mut points, &bounds, pixel_um);
     if points.len() < 4 {
         return Some(points);
@@ -156,15 +185,12 @@ fn within(dx: f64, dy: f64, reach: f64) -> bool {
 
 /// The bounds of the interface's two ends ([`EndBound`]), when the image
 /// tells the interface's double membrane from the free ones.
-fn end_bounds(image: &Gray, f: &FoundInterface, free: &FreeMembranes) -> [Option<EndBound>; 2] {
-    let Some(levels) = free.levels(&f.polyline_px, &f.cells) else {
-        return [None, None];
-    };
+fn end_bounds(image: &Gray, f: &FoundInterface, levels: &RidgeLevels) -> [Option<EndBound>; 2] {
     let mut rev = f.polyline_px.clone();
     rev.reverse();
     [
-        EndBound::of(image, &f.polyline_px, &levels, &f.end_lines_px[0]),
-        EndBound::of(image, &rev, &levels, &f.end_lines_px[1]),
+        EndBound::of(image, &f.polyline_px, levels, &f.end_lines_px[0]),
+        EndBound::of(image, &rev, levels, &f.end_lines_px[1]),
     ]
 }
 
