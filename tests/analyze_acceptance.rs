@@ -2,9 +2,10 @@
 //! here, scored by `rouleau::workflow::evaluate`): interfaces found and
 //! false, amplitude errors, per-cell τ errors. `guard_levels` holds the
 //! levels the pipeline reaches today (a regression guard);
-//! `acceptance_levels` asserts the targets (found ≥ 97%, false ≤ 3%,
-//! τ median |err| ≤ 0.008, p90 ≤ 0.015, coverage ~68%) and is ignored until
-//! they are met. The full table: `examples/evaluate_image.rs`.
+//! `acceptance_levels` asserts the interface targets (found ≥ 97%, false
+//! ≤ 3%), met on this set; `tau_acceptance_levels` the per-cell τ targets
+//! (median |err| ≤ 0.008, p90 ≤ 0.015, coverage ~68%), ignored until they
+//! are met. The full table: `examples/evaluate_image.rs`.
 
 use rouleau::render::set::{write_set, SetSettings};
 use rouleau::workflow::evaluate::{abs_quantile, evaluate_dir, Scores};
@@ -37,13 +38,12 @@ fn scores(name: &str) -> Scores {
 #[test]
 fn guard_levels() {
     let s = scores("guard");
-    // Measured on this set: 11 true interfaces, found 9 (81.8%), false 5
-    // (45.5%), 20 cells with τ, |dτ| median 0.0100, p90 0.027, coverage
-    // 85% (55% without the method term of `tau_err`). The margins allow
-    // one interface more lost or false.
-    assert!(s.truth >= 8, "{s:?}");
-    assert!(s.found_rate() >= 0.72, "{s:?}");
-    assert!(s.false_rate() <= 0.55, "{s:?}");
+    // Measured on this set: 11 true interfaces, found 11, false 0, 20
+    // cells with τ, |dτ| median 0.0100, p90 0.028, coverage 80%. The
+    // margins allow one interface lost and one false.
+    assert!(s.truth >= 10, "{s:?}");
+    assert!(s.found_rate() >= 0.90, "{s:?}");
+    assert!(s.false_rate() <= 0.10, "{s:?}");
     assert!(s.tau_err.len() >= 16, "{s:?}");
     assert!(abs_quantile(&s.tau_err, 0.5) <= 0.015, "{s:?}");
     assert!(abs_quantile(&s.tau_err, 0.9) <= 0.04, "{s:?}");
@@ -51,11 +51,16 @@ fn guard_levels() {
 }
 
 #[test]
-#[ignore = "acceptance levels not reached yet"]
 fn acceptance_levels() {
     let s = scores("accept");
     assert!(s.found_rate() >= 0.97, "{s:?}");
     assert!(s.false_rate() <= 0.03, "{s:?}");
+}
+
+#[test]
+#[ignore = "per-cell τ acceptance levels not reached yet"]
+fn tau_acceptance_levels() {
+    let s = scores("accept_tau");
     assert!(abs_quantile(&s.tau_err, 0.5) <= 0.008, "{s:?}");
     assert!(abs_quantile(&s.tau_err, 0.9) <= 0.015, "{s:?}");
     assert!((0.55..=0.80).contains(&s.tau_coverage()), "{s:?}");

@@ -6,21 +6,22 @@
 //! small face splits the contact it borders into pieces and adds contacts
 //! inside a cell.
 //!
-//! Rule: a face smaller than `FRAGMENT_FRACTION` of the aggregate's largest
-//! face is a fragment. It is merged, with the wall pixels between them,
+//! Rule: a face smaller than `FRAGMENT_FRACTION` of the median of the
+//! aggregate's other faces is a fragment. It is merged, with the wall pixels between them,
 //! into the neighbouring face it shares the shortest wall with: the pinch
 //! is where an interior narrows to zero, a short wall by its nature, while
 //! the contact with the other cell runs along the fragment's length.
 //! Fragments are merged smallest first, and the faces re-measured after
 //! each merge (two fragments of one cell merge into one face, which may then
-//! be large enough). In the sections the paper images (Flormann et al.
-//! 2017), the cells of an aggregate differ in section area by well under
-//! a factor two; a genuinely small cell (a fragment of the section plane
-//! grazing a cell's edge) is merged into its neighbour.
+//! be large enough). The cells of an aggregate differ in section area:
+//! the smallest interior among the renderer's rouleau fixtures is two
+//! thirds of the median of the others, well above the bar; a
+//! cell seen below 0.45 of the median (the section plane grazing its rim)
+//! is merged into its neighbour, and its contacts are lost.
 
 use super::components::{LocalComplement, WALL};
 
-/// Faces below this fraction of the aggregate's largest face are fragments.
+/// Faces below this fraction of the median of the aggregate's other faces are fragments.
 pub(crate) const FRAGMENT_FRACTION: f64 = 0.45;
 
 /// Merge the fragments among the faces of `lc` that are at least
@@ -30,15 +31,21 @@ pub(crate) fn merge_fragments(lc: &mut LocalComplement, min_cell_area_px: usize)
         let cells: Vec<u32> = (2..lc.areas.len() as u32)
             .filter(|&l| lc.areas[l as usize] >= min_cell_area_px.max(1))
             .collect();
-        let Some(largest) = cells.iter().map(|&l| lc.areas[l as usize]).max() else {
-            return;
+        let area = |l: u32| lc.areas[l as usize];
+        // A face is judged against the median of the others (the upper
+        // middle one of an even count), so a fragment never sets its own bar.
+        let is_fragment = |f: u32| {
+            let mut others: Vec<usize> = cells
+                .iter()
+                .filter(|&&l| l != f)
+                .map(|&l| area(l))
+                .collect();
+            others.sort_unstable();
+            others
+                .get(others.len() / 2)
+                .is_some_and(|&m| (area(f) as f64) < FRAGMENT_FRACTION * m as f64)
         };
-        let limit = FRAGMENT_FRACTION * largest as f64;
-        let mut fragments: Vec<u32> = cells
-            .iter()
-            .copied()
-            .filter(|&l| (lc.areas[l as usize] as f64) < limit)
-            .collect();
+        let mut fragments: Vec<u32> = cells.iter().copied().filter(|&l| is_fragment(l)).collect();
         fragments.sort_by_key(|&l| (lc.areas[l as usize], l));
         let merged = fragments
             .iter()
@@ -118,4 +125,144 @@ fn merge(lc: &mut LocalComplement, f: u32, g: u32) {
     }
     lc.areas[g as usize] += lc.areas[f as usize] + bridge.len();
     lc.areas[f as usize] = 0;
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::analysis::aggregate::{find_aggregates, FoundAggregate};
+    use crate::analysis::skeleton_graph::SkeletonGraph;
+    use crate::raster::Mask;
+
+    /// A skeleton drawn as text ('#' a skeleton pixel), with a 2-pixel margin.
+    fn skeleton(rows: &[&str]) -> Mask {
+        let (w, h) = (rows[0].len() + 4, rows.len() + 4);
+        let mut m = Mask {
+            width: w,
+            height: h,
+            data: vec![0; w * h],
+        };
+        for (y, r) in rows.iter().enumerate() {
+            for (x, c) in r.bytes().enumerate() {
+                m.data[(y + 2) * w + x + 2] = (c == b'#') as u8;
+            }
+        }
+        m
+    }
+
+    fn aggregates(rows: &[&str]) -> Vec<FoundAggregate> {
+        let m = skeleton(rows);
+        find_aggregates(&m, &SkeletonGraph::build(&m), None, 4, 0)
+    }
+
+    /// Drawn rows: cell A on the left (9 × 20), the interface at column
+    /// 10, and cell B on the right, whose top-left tongue (3 × 10, along the
+    /// interface) is pinched off from B's body by a 3-pixel wall.
+    const TONGUE: [&str; 22] = [
+        "###############               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#...#               ",
+        "#.........#######################",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#.........#.....................#",
+        "#################################",
+    ];
+
+    #[test]
+    fn a_pinched_off_tongue_is_part_of_its_cell_and_the_contact_is_one_curve() {
+        let rows: Vec<String> = TONGUE.iter().map(|r| format!("{r:<33}")).collect();
+        let rows: Vec<&str> = rows.iter().map(|s| s.as_str()).collect();
+        let aggs = aggregates(&rows);
+        assert_eq!(aggs.len(), 1);
+        let a = &aggs[0];
+        // Two cells: A (9 × 20 = 180 px) and B (body 21 × 9 + tongue 3 × 10
+        // + the 3 pinch pixels = 222 px).
+        assert_eq!(
+            a.cells.len(),
+            2,
+            "{:?}",
+            a.cells.iter().map(|c| c.area_px).collect::<Vec<_>>()
+        );
+        let mut areas: Vec<usize> = a.cells.iter().map(|c| c.area_px).collect();
+        areas.sort_unstable();
+        assert_eq!(areas, vec![180, 222]);
+        // One interface, the whole of column 12 (the drawn column 10 plus
+        // the margin) from the top wall to the bottom one.
+        assert_eq!(a.interfaces.len(), 1);
+        let p = &a.interfaces[0].polyline_px;
+        let ys: Vec<f64> = p.iter().map(|q| q[1]).collect();
+        let (lo, hi) = (
+            ys.iter().cloned().fold(f64::MAX, f64::min),
+            ys.iter().cloned().fold(f64::MIN, f64::max),
+        );
+        assert!(lo <= 3.0 && hi >= 22.0, "{lo} {hi}");
+        assert!(p.iter().all(|q| (q[0] - 12.0).abs() <= 1.0), "{p:?}");
+    }
+
+    #[test]
+    fn a_side_branch_into_a_cell_is_no_interface() {
+        let rows = [
+            "#####################",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#.........######....#",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#.........#.........#",
+            "#####################",
+        ];
+        let aggs = aggregates(&rows);
+        let a = &aggs[0];
+        assert_eq!(a.cells.len(), 2);
+        // The interface is one curve through the branch's junction.
+        assert_eq!(a.interfaces.len(), 1);
+        let p = &a.interfaces[0].polyline_px;
+        assert!(p.iter().all(|q| (q[0] - 12.0).abs() <= 1.0), "{p:?}");
+        // From the top wall (row 2) to the bottom one (row 12), the
+        // junctions' distorted pixels aside.
+        let (y0, y1) = (
+            p[0][1].min(p[p.len() - 1][1]),
+            p[0][1].max(p[p.len() - 1][1]),
+        );
+        assert!(y0 <= 3.0 && y1 >= 11.0, "{p:?}");
+    }
+
+    #[test]
+    fn cells_that_touch_at_a_point_have_no_interface() {
+        // A rouleau's neighbours touching corner to corner: one skeleton
+        // component, two cells, no contact.
+        let rows = [
+            "###########          ",
+            "#.........#          ",
+            "#.........#          ",
+            "#.........#          ",
+            "#.........#          ",
+            "##################   ",
+            "          #.......#  ",
+            "          #.......#  ",
+            "          #.......#  ",
+            "          #########  ",
+        ];
+        let aggs = aggregates(&rows);
+        assert_eq!(aggs.len(), 1);
+        assert_eq!(aggs[0].cells.len(), 2);
+        assert!(aggs[0].interfaces.is_empty());
+    }
 }

@@ -111,3 +111,105 @@ fn point_at(path: &[[f64; 2]], cum: &[f64], s: f64) -> [f64; 2] {
 fn dist(p: [f64; 2], q: [f64; 2]) -> f64 {
     (p[0] - q[0]).hypot(p[1] - q[1])
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Membranes as line integrals of a Gaussian PSF (splats every 0.05 px,
+    /// as a renderer draws them): each segment `(a, b, peak)` with its peak
+    /// in units of a single membrane's. Background 10, single peak ≈ 100.
+    fn image(segments: &[([f64; 2], [f64; 2], f64)], sigma: f64) -> Gray {
+        let (w, h) = (50, 50);
+        let mut g = Gray::zeros(w, h);
+        let ds = 0.05;
+        let norm = ds / ((2.0 * std::f64::consts::PI).sqrt() * sigma);
+        for y in 0..h {
+            for x in 0..w {
+                let p = [x as f64, y as f64];
+                let mut v = 0.0;
+                for &(a, b, peak) in segments {
+                    let len = dist(a, b);
+                    for k in 0..(len / ds) as usize {
+                        let t = (k as f64 + 0.5) * ds / len;
+                        let q = [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+                        let r2 = (p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2);
+                        v += peak * norm * (-0.5 * r2 / (sigma * sigma)).exp();
+                    }
+                }
+                g.data[y * w + x] = (10.0 + 100.0 * v) as f32;
+            }
+        }
+        g
+    }
+
+    fn points(a: [f64; 2], b: [f64; 2]) -> Vec<[f64; 2]> {
+        let n = (dist(a, b) / 0.5) as usize;
+        (0..=n)
+            .map(|k| {
+                let t = k as f64 / n as f64;
+                [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])]
+            })
+            .collect()
+    }
+
+    const LEVELS: RidgeLevels = RidgeLevels {
+        double: 210.0,
+        single: 110.0,
+        background: 10.0,
+        sigma_px: 1.3,
+    };
+
+    /// A steep S's end: the interface (double) runs along y = 30 to the
+    /// skeleton's junction at (30, 30), hooks up at a right angle still
+    /// double (the closed tongue) to the meeting point (30, y_m), and goes
+    /// on single; the partner's free membrane leaves the junction at 60°.
+    fn hook(y_m: f64) -> (Gray, Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<[f64; 2]>) {
+        let j = [30.0, 30.0];
+        let free_end = [30.0 + 15.0 * 0.5, 30.0 + 15.0 * 0.866];
+        let g = image(
+            &[
+                ([2.0, 30.0], j, 2.0),
+                (j, [30.0, y_m], 2.0),
+                ([30.0, y_m], [30.0, 2.0], 1.0),
+                (j, free_end, 1.0),
+            ],
+            LEVELS.sigma_px,
+        );
+        let poly = points(j, [5.0, 30.0]);
+        (g, poly, points(j, [30.0, 2.0]), points(j, free_end))
+    }
+
+    #[test]
+    fn a_fused_membrane_carries_the_contact_to_where_the_membranes_part() {
+        for y_m in [20.0, 21.5, 23.25] {
+            let (g, poly, up, _) = hook(y_m);
+            let ext = extension(&g, &poly, &up, &LEVELS).unwrap();
+            let end = ext[ext.len() - 1];
+            // The meeting point by construction, within a quarter pixel
+            // across and half a pixel (≈ 0.4 σ) along.
+            assert!((end[0] - 30.0).abs() < 0.25, "{y_m}: {end:?}");
+            assert!((end[1] - y_m).abs() < 0.5, "{y_m}: {end:?}");
+            // Ordered outwards from the old end.
+            assert!(ext.windows(2).all(|w| w[1][1] <= w[0][1] + 1e-9), "{ext:?}");
+        }
+    }
+
+    #[test]
+    fn a_single_free_membrane_is_no_continuation() {
+        let (g, poly, _, free) = hook(20.0);
+        assert!(extension(&g, &poly, &free, &LEVELS).is_none());
+        // Nor a single membrane continuing the interface straight on (a bulge's rim).
+        let j = [30.0, 30.0];
+        let g = image(
+            &[
+                ([2.0, 30.0], j, 2.0),
+                (j, [48.0, 30.0], 1.0),
+                (j, [30.0, 48.0], 1.0),
+            ],
+            LEVELS.sigma_px,
+        );
+        let poly = points(j, [5.0, 30.0]);
+        assert!(extension(&g, &poly, &points(j, [48.0, 30.0]), &LEVELS).is_none());
+    }
+}
