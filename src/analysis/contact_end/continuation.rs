@@ -164,7 +164,10 @@ mod tests {
     /// skeleton's junction at (30, 30), hooks up at a right angle still
     /// double (the closed tongue) to the meeting point (30, y_m), and goes
     /// on single; the partner's free membrane leaves the junction at 60°.
-    fn hook(y_m: f64) -> (Gray, Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<[f64; 2]>) {
+    /// The image, the interface from its end, and the two branches at the junction.
+    type Hook = (Gray, Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<[f64; 2]>);
+
+    fn hook(y_m: f64) -> Hook {
         let j = [30.0, 30.0];
         let free_end = [30.0 + 15.0 * 0.5, 30.0 + 15.0 * 0.866];
         let g = image(
