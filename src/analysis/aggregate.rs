@@ -355,18 +355,8 @@ fn continuations(
     interface_branches: &[usize],
 ) -> Vec<Vec<[f64; 2]>> {
     let mut out = Vec::new();
-    for (bk, b) in graph.branches.iter().enumerate() {
-        if interface_branches.contains(&bk) {
-            continue;
-        }
-        for (side, &e) in b.ends.iter().enumerate() {
-            if e != node {
-                continue;
-            }
-            let mut pts = graph.polyline(b);
-            if side == 1 {
-                pts.reverse();
-            }
+    for pts in branches_from(graph, node, interface_branches) {
+        {
             let mut len = 0.0;
             let mut kept = vec![pts[0]];
             for w in pts.windows(2) {
@@ -586,6 +576,33 @@ impl Parabola {
     }
 }
 
+/// The polylines of the branches at `node` other than `exclude`, each
+/// ordered away from the node (a loop at the node, once from each end).
+fn branches_from<'a>(
+    graph: &'a SkeletonGraph,
+    node: usize,
+    exclude: &'a [usize],
+) -> impl Iterator<Item = Vec<[f64; 2]>> + 'a {
+    graph
+        .branches
+        .iter()
+        .enumerate()
+        .filter(move |(bk, _)| !exclude.contains(bk))
+        .flat_map(move |(_, b)| {
+            b.ends
+                .iter()
+                .enumerate()
+                .filter(move |(_, &e)| e == node)
+                .map(move |(side, _)| {
+                    let mut pts = graph.polyline(b);
+                    if side == 1 {
+                        pts.reverse();
+                    }
+                    pts
+                })
+        })
+}
+
 /// Lines fitted to the branches at `node` other than `exclude` (pixels
 /// between `JUNCTION_INNER_PX` and `JUNCTION_OUTER_PX` from the node's
 /// centre, moved to the sub-pixel membrane centre when `image` is given).
@@ -597,18 +614,8 @@ pub(crate) fn branch_lines(
 ) -> Vec<Line> {
     let c = graph.nodes[node].centre;
     let mut lines = Vec::new();
-    for (bk, b) in graph.branches.iter().enumerate() {
-        if exclude.contains(&bk) {
-            continue;
-        }
-        for (side, &e) in b.ends.iter().enumerate() {
-            if e != node {
-                continue;
-            }
-            let mut pts = graph.polyline(b);
-            if side == 1 {
-                pts.reverse();
-            }
+    for pts in branches_from(graph, node, exclude) {
+        {
             let n = match image {
                 Some(_) => pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3),
                 None => pts.len(),
