@@ -13,24 +13,7 @@ use std::process::Command;
 fn run_recovers_the_series() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("rouleau-run-{}", std::process::id()));
-    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
-        .current_dir(root)
-        .args([
-            "run",
-            "fixtures/dextran",
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-            "--method",
-            "roots",
-        ])
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    run(&root.join("fixtures/dextran"), &out, &["--method", "roots"]);
     for f in [
         "results.csv",
         "summary.csv",
@@ -162,7 +145,8 @@ fn check_posterior_groups(out: &Path, truth_csv: &Path) {
     assert_eq!(checked, 5);
 }
 
-fn run_posterior(dir: &Path, out: &Path) {
+/// `rouleau run DIR --out OUT --quiet EXTRA…`, which must succeed.
+fn run(dir: &Path, out: &Path, extra: &[&str]) {
     let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
         .args([
@@ -172,6 +156,7 @@ fn run_posterior(dir: &Path, out: &Path) {
             out.to_str().unwrap(),
             "--quiet",
         ])
+        .args(extra)
         .output()
         .unwrap();
     assert!(
@@ -188,7 +173,7 @@ fn run_posterior(dir: &Path, out: &Path) {
 fn posterior_run_holds_the_truth() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("rouleau-run-post-{}", std::process::id()));
-    run_posterior(&root.join("fixtures/dextran"), &out);
+    run(&root.join("fixtures/dextran"), &out, &[]);
     check_posterior_groups(&out, &root.join("fixtures/dextran/truth.csv"));
     std::fs::remove_dir_all(&out).ok();
 }
@@ -212,7 +197,7 @@ fn posterior_run_holds_the_truth_on_a_fresh_series() {
         "{}",
         String::from_utf8_lossy(&status.stderr)
     );
-    run_posterior(&dir, &out);
+    run(&dir, &out, &[]);
     check_posterior_groups(&out, &dir.join("truth.csv"));
     std::fs::remove_dir_all(&dir).ok();
     std::fs::remove_dir_all(&out).ok();

@@ -183,16 +183,7 @@ impl ImageErrorModel {
 /// (1.4826·MAD) of their median; those beyond are the outliers.
 fn bin_of(p: &[(f64, f64)]) -> CalibrationBin {
     let r: Vec<f64> = p.iter().map(|(a, m)| m - a).collect();
-    let median = |v: &[f64]| {
-        let mut v = v.to_vec();
-        v.sort_by(f64::total_cmp);
-        let n = v.len();
-        if n % 2 == 1 {
-            v[n / 2]
-        } else {
-            0.5 * (v[n / 2 - 1] + v[n / 2])
-        }
-    };
+    let median = |v: &[f64]| super::groups::median_of(&mut v.to_vec());
     let m = median(&r);
     let mad = 1.4826 * median(&r.iter().map(|x| (x - m).abs()).collect::<Vec<_>>());
     let kept: Vec<f64> = r

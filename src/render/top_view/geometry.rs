@@ -23,25 +23,9 @@ pub fn area(p: &[[f64; 2]]) -> f64 {
     crate::render::shapes::signed_area(p).abs()
 }
 
-/// Centroid of the enclosed region.
+/// Centroid of the enclosed region (the vertex mean when degenerate).
 pub fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
-    let n = p.len();
-    let (mut cx, mut cy, mut a2) = (0.0, 0.0, 0.0);
-    for i in 0..n {
-        let (a, b) = (p[i], p[(i + 1) % n]);
-        let cr = a[0] * b[1] - b[0] * a[1];
-        a2 += cr;
-        cx += (a[0] + b[0]) * cr;
-        cy += (a[1] + b[1]) * cr;
-    }
-    if a2.abs() < 1e-12 {
-        let m = p.len().max(1) as f64;
-        return [
-            p.iter().map(|q| q[0]).sum::<f64>() / m,
-            p.iter().map(|q| q[1]).sum::<f64>() / m,
-        ];
-    }
-    [cx / (3.0 * a2), cy / (3.0 * a2)]
+    crate::measure::reduced_area::polygon_centroid(p)
 }
 
 /// Perimeter (µm).

@@ -87,6 +87,11 @@ pub(crate) fn td_num(v: Option<f64>, digits: usize) -> String {
     format!("<td class=\"n\" data-v=\"{key}\">{}</td>", num(v, digits))
 }
 
+/// The truth at concentration `c` of a rendered set, when known.
+fn truth_at(truth: &[(f64, f64)], c: Option<f64>) -> Option<f64> {
+    c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1))
+}
+
 /// The per-group table of an inversion, with the truth of a rendered set
 /// (ε_ad per concentration) when known.
 pub(crate) fn groups_table_html(groups: &[GroupSummary], truth: &[(f64, f64)]) -> String {
@@ -126,8 +131,7 @@ pub(crate) fn groups_table_html(groups: &[GroupSummary], truth: &[(f64, f64)]) -
             err = g.n_error,
         ));
         if with_truth {
-            let t = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));
-            h.push_str(&td_num(t, 2));
+            h.push_str(&td_num(truth_at(truth, c), 2));
         }
         h.push_str("</tr>\n");
     }
@@ -174,8 +178,7 @@ pub(crate) fn posterior_groups_table_html(
             n = g.n_cells,
         ));
         if with_truth {
-            let t = c.and_then(|c| truth.iter().find(|p| p.0 == c).map(|p| p.1));
-            h.push_str(&td_num(t, 2));
+            h.push_str(&td_num(truth_at(truth, c), 2));
         }
         h.push_str("</tr>\n");
     }
