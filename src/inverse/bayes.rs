@@ -209,9 +209,21 @@ fn cell(
     let (tau1, tau2, source) = match m.tau {
         Some((a, b)) => {
             let (ea, eb) = m.tau_err.unwrap_or((s.tau_err_default, s.tau_err_default));
+            // The image side's calibrated τ bias at this amplitude, removed
+            // from τ the image side measured (τ given by a table is not).
+            let bias = match m.amplitude_um {
+                Some(x) if m.tau_from_image => model.errors.tau_bias_at(x),
+                _ => 0.0,
+            };
             (
-                TauPrior::Measured { tau: a, err: ea },
-                TauPrior::Measured { tau: b, err: eb },
+                TauPrior::Measured {
+                    tau: a - bias,
+                    err: ea,
+                },
+                TauPrior::Measured {
+                    tau: b - bias,
+                    err: eb,
+                },
                 TauSource::Measured,
             )
         }
@@ -307,6 +319,7 @@ pub fn join_tau(rows: &mut [Measurement], path: &Path) -> Result<usize> {
         if let Some((tau, err)) = name.and_then(|n| table.get(&n)) {
             r.tau = Some(*tau);
             r.tau_err = *err;
+            r.tau_from_image = false;
             joined += 1;
         }
     }

@@ -39,6 +39,13 @@ pub struct CalibrationBin {
     pub spread_um: f64,
     /// Fraction of residuals beyond five robust spreads of the median.
     pub outlier_fraction: f64,
+    /// Median of measured − true τ of the bin's cells (each doublet's two
+    /// τ sorted, paired in order); 0 in tables made without τ.
+    #[serde(default)]
+    pub tau_bias: f64,
+    /// Robust spread (1.4826·MAD) of those τ residuals.
+    #[serde(default)]
+    pub tau_spread: f64,
 }
 
 /// The image-error model: bins sorted by amplitude.
@@ -72,6 +79,8 @@ impl ImageErrorModel {
                 bias_um: 0.0,
                 spread_um: MIN_SPREAD_UM,
                 outlier_fraction: MIN_OUTLIER_FRACTION,
+                tau_bias: 0.0,
+                tau_spread: 0.0,
             }],
             includes_model_error: false,
         }
@@ -113,28 +122,60 @@ impl ImageErrorModel {
     /// (bias, spread, outlier fraction) at forward amplitude `a_um`, spread
     /// and outlier fraction at least their floors.
     pub fn at(&self, a_um: f64) -> (f64, f64, f64) {
+        (
+            self.interp(a_um, |x| x.bias_um),
+            self.interp(a_um, |x| x.spread_um.max(MIN_SPREAD_UM)),
+            self.interp(a_um, |x| x.outlier_fraction.max(MIN_OUTLIER_FRACTION)),
+        )
+    }
+
+    /// The image side's τ bias (measured − true) at amplitude `a_um`.
+    pub fn tau_bias_at(&self, a_um: f64) -> f64 {
+        self.interp(a_um, |x| x.tau_bias)
+    }
+
+    /// `value` of the bins, linear in A between bin centres and constant
+    /// beyond the outer ones.
+    fn interp(&self, a_um: f64, value: impl Fn(&CalibrationBin) -> f64) -> f64 {
         let b = &self.bins;
-        let pick = |x: &CalibrationBin| {
-            (
-                x.bias_um,
-                x.spread_um.max(MIN_SPREAD_UM),
-                x.outlier_fraction.max(MIN_OUTLIER_FRACTION),
-            )
-        };
         let Some(k) = b.iter().position(|x| x.amplitude_center_um > a_um) else {
-            return pick(&b[b.len() - 1]);
+            return value(&b[b.len() - 1]);
         };
         if k == 0 {
-            return pick(&b[0]);
+            return value(&b[0]);
         }
-        let (lo, hi) = (pick(&b[k - 1]), pick(&b[k]));
+        let (lo, hi) = (value(&b[k - 1]), value(&b[k]));
         let t = (a_um - b[k - 1].amplitude_center_um)
             / (b[k].amplitude_center_um - b[k - 1].amplitude_center_um);
-        (
-            lo.0 + t * (hi.0 - lo.0),
-            lo.1 + t * (hi.1 - lo.1),
-            lo.2 + t * (hi.2 - lo.2),
-        )
+        lo + t * (hi - lo)
+    }
+
+    /// Set each bin's τ bias and spread from `residuals` (forward A,
+    /// measured − true τ of one cell): a residual belongs to the bin whose
+    /// amplitude range holds its A, or the nearest one. Bins without
+    /// residuals keep 0.
+    pub fn with_tau_residuals(mut self, residuals: &[(f64, f64)]) -> Self {
+        let median = |v: &[f64]| super::groups::median_of(&mut v.to_vec());
+        let n = self.bins.len();
+        for k in 0..n {
+            let r: Vec<f64> = residuals
+                .iter()
+                .filter(|(a, r)| {
+                    r.is_finite()
+                        && (k == 0 || *a > self.bins[k - 1].amplitude_high_um)
+                        && (k + 1 == n || *a <= self.bins[k].amplitude_high_um)
+                })
+                .map(|p| p.1)
+                .collect();
+            if r.is_empty() {
+                continue;
+            }
+            let m = median(&r);
+            self.bins[k].tau_bias = m;
+            self.bins[k].tau_spread =
+                1.4826 * median(&r.iter().map(|x| (x - m).abs()).collect::<Vec<_>>());
+        }
+        self
     }
 
     /// Read a calibration CSV (the columns of [`CalibrationBin`]).
@@ -203,6 +244,8 @@ fn bin_of(p: &[(f64, f64)]) -> CalibrationBin {
         bias_um: bias,
         spread_um: spread,
         outlier_fraction: (p.len() - kept.len()) as f64 / n,
+        tau_bias: 0.0,
+        tau_spread: 0.0,
     }
 }
 
@@ -239,6 +282,43 @@ mod tests {
         let f = dir.join("cal.csv");
         m.write(&f).unwrap();
         assert_eq!(ImageErrorModel::load(&f).unwrap(), m);
+        std::fs::remove_dir_all(&dir).ok();
+    }
+
+    #[test]
+    fn tau_residuals_give_each_bin_its_median() {
+        let pairs: Vec<(f64, f64)> = (0..40)
+            .map(|i| (i as f64 / 40.0, i as f64 / 40.0))
+            .collect();
+        // Bin 0 (A < 0.5): residuals −0.01 with one outlier; bin 1: +0.004.
+        let mut r: Vec<(f64, f64)> = (0..20).map(|i| (i as f64 / 40.0, -0.01)).collect();
+        r.push((0.1, 0.3));
+        r.extend((20..40).map(|i| (i as f64 / 40.0, 0.004 + 0.001 * (i % 3) as f64 - 0.001)));
+        let m = ImageErrorModel::from_pairs(&pairs, 20)
+            .unwrap()
+            .with_tau_residuals(&r);
+        assert_eq!(m.bins.len(), 2);
+        assert!((m.bins[0].tau_bias + 0.01).abs() < 1e-12, "{:?}", m.bins[0]);
+        assert!(
+            (m.bins[1].tau_bias - 0.004).abs() < 1e-12,
+            "{:?}",
+            m.bins[1]
+        );
+        // Beyond the outer centres the bins' own values, between them linear.
+        assert!((m.tau_bias_at(0.0) + 0.01).abs() < 1e-12);
+        let mid = 0.5 * (m.bins[0].amplitude_center_um + m.bins[1].amplitude_center_um);
+        assert!((m.tau_bias_at(mid) + 0.003).abs() < 1e-12);
+        // An old table without the columns reads as no τ bias.
+        let dir = std::env::temp_dir().join(format!("rouleau-cal-tau-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let f = dir.join("old.csv");
+        std::fs::write(
+            &f,
+            "amplitude_low_um,amplitude_high_um,amplitude_center_um,n,bias_um,spread_um,outlier_fraction\n\
+             0,1,0.5,10,0.01,0.05,0\n",
+        )
+        .unwrap();
+        assert_eq!(ImageErrorModel::load(&f).unwrap().tau_bias_at(0.5), 0.0);
         std::fs::remove_dir_all(&dir).ok();
     }
 

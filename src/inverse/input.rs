@@ -3,7 +3,9 @@
 //! `tau1_err`, `tau2_err` (each cell's measured τ and its 1σ error, as
 //! `rouleau analyze` writes them), `kappa_scale`, `group`, `flat`, `amplitude_min_um`, `amplitude_max_um`
 //! and design columns (`agent`, `concentration_mg_ml`, `cell_state`), or a
-//! separate design CSV joined on `file`.
+//! separate design CSV joined on `file`. τ in these inputs is taken as the
+//! image side's measurement (the posterior removes its calibrated bias);
+//! τ from elsewhere is joined with `--tau-table` and taken as given.
 //!
 //! A malformed file (missing amplitude column, unreadable) is an error; a
 //! malformed row (non-numeric or negative amplitude, failed analysis) is an
@@ -47,6 +49,11 @@ pub struct Measurement {
     pub tau: Option<(f64, f64)>,
     /// 1σ errors of those reduced areas, if given.
     pub tau_err: Option<(f64, f64)>,
+    /// Whether `tau` was measured by the image side (`rouleau analyze`
+    /// outlines: its results table, JSON, or a run in memory), so the
+    /// image-error calibration's τ bias applies; τ joined from a table
+    /// (`--tau-table`) is taken as given.
+    pub tau_from_image: bool,
     /// Per-row κ scale, if given.
     pub kappa_scale: Option<f64>,
     /// Group of the row.
@@ -68,6 +75,7 @@ impl Measurement {
             flat: false,
             tau: None,
             tau_err: None,
+            tau_from_image: false,
             kappa_scale: None,
             group,
             error: None,
@@ -130,6 +138,7 @@ pub(crate) fn from_reports(
             flat: zone.is_some_and(|z| z.flat),
             tau: cells.map(|c| (c[0].0, c[1].0)),
             tau_err: cells.map(|c| (c[0].1, c[1].1)),
+            tau_from_image: true,
             kappa_scale: None,
             group: GroupKey::default(),
             error: error.or_else(|| {
@@ -280,6 +289,7 @@ fn parse_csv(
             flat: get("flat").is_some_and(|s| matches!(s, "true" | "1" | "yes")),
             tau,
             tau_err,
+            tau_from_image: true,
             kappa_scale,
             group: GroupKey {
                 agent: get("agent").map(str::to_string),
@@ -321,6 +331,7 @@ fn parse_analyze_json(
                 flat: false,
                 tau: None,
                 tau_err: None,
+                tau_from_image: false,
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error: Some(format!("analysis status `{status}`: {reason}")),
@@ -378,6 +389,7 @@ fn parse_analyze_json(
                     flat: iface.get("flat").and_then(|x| x.as_bool()).unwrap_or(false),
                     tau: cells.map(|(a, b)| (a.0, b.0)),
                     tau_err: cells.map(|(a, b)| (a.1, b.1)),
+                    tau_from_image: true,
                     kappa_scale: None,
                     group: GroupKey::default(),
                     error,
@@ -394,6 +406,7 @@ fn parse_analyze_json(
                 flat: false,
                 tau: None,
                 tau_err: None,
+                tau_from_image: false,
                 kappa_scale: None,
                 group: GroupKey::default(),
                 error: Some("analysis status `no interface`".into()),

@@ -105,6 +105,7 @@ pub struct CalibrationJob {
 pub fn calibrate(job: &CalibrationJob, progress: &dyn Progress) -> Result<ImageErrorModel> {
     let forward = ForwardModel::load(&job.forward_table, job.measure)?;
     let mut pairs = Vec::new();
+    let mut tau_residuals = Vec::new();
     let mut lines = String::from("file,eps_ad_uj_m2,tau1,tau2,forward_um,measured_um\n");
     for set in &job.sets {
         let truth = read_truth(&set.join("truth.csv"))?;
@@ -147,9 +148,18 @@ pub fn calibrate(job: &CalibrationJob, progress: &dyn Progress) -> Result<ImageE
             let f = forward.amplitude(eps, t1, t2);
             lines.push_str(&format!("{name},{eps},{t1},{t2},{f:.6},{a:.6}\n"));
             pairs.push((f, a));
+            // Each cell's τ residual, the doublet's two τ sorted and paired
+            // in order (which outline is which cell does not matter here).
+            if let Some((m1, m2)) = m.tau {
+                let (lo, hi) = (m1.min(m2), m1.max(m2));
+                let (tl, th) = (t1.min(t2), t1.max(t2));
+                tau_residuals.push((f, lo - tl));
+                tau_residuals.push((f, hi - th));
+            }
         }
     }
-    let model = ImageErrorModel::from_pairs(&pairs, job.per_bin)?;
+    let model =
+        ImageErrorModel::from_pairs(&pairs, job.per_bin)?.with_tau_residuals(&tau_residuals);
     model.write(&job.out)?;
     if let Some(p) = &job.pairs_out {
         crate::io::atomic::write_atomic(p, lines.as_bytes())?;
