@@ -13,6 +13,11 @@
 //! as a broad mixture component; bias and spread are linear in A between
 //! bin centres and constant beyond the outer ones.
 //!
+//! The same doublets give the image side's τ error: each doublet's two
+//! measured τ (from the cell outlines) sorted against its two true τ, per
+//! amplitude bin the median (the bias the likelihood removes from measured
+//! τ, looked up at the measured amplitude) and the robust spread.
+//!
 //! Comparing with the forward table, not with the renderer's own contour
 //! measure, makes the table's residual against the renders part of the
 //! calibration: it is the error the likelihood has to carry.
