@@ -207,13 +207,27 @@ pub(crate) fn eps_figure(r: &PosteriorReport, plot: &PlotOptions) -> Option<Figu
     // Points, not a line: a line would run through the groups that have
     // only a bound, below their bound.
     series.push(Series::line("posterior median", medians, 0).with_kind(SeriesKind::Points));
-    let mut top: f64 = 1.0;
+    // The axis follows the data (closed intervals, bounds plus a margin)
+    // and the mapping drawn; an open end is drawn to the axis' top.
+    let m = &plot.mapping;
+    let shown = |name: &str| plot.all_variants || name == m.default_variant;
+    let top = groups
+        .iter()
+        .map(|(_, s)| s.ci95.1.unwrap_or(s.ci95.0.unwrap_or(0.0) + 1.5))
+        .chain(
+            m.variants
+                .iter()
+                .filter(|v| shown(&v.name))
+                .map(|v| v.eps_max_uj_m2),
+        )
+        .fold(1.0, f64::max);
+    let y_max = (1.1 * top).min(eps_max * 1.05).max(1.0);
     for (k, (c, s)) in groups.iter().enumerate() {
-        // 95% as a segment, 68% beside it; an open end drawn to the prior's
-        // edge with a marker at the bound. One legend entry per level.
-        let (lo95, hi95) = (s.ci95.0.unwrap_or(0.0), s.ci95.1.unwrap_or(eps_max));
-        let (lo68, hi68) = (s.ci68.0.unwrap_or(0.0), s.ci68.1.unwrap_or(eps_max));
-        top = top.max(if s.ci95.1.is_some() { hi95 } else { lo95 + 1.5 });
+        // 95% as a segment, 68% beside it; an open end drawn to the top of
+        // the axis with a marker at the bound. One legend entry per level.
+        let open = |v: Option<f64>| v.unwrap_or(y_max).min(y_max);
+        let (lo95, hi95) = (s.ci95.0.unwrap_or(0.0), open(s.ci95.1));
+        let (lo68, hi68) = (s.ci68.0.unwrap_or(0.0), open(s.ci68.1));
         let first = |name: &str| {
             if k == 0 {
                 name.to_string()
@@ -244,9 +258,8 @@ pub(crate) fn eps_figure(r: &PosteriorReport, plot: &PlotOptions) -> Option<Figu
         }
     }
     let cmax = groups.iter().map(|g| g.0).fold(1.0, f64::max);
-    let m = &plot.mapping;
     for (j, v) in m.variants.iter().enumerate() {
-        if !plot.all_variants && v.name != m.default_variant {
+        if !shown(&v.name) {
             continue;
         }
         let curve = (0..=100)
@@ -264,14 +277,13 @@ pub(crate) fn eps_figure(r: &PosteriorReport, plot: &PlotOptions) -> Option<Figu
             )
             .with_kind(SeriesKind::Dashed),
         );
-        top = top.max(v.eps_max_uj_m2);
     }
     let panel = Panel {
         title: "ε_ad vs concentration (posterior median, 68% and 95% credible intervals)".into(),
         x_label: "concentration (mg/ml)".into(),
         y_label: "ε_ad (µJ/m²)".into(),
         series,
-        y_range: Some((0.0, (1.1 * top).min(eps_max * 1.05).max(1.0))),
+        y_range: Some((0.0, y_max)),
         ..Default::default()
     };
     Some(Figure::new(vec![panel]))
