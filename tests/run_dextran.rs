@@ -145,18 +145,11 @@ fn check_posterior_groups(out: &Path, truth_csv: &Path) {
     assert_eq!(checked, 5);
 }
 
-/// `rouleau run DIR --out OUT --quiet EXTRA…`, which must succeed.
-fn run(dir: &Path, out: &Path, extra: &[&str]) {
+/// `rouleau ARGS…` from the crate's folder, which must succeed.
+fn rouleau(args: &[&str]) {
     let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
         .current_dir(env!("CARGO_MANIFEST_DIR"))
-        .args([
-            "run",
-            dir.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--quiet",
-        ])
-        .args(extra)
+        .args(args)
         .output()
         .unwrap();
     assert!(
@@ -164,6 +157,19 @@ fn run(dir: &Path, out: &Path, extra: &[&str]) {
         "{}",
         String::from_utf8_lossy(&status.stderr)
     );
+}
+
+/// `rouleau run DIR --out OUT --quiet EXTRA…`, which must succeed.
+fn run(dir: &Path, out: &Path, extra: &[&str]) {
+    let mut args = vec![
+        "run",
+        dir.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+        "--quiet",
+    ];
+    args.extend(extra);
+    rouleau(&args);
 }
 
 /// The default method (posterior) on the shipped series, each cell's τ
@@ -187,16 +193,15 @@ fn posterior_run_holds_the_truth_on_a_fresh_series() {
     // Beside the set, not inside it: the run reads every image under it.
     let out = dir.with_extension("out");
     let _ = std::fs::remove_dir_all(&dir);
-    let status = Command::new(env!("CARGO_BIN_EXE_rouleau"))
-        .args(["render", "--design-set", dir.to_str().unwrap()])
-        .args(["--seed", "77", "--tau-range", "0.58:0.67"])
-        .output()
-        .unwrap();
-    assert!(
-        status.status.success(),
-        "{}",
-        String::from_utf8_lossy(&status.stderr)
-    );
+    rouleau(&[
+        "render",
+        "--design-set",
+        dir.to_str().unwrap(),
+        "--seed",
+        "77",
+        "--tau-range",
+        "0.58:0.67",
+    ]);
     run(&dir, &out, &[]);
     check_posterior_groups(&out, &dir.join("truth.csv"));
     std::fs::remove_dir_all(&dir).ok();

@@ -39,7 +39,9 @@
 //! does ridge-fitted closed contours.
 
 use super::subpixel::{bilinear, centre_along};
-use crate::measure::reduced_area::{polygon_area, polygon_perimeter, reduced_area, CellGeometry};
+use crate::measure::reduced_area::{
+    polygon_area, polygon_perimeter, reduced_area, signed_polygon_area, CellGeometry,
+};
 use crate::raster::Gray;
 use nalgebra::{DMatrix, DVector};
 use serde::Serialize;
@@ -155,7 +157,7 @@ pub(crate) fn fit_outline(
         return None;
     }
     // Orientation: outward normal is the tangent turned towards the outside.
-    let ccw_screen = signed_area(chain) > 0.0;
+    let ccw_screen = signed_polygon_area(chain) > 0.0;
     let mut t = Vec::with_capacity(n);
     let mut total = 0.0;
     for i in 0..n {
@@ -290,17 +292,6 @@ fn on_contact(p: [f64; 2], contacts_px: &[&[[f64; 2]]]) -> Option<bool> {
 fn median(v: &mut [f64]) -> Option<f64> {
     v.sort_by(f64::total_cmp);
     v.get(v.len() / 2).copied()
-}
-
-/// Signed shoelace area of a closed chain.
-fn signed_area(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    0.5 * (0..n)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % n]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
 }
 
 /// Second moment (pixels²) of the background-free profile across the ridge at `p`.

@@ -185,22 +185,7 @@ impl ImageErrorModel {
 
     /// Read a calibration CSV (the columns of [`CalibrationBin`]).
     pub fn load(path: &Path) -> Result<Self> {
-        let mut rdr = csv::Reader::from_path(path).map_err(|e| Error::Input {
-            path: path.to_path_buf(),
-            row: None,
-            message: e.to_string(),
-        })?;
-        let bins: Vec<CalibrationBin> = rdr
-            .deserialize()
-            .enumerate()
-            .map(|(k, r)| {
-                r.map_err(|e| Error::Input {
-                    path: path.to_path_buf(),
-                    row: Some(k + 1),
-                    message: e.to_string(),
-                })
-            })
-            .collect::<Result<_>>()?;
+        let bins: Vec<CalibrationBin> = crate::io::record_csv::read_records(path)?;
         if bins.is_empty() {
             return Err(Error::Input {
                 path: path.to_path_buf(),

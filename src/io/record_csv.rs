@@ -4,7 +4,8 @@
 //! measurement carries. Here a record is first turned into an ordered JSON
 //! object (serde_json with `preserve_order`), and its scalar fields are
 //! written in that order under a fixed header. Reading needs no help: the
-//! `csv` crate reads flattened records.
+//! `csv` crate reads flattened records ([`read_records`] adds the file and
+//! row to its errors).
 //!
 //! Values: integers as they are, floats by [`Floats`] (the shortest text
 //! that reads back to the same float, as the `csv` crate writes them, or a
@@ -12,8 +13,27 @@
 //! `None` (and a NaN, which JSON cannot hold) is an empty field; a list of
 //! strings (warnings) is one field, its items joined by `; `.
 
+use crate::error::Error;
+use serde::de::DeserializeOwned;
 use serde::Serialize;
 use serde_json::Value;
+use std::path::Path;
+
+/// Every row of the CSV table at `path` as a `T`; an error names the file
+/// and, for a bad row, its number (1 = the first after the header).
+pub(crate) fn read_records<T: DeserializeOwned>(path: &Path) -> crate::error::Result<Vec<T>> {
+    let bad = |row: usize, e: csv::Error| Error::Input {
+        path: path.to_path_buf(),
+        row: Some(row),
+        message: e.to_string(),
+    };
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    csv::Reader::from_reader(file)
+        .deserialize()
+        .enumerate()
+        .map(|(k, r)| r.map_err(|e| bad(k + 1, e)))
+        .collect()
+}
 
 /// How floats are written.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

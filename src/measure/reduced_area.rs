@@ -23,16 +23,21 @@ pub struct CellGeometry {
     pub thickness_um: f64,
 }
 
-/// Absolute shoelace area of a closed polygon (the last point joins the first).
-pub(crate) fn polygon_area(p: &[[f64; 2]]) -> f64 {
+/// Signed shoelace area of a closed polygon (the last point joins the
+/// first; positive when counter-clockwise in x-right, y-up axes).
+pub(crate) fn signed_polygon_area(p: &[[f64; 2]]) -> f64 {
     let n = p.len();
-    let twice: f64 = (0..n)
+    0.5 * (0..n)
         .map(|i| {
             let (a, b) = (p[i], p[(i + 1) % n]);
             a[0] * b[1] - b[0] * a[1]
         })
-        .sum();
-    0.5 * twice.abs()
+        .sum::<f64>()
+}
+
+/// Absolute shoelace area of a closed polygon.
+pub(crate) fn polygon_area(p: &[[f64; 2]]) -> f64 {
+    signed_polygon_area(p).abs()
 }
 
 /// Area centroid of a closed polygon (its vertex mean when degenerate).

@@ -754,14 +754,7 @@ fn segments_cross(s: &[[f64; 2]; 2], t: &[[f64; 2]; 2]) -> bool {
 
 /// Signed area of a closed polyline (positive when counter-clockwise).
 pub fn signed_area(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % n]);
-            a[0] * b[1] - b[0] * a[1]
-        })
-        .sum::<f64>()
-        * 0.5
+    crate::measure::reduced_area::signed_polygon_area(p)
 }
 
 #[cfg(test)]

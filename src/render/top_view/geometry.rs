@@ -30,13 +30,7 @@ pub fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
 
 /// Perimeter (µm).
 pub fn perimeter(p: &[[f64; 2]]) -> f64 {
-    let n = p.len();
-    (0..n)
-        .map(|i| {
-            let (a, b) = (p[i], p[(i + 1) % n]);
-            (b[0] - a[0]).hypot(b[1] - a[1])
-        })
-        .sum()
+    crate::measure::reduced_area::polygon_perimeter(p)
 }
 
 /// Length of an open polyline (µm).

@@ -242,18 +242,7 @@ pub fn write_csv(path: &Path, rows: &[SweepRow]) -> Result<()> {
 
 /// Read a sweep CSV.
 pub(crate) fn read_csv(path: &Path) -> Result<Vec<SweepRow>> {
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
-    csv::Reader::from_reader(file)
-        .deserialize()
-        .enumerate()
-        .map(|(k, r)| {
-            r.map_err(|e| Error::Input {
-                path: path.to_path_buf(),
-                row: Some(k + 1),
-                message: e.to_string(),
-            })
-        })
-        .collect()
+    crate::io::record_csv::read_records(path)
 }
 
 /// Merge shards: all rows, sorted and de-duplicated by (pair, branch, ε_ad, interface).
