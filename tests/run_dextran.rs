@@ -175,7 +175,6 @@ fn run(dir: &Path, out: &Path, extra: &[&str]) {
 /// The default method (posterior) on the shipped series, each cell's τ
 /// measured from its outline in the image.
 #[test]
-#[ignore = "acceptance check, not met: 110 mg/ml's 95% interval ends at 1.149 against the truth 1.15"]
 fn posterior_run_holds_the_truth() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let out = std::env::temp_dir().join(format!("rouleau-run-post-{}", std::process::id()));
@@ -187,7 +186,6 @@ fn posterior_run_holds_the_truth() {
 /// The same on a series the tests render here with another seed and τ per
 /// cell across 0.58–0.67 (simulated doublets, ~15 s), τ measured.
 #[test]
-#[ignore = "acceptance check, not met: 30 mg/ml's 95% lower bound is 3.47 against the truth 3.45"]
 fn posterior_run_holds_the_truth_on_a_fresh_series() {
     let dir = std::env::temp_dir().join(format!("rouleau-fresh-{}", std::process::id()));
     // Beside the set, not inside it: the run reads every image under it.

@@ -114,8 +114,9 @@ fn report_surrogate(rows: &[SweepRow], out: &Path) -> anyhow::Result<()> {
         AmplitudeMeasure::Amplitude,
     ] {
         let f = ForwardModel::from_rows(rows, m, out)?;
+        let (p50, p90, max) = f.interp_err_quantiles();
         eprintln!(
-            "surrogate ({m:?}): residual rms {:.4} um, max {:.4} um; tau interpolation rms {:.4} um; model error {:.4} um",
+            "surrogate ({m:?}): residual rms {:.4} um, max {:.4} um; tau interpolation rms {:.4} um; model error {:.4} um; local interpolation error p50 {p50:.4} p90 {p90:.4} max {max:.4} um",
             f.fit_rms_um,
             f.fit_max_um,
             f.tau_interp_rms_um,

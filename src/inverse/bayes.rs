@@ -12,7 +12,7 @@
 use super::calibration::ImageErrorModel;
 use super::forward::ForwardModel;
 use super::input::{GroupKey, Measurement};
-use super::likelihood::{CellObservation, LikelihoodModel, TauPrior};
+use super::likelihood::{marginalise, CellObservation, LikelihoodModel, TauPrior};
 use super::posterior::{GridPosterior, PosteriorKind, PosteriorSummary};
 use crate::error::{Error, Result};
 use rayon::prelude::*;
@@ -82,9 +82,10 @@ pub struct CellPosterior {
     pub summary: PosteriorSummary,
     /// Why the row has no posterior.
     pub error: Option<String>,
-    /// ln L(ε) on the grid (empty for an error row).
+    /// ln L(ε) on the grid at each calibration-nuisance node
+    /// (`inverse::likelihood`; empty for an error row).
     #[serde(skip)]
-    pub log_likelihood: Vec<f64>,
+    pub log_likelihood: Vec<Vec<f64>>,
 }
 
 /// One group's result.
@@ -176,13 +177,17 @@ pub fn invert_posterior(
             if members.is_empty() {
                 return None;
             }
-            let mut sum = vec![0.0; grid.len()];
+            // The product over cells at each nuisance node, then the nuisance
+            // marginalised: the calibration's error is common to the cells.
+            let mut sum = vec![vec![0.0; grid.len()]; members[0].log_likelihood.len()];
             for c in &members {
                 for (s, l) in sum.iter_mut().zip(&c.log_likelihood) {
-                    *s += l;
+                    for (s, l) in s.iter_mut().zip(l) {
+                        *s += l;
+                    }
                 }
             }
-            let posterior = GridPosterior::from_log(&grid, &sum);
+            let posterior = GridPosterior::from_log(&grid, &marginalise(&sum));
             Some(GroupPosterior {
                 group: g,
                 n_cells: members.len(),
@@ -251,13 +256,14 @@ fn cell(
         out.error.get_or_insert_with(|| "no amplitude".into());
         return out;
     };
-    let ll = model.log_likelihood(&CellObservation {
+    let ll = model.log_likelihoods(&CellObservation {
         amplitude_um: a,
         fit_err_um: 0.0,
         tau1,
         tau2,
+        tau_bias_removed: m.tau.is_some() && m.tau_from_image,
     });
-    out.summary = GridPosterior::from_log(&model.eps_grid, &ll).summary();
+    out.summary = GridPosterior::from_log(&model.eps_grid, &marginalise(&ll)).summary();
     out.log_likelihood = ll;
     out
 }
@@ -363,6 +369,9 @@ mod tests {
         for k in 0..cohorts {
             let eps = 10.0 * rng.random::<f64>();
             truth.push(eps);
+            // The calibration's bias is itself an estimate: this cohort's
+            // images depart from it by one draw of its error, shared by all.
+            let z = normal(&mut rng);
             for _ in 0..cells {
                 let mut tau = || 0.55 + 0.15 * rng.random::<f64>();
                 let (t1, t2) = (tau(), tau());
@@ -373,7 +382,7 @@ mod tests {
                     concentration_mg_ml: Some(k as f64),
                     label: None,
                 };
-                let m = a + bias + spread * normal(&mut rng);
+                let m = a + bias + z * errors.bias_se_at(a) + spread * normal(&mut rng);
                 rows.push(Measurement::amplitude_only(rows.len() + 1, m, group));
             }
         }

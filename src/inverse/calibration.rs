@@ -27,6 +27,15 @@ use crate::io::atomic::write_atomic;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
+/// σ/√n, 0 when n = 0.
+fn standard_error(sigma: f64, n: usize) -> f64 {
+    if n == 0 {
+        0.0
+    } else {
+        sigma / (n as f64).sqrt()
+    }
+}
+
 /// One amplitude bin of the calibration.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct CalibrationBin {
@@ -137,6 +146,18 @@ impl ImageErrorModel {
     /// The image side's τ bias (measured − true) at amplitude `a_um`.
     pub fn tau_bias_at(&self, a_um: f64) -> f64 {
         self.interp(a_um, |x| x.tau_bias)
+    }
+
+    /// Standard error of the bias at `a_um` (µm): the bin's spread over
+    /// √n (0 for a bin without doublets, as in [`ImageErrorModel::floor`]).
+    pub fn bias_se_at(&self, a_um: f64) -> f64 {
+        self.interp(a_um, |x| standard_error(x.spread_um, x.n))
+    }
+
+    /// Standard error of the τ bias at `a_um`: a median of the bin's 2n
+    /// cells, 1.2533 robust spreads over √(2n).
+    pub fn tau_bias_se_at(&self, a_um: f64) -> f64 {
+        self.interp(a_um, |x| 1.2533 * standard_error(x.tau_spread, 2 * x.n))
     }
 
     /// `value` of the bins, linear in A between bin centres and constant

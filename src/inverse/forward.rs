@@ -21,6 +21,19 @@
 //! τ it is bilinear on the grid, in ε_ad linear. Its residual against the
 //! simulator (the fit's, and the τ interpolation's from leaving grid nodes
 //! out) is reported and carried as model error ([`ForwardModel::model_error_um`]).
+//!
+//! Local interpolation error: linear interpolation of f between nodes h
+//! apart errs by at most h²·|f''|/8, and h²·f'' is the second difference of
+//! the nodes. At every node the second differences along ε_ad, τ1 and τ2 are
+//! summed in quadrature and divided by 8, widened to the larger of each ε_ad
+//! interval's two ends and interpolated like the amplitude. It is ~0 where
+//! the surface is smooth and large where it bends between nodes: at the
+//! buckling threshold (A jumps from ~0 to ~0.35 µm within one 0.125 µJ/m²
+//! step) and along the symmetric pairs τ1 = τ2 below it (a kink in τ). The
+//! likelihood adds it in quadrature to the image error. Against simulator
+//! runs off the grid (the tests) it is of the size of the real error both at
+//! the threshold (~0.06 µm) and on the plateau (~0.002 µm), where one global
+//! figure (0.074 µm) fits neither.
 
 use crate::error::{Error, Result};
 use crate::inverse::table::AmplitudeMeasure;
@@ -103,6 +116,8 @@ struct PairCurve {
     smooth: Vec<f64>,
     /// Contact length (µm).
     contact_length_um: Vec<f64>,
+    /// Local interpolation error of `smooth` (µm, module header).
+    interp_err: Vec<f64>,
 }
 
 /// The tabulated forward model and its surrogate.
@@ -208,6 +223,7 @@ impl ForwardModel {
                 pairs.push(PairCurve {
                     smooth: monotone_by_family(&raw, &bulge),
                     contact_length_um: nodes.values().map(|n| n.2).collect(),
+                    interp_err: vec![0.0; raw.len()],
                     raw,
                 });
             }
@@ -223,7 +239,52 @@ impl ForwardModel {
             source: source.to_path_buf(),
         };
         m.residuals();
+        m.interpolation_errors();
         Ok(m)
+    }
+
+    /// Each pair's local interpolation error (module header).
+    fn interpolation_errors(&mut self) {
+        let (k, ne) = (self.tau.len(), self.eps.len());
+        let second = |lo: &[f64], mid: &[f64], hi: &[f64], n: usize| lo[n] - 2.0 * mid[n] + hi[n];
+        let mut all = Vec::with_capacity(self.pairs.len());
+        for i in 0..k {
+            for j in i..k {
+                let mid = &self.pair(i, j).smooth;
+                let node: Vec<f64> = (0..ne)
+                    .map(|n| {
+                        let mut d2 = 0.0;
+                        if n > 0 && n + 1 < ne {
+                            d2 += (mid[n - 1] - 2.0 * mid[n] + mid[n + 1]).powi(2);
+                        }
+                        if i > 0 && i + 1 < k {
+                            let (lo, hi) =
+                                (&self.pair(i - 1, j).smooth, &self.pair(i + 1, j).smooth);
+                            d2 += second(lo, mid, hi, n).powi(2);
+                        }
+                        if j > 0 && j + 1 < k {
+                            let (lo, hi) =
+                                (&self.pair(i, j - 1).smooth, &self.pair(i, j + 1).smooth);
+                            d2 += second(lo, mid, hi, n).powi(2);
+                        }
+                        d2.sqrt() / 8.0
+                    })
+                    .collect();
+                // An interval errs by the larger of its two ends' estimates.
+                all.push(
+                    (0..ne)
+                        .map(|n| {
+                            let lo = node[n.saturating_sub(1)];
+                            let hi = node[(n + 1).min(ne - 1)];
+                            node[n].max(lo).max(hi)
+                        })
+                        .collect::<Vec<f64>>(),
+                );
+            }
+        }
+        for (p, e) in self.pairs.iter_mut().zip(all) {
+            p.interp_err = e;
+        }
     }
 
     fn residuals(&mut self) {
@@ -253,6 +314,19 @@ impl ForwardModel {
         let k = self.tau.len();
         // Row i of the upper triangle starts after k + (k − 1) + … + (k − i + 1) entries.
         &self.pairs[i * k - i * i.saturating_sub(1) / 2 + (j - i)]
+    }
+
+    /// Median, 90th percentile and largest local interpolation error over
+    /// the table's nodes (µm).
+    pub fn interp_err_quantiles(&self) -> (f64, f64, f64) {
+        let mut v: Vec<f64> = self
+            .pairs
+            .iter()
+            .flat_map(|p| p.interp_err.iter().copied())
+            .collect();
+        v.sort_by(f64::total_cmp);
+        let q = |p: f64| v[((v.len() - 1) as f64 * p).round() as usize];
+        (q(0.5), q(0.9), q(1.0))
     }
 
     /// The model error (µm) carried into the likelihood: the surrogate's
@@ -294,6 +368,23 @@ impl ForwardModel {
     /// The surrogate on a whole ε grid for one pair: bilinear weights in τ
     /// computed once (the likelihood's inner loop).
     pub(crate) fn curve_on(&self, eps: &[f64], tau1: f64, tau2: f64) -> Vec<f64> {
+        self.mix_on(eps, tau1, tau2, |p| &p.smooth)
+    }
+
+    /// The local interpolation error (µm, module header) of
+    /// [`ForwardModel::curve_on`]'s values.
+    pub(crate) fn interp_err_on(&self, eps: &[f64], tau1: f64, tau2: f64) -> Vec<f64> {
+        self.mix_on(eps, tau1, tau2, |p| &p.interp_err)
+    }
+
+    /// `f` of the pairs, bilinear in τ and linear in ε, on a whole ε grid.
+    fn mix_on(
+        &self,
+        eps: &[f64],
+        tau1: f64,
+        tau2: f64,
+        f: impl Fn(&PairCurve) -> &Vec<f64>,
+    ) -> Vec<f64> {
         let (i, ti) = bracket(&self.tau, tau1);
         let (j, tj) = bracket(&self.tau, tau2);
         let w = [
@@ -307,7 +398,7 @@ impl ForwardModel {
             if wt == 0.0 {
                 continue;
             }
-            for (m, v) in mixed.iter_mut().zip(&self.pair(a, b).smooth) {
+            for (m, v) in mixed.iter_mut().zip(f(self.pair(a, b))) {
                 *m += wt * v;
             }
         }
@@ -428,6 +519,7 @@ mod tests {
                 pairs.push(PairCurve {
                     raw: v.clone(),
                     smooth: v.clone(),
+                    interp_err: vec![0.0; v.len()],
                     contact_length_um: v,
                 });
             }
@@ -443,6 +535,7 @@ mod tests {
             source: PathBuf::from("synthetic"),
         };
         m.residuals();
+        m.interpolation_errors();
         m
     }
 
@@ -458,7 +551,92 @@ mod tests {
         }
         // Linear in τ: no interpolation error, no fit residual.
         assert!(m.tau_interp_rms_um < 1e-12 && m.fit_rms_um == 0.0);
+        assert!(m.interp_err_quantiles().2 < 1e-12);
         // Clamped outside the table.
         assert!((m.amplitude(9.0, 0.4, 0.8) - 5.0 * 1.2).abs() < 1e-12);
+    }
+
+    /// The local error estimate on a surface quadratic in ε and τ, where
+    /// linear interpolation's largest error is known: for f = c·x² on
+    /// nodes h apart it is c·h²/4 at mid-interval, which is the second
+    /// difference 2c·h² over 8.
+    #[test]
+    fn local_interpolation_error_is_the_known_bound_on_a_quadratic() {
+        let mut m = synthetic();
+        let h = m.eps[1] - m.eps[0];
+        for p in m.pairs.iter_mut() {
+            p.smooth = m.eps.iter().map(|e| e * e).collect();
+        }
+        m.interpolation_errors();
+        let mid = [0.5 * (m.eps[3] + m.eps[4])];
+        let e = m.interp_err_on(&mid, 0.6, 0.6)[0];
+        let truth = mid[0] * mid[0] - m.curve_on(&mid, 0.6, 0.6)[0];
+        assert!((truth.abs() - h * h / 4.0).abs() < 1e-12, "{truth}");
+        assert!((e - h * h / 4.0).abs() < 1e-12, "{e} vs {}", h * h / 4.0);
+        // A quadratic in τ adds its own term in quadrature: c = 10 per unit τ².
+        let k = m.tau.len();
+        let mut idx = 0;
+        for i in 0..k {
+            for j in i..k {
+                let (a, b) = (m.tau[i], m.tau[j]);
+                m.pairs[idx].smooth = m
+                    .eps
+                    .iter()
+                    .map(|e| e * e + 10.0 * (a * a + b * b))
+                    .collect();
+                idx += 1;
+            }
+        }
+        m.interpolation_errors();
+        let dt = m.tau[1] - m.tau[0];
+        let tau_term = 2.0 * 10.0 * dt * dt / 8.0;
+        let want = ((h * h / 4.0).powi(2) + 2.0 * tau_term * tau_term).sqrt();
+        let e = m.interp_err_on(&mid, 0.6, 0.6)[0];
+        assert!((e - want).abs() < 1e-12, "{e} vs {want}");
+    }
+
+    /// Against simulator runs off the grid (the shipped series: each doublet
+    /// relaxed at its own τ pair and ε_ad, `fixtures/PROVENANCE.md`): the
+    /// local error estimate is of the size of the surrogate's real error,
+    /// both at the buckling threshold (1.15 µJ/m², residual rms ~0.06 µm)
+    /// and on the plateau (~0.002 µm), and covers it about as often as a
+    /// 1σ error should.
+    #[test]
+    fn local_interpolation_error_matches_simulator_runs_off_the_grid() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let m = ForwardModel::load(
+            &root.join("models/tables/posterior/forward_doublets.csv"),
+            AmplitudeMeasure::Amplitude,
+        )
+        .unwrap();
+        let mut rdr = csv::Reader::from_path(root.join("fixtures/dextran/truth.csv")).unwrap();
+        let (mut near, mut far) = (Vec::new(), Vec::new());
+        for r in rdr.deserialize::<std::collections::HashMap<String, String>>() {
+            let r = r.unwrap();
+            let num = |k: &str| r[k].parse::<f64>().unwrap();
+            let (e, t1, t2, a) = (
+                num("eps_ad_uj_m2"),
+                num("tau"),
+                num("tau2"),
+                num("amplitude_um"),
+            );
+            let got = m.curve_on(&[e], t1, t2)[0];
+            let err = m.interp_err_on(&[e], t1, t2)[0];
+            if e < 1.3 { &mut near } else { &mut far }.push((got - a, err));
+        }
+        for (name, v) in [("threshold", &near), ("plateau", &far)] {
+            let rms = |f: &dyn Fn(&(f64, f64)) -> f64| {
+                (v.iter().map(|x| f(x).powi(2)).sum::<f64>() / v.len() as f64).sqrt()
+            };
+            let (r, e) = (rms(&|x| x.0), rms(&|x| x.1));
+            let covered = v.iter().filter(|x| x.0.abs() <= x.1).count() as f64 / v.len() as f64;
+            eprintln!("{name}: {} runs, residual rms {r:.4} um, estimate rms {e:.4} um, |r| <= estimate {covered:.2}", v.len());
+            assert!(v.len() >= 16);
+            assert!(
+                r <= 1.6 * e && r >= 0.4 * e,
+                "{name}: residual {r}, estimate {e}"
+            );
+            assert!((0.4..=0.95).contains(&covered), "{name}: {covered}");
+        }
     }
 }

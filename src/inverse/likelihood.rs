@@ -5,17 +5,31 @@
 //! cut to the table) or unknown (the population prior, uniform):
 //!
 //! L(ε) = ∫∫ p(a | A(ε, τ1, τ2)) p(τ1) p(τ2) dτ1 dτ2,
-//! p(a | A) = (1 − f)·N(a; A + b(A), s²) + f/a_max, s² = σ_fit² + spread(A)² + σ_model²,
+//! p(a | A) = (1 − f)·N(a; A + b(A), s²) + f/a_max,
+//! s² = σ_fit² + spread(A)² + σ_interp(ε, τ1, τ2)² + σ_model²,
 //!
 //! with b, spread and the outlier fraction f from the calibration, σ_fit
-//! the row's own error where it states one, σ_model the surrogate's
-//! residual (only without a calibration: the calibration's residuals are
-//! taken against the surrogate, so its spread holds σ_model already), and
-//! a_max the range of the outlier component. The τ integral
+//! the row's own error where it states one, σ_interp the surrogate's local
+//! interpolation error (`inverse::forward`: large only where A bends
+//! between table nodes, at the buckling threshold), σ_model the
+//! surrogate's global residual (only without a calibration: the
+//! calibration's residuals are taken against the surrogate, so its spread
+//! holds σ_model already, averaged over its bin), and a_max the range of
+//! the outlier component. The τ integral
 //! is a product rule: the midpoints of `TAU_NODES` equal slices of a uniform
 //! prior, or Gauss–Hermite-like equally spaced nodes over ±2.5 τ_err with
 //! normal weights for a measured τ. Values are kept as logarithms (a
 //! group's product of many cells underflows otherwise).
+//!
+//! Calibration nuisance: the bias b(A) and the τ bias removed from measured
+//! τ are estimates from a finite calibration set, with standard errors
+//! (`ImageErrorModel::bias_se_at`, `tau_bias_se_at`). Their error is the
+//! same for every cell a group holds, so it does not average out over the
+//! group: each likelihood is computed at the nodes of a 3-point
+//! Gauss–Hermite rule in each of the two offsets (z ∈ {−√3, 0, √3}, weights
+//! 1/6, 2/3, 1/6; exact for polynomials of degree 5 in z), and the group
+//! posterior marginalises them after the product over its cells
+//! (`inverse::bayes`). One cell alone marginalises them the same way.
 
 use super::calibration::ImageErrorModel;
 use super::forward::ForwardModel;
@@ -28,6 +42,25 @@ const MEASURED_TAU_NODES: usize = 9;
 
 /// Range of the outlier component (µm): any amplitude a doublet can show.
 const OUTLIER_RANGE_UM: f64 = 3.0;
+
+/// 3-point Gauss–Hermite rule of a standard normal: (z, weight).
+const NUISANCE_RULE: [(f64, f64); 3] = [
+    (-1.732_050_807_568_877_2, 1.0 / 6.0),
+    (0.0, 2.0 / 3.0),
+    (1.732_050_807_568_877_2, 1.0 / 6.0),
+];
+
+/// The joint nuisance nodes (amplitude-bias z, τ-bias z) and weights, in
+/// the order of [`LikelihoodModel::log_likelihoods`].
+pub(crate) fn nuisance_nodes() -> Vec<(f64, f64, f64)> {
+    let mut out = Vec::with_capacity(9);
+    for &(za, wa) in &NUISANCE_RULE {
+        for &(zt, wt) in &NUISANCE_RULE {
+            out.push((za, zt, wa * wt));
+        }
+    }
+    out
+}
 
 /// What is known of one cell's τ.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -91,6 +124,9 @@ pub struct CellObservation {
     pub tau1: TauPrior,
     /// Second cell's τ.
     pub tau2: TauPrior,
+    /// Whether a measured τ had the calibration's τ bias removed (then its
+    /// standard error is a nuisance of the likelihood).
+    pub tau_bias_removed: bool,
 }
 
 /// The pieces every cell's likelihood uses.
@@ -105,8 +141,8 @@ pub struct LikelihoodModel<'a> {
 }
 
 impl LikelihoodModel<'_> {
-    /// ln L(ε) on the grid.
-    pub fn log_likelihood(&self, c: &CellObservation) -> Vec<f64> {
+    /// ln L(ε) on the grid at every node of [`nuisance_nodes`], in its order.
+    pub fn log_likelihoods(&self, c: &CellObservation) -> Vec<Vec<f64>> {
         let n = self.eps_grid.len();
         // A calibration measured against the surrogate holds its residual already.
         let model_var = if self.errors.includes_model_error {
@@ -114,29 +150,87 @@ impl LikelihoodModel<'_> {
         } else {
             self.forward.model_error_um().powi(2)
         };
-        let mut l = vec![0.0; n];
-        let n1 = c.tau1.nodes();
-        let n2 = c.tau2.nodes();
-        for &(t1, w1) in &n1 {
-            for &(t2, w2) in &n2 {
-                let w = w1 * w2;
-                let curve = self.forward.curve_on(&self.eps_grid, t1, t2);
-                for (lk, &a) in l.iter_mut().zip(&curve) {
-                    *lk += w * density(c, a, self.errors, model_var);
+        let a_se = self.errors.bias_se_at(c.amplitude_um);
+        let t_se = if c.tau_bias_removed {
+            self.errors.tau_bias_se_at(c.amplitude_um)
+        } else {
+            0.0
+        };
+        let shifted = |p: TauPrior, dt: f64| match p {
+            TauPrior::Measured { tau, err } => TauPrior::Measured { tau: tau + dt, err },
+            u => u,
+        };
+        let mut by_tau_shift: Vec<Vec<Vec<f64>>> = Vec::with_capacity(NUISANCE_RULE.len());
+        for (k, &(zt, _)) in NUISANCE_RULE.iter().enumerate() {
+            if t_se == 0.0 && k > 0 {
+                by_tau_shift.push(by_tau_shift[0].clone());
+                continue;
+            }
+            // The calibration's τ bias was removed; its error shifts both cells alike.
+            let n1 = shifted(c.tau1, zt * t_se).nodes();
+            let n2 = shifted(c.tau2, zt * t_se).nodes();
+            let mut l = vec![vec![0.0; n]; NUISANCE_RULE.len()];
+            for &(t1, w1) in &n1 {
+                for &(t2, w2) in &n2 {
+                    let w = w1 * w2;
+                    let curve = self.forward.curve_on(&self.eps_grid, t1, t2);
+                    let interp = self.forward.interp_err_on(&self.eps_grid, t1, t2);
+                    for (la, &(za, _)) in l.iter_mut().zip(&NUISANCE_RULE) {
+                        for ((lk, &a), &e) in la.iter_mut().zip(&curve).zip(&interp) {
+                            *lk += w * density(c, a, za * a_se, self.errors, model_var + e * e);
+                        }
+                    }
                 }
             }
+            by_tau_shift.push(l);
         }
-        l.into_iter()
-            .map(|x| x.max(f64::MIN_POSITIVE).ln())
-            .collect()
+        // Order of `nuisance_nodes`: amplitude z outer, τ z inner.
+        let mut out = Vec::with_capacity(9);
+        for ia in 0..NUISANCE_RULE.len() {
+            for by_t in &by_tau_shift {
+                out.push(
+                    by_t[ia]
+                        .iter()
+                        .map(|x| x.max(f64::MIN_POSITIVE).ln())
+                        .collect(),
+                );
+            }
+        }
+        out
     }
 }
 
-/// p(a | A) of the module header.
-fn density(c: &CellObservation, a_model: f64, errors: &ImageErrorModel, model_var: f64) -> f64 {
+/// ln Σ_k w_k exp(l_k(ε)) at every ε: the nuisance marginalised out of
+/// `logs` (one vector per node of [`nuisance_nodes`]).
+pub(crate) fn marginalise(logs: &[Vec<f64>]) -> Vec<f64> {
+    let nodes = nuisance_nodes();
+    let n = logs.first().map_or(0, Vec::len);
+    (0..n)
+        .map(|i| {
+            let top = logs.iter().map(|l| l[i]).fold(f64::NEG_INFINITY, f64::max);
+            let s: f64 = logs
+                .iter()
+                .zip(&nodes)
+                .map(|(l, &(_, _, w))| w * (l[i] - top).exp())
+                .sum();
+            top + s.ln()
+        })
+        .collect()
+}
+
+/// p(a | A) of the module header, the calibration's bias offset by
+/// `bias_shift` (µm); `model_var` the forward model's variance at this
+/// point (σ_interp² + σ_model²).
+fn density(
+    c: &CellObservation,
+    a_model: f64,
+    bias_shift: f64,
+    errors: &ImageErrorModel,
+    model_var: f64,
+) -> f64 {
     let (bias, spread, f) = errors.at(a_model);
     let var = c.fit_err_um * c.fit_err_um + spread * spread + model_var;
-    let r = c.amplitude_um - a_model - bias;
+    let r = c.amplitude_um - a_model - bias - bias_shift;
     let normal = (-0.5 * r * r / var).exp() / (std::f64::consts::TAU * var).sqrt();
     (1.0 - f) * normal + f / OUTLIER_RANGE_UM
 }
@@ -168,5 +262,22 @@ mod tests {
         assert!((mean - 0.62).abs() < 1e-12);
         // Nine nodes over ±2.5σ: the standard deviation within 5% of σ.
         assert!((sd - 0.01).abs() < 5e-4, "{sd}");
+    }
+
+    #[test]
+    fn nuisance_rule_integrates_normal_moments() {
+        let nodes = nuisance_nodes();
+        let m =
+            |f: &dyn Fn(f64, f64) -> f64| nodes.iter().map(|&(a, t, w)| w * f(a, t)).sum::<f64>();
+        assert!((m(&|_, _| 1.0) - 1.0).abs() < 1e-12);
+        assert!(m(&|a, t| a + t).abs() < 1e-12);
+        // E z² = 1, E z⁴ = 3 for each, and the two independent.
+        assert!((m(&|a, _| a * a) - 1.0).abs() < 1e-12);
+        assert!((m(&|_, t| t.powi(4)) - 3.0).abs() < 1e-12);
+        assert!((m(&|a, t| a * a * t * t) - 1.0).abs() < 1e-12);
+        // Marginalising equal logs gives them back; a log shift passes through.
+        let logs = vec![vec![-3.0, 1.0]; 9];
+        let g = marginalise(&logs);
+        assert!((g[0] + 3.0).abs() < 1e-12 && (g[1] - 1.0).abs() < 1e-12);
     }
 }
