@@ -1,7 +1,8 @@
 //! Acceptance table of the image side on rendered folders: for each folder
 //! given (made by `rouleau render --set` or `--design-set`), interfaces
 //! found and false, amplitude errors, flat calls of curved contacts, and
-//! per-cell τ errors with the coverage of the stated `tau_err`.
+//! per-cell τ errors with the coverage of the stated `tau_err`; for a
+//! design set a second line, `… ε>0`, scores its adhering doublets alone.
 //!
 //! `cargo run --release --example evaluate_image -- DIR [DIR ...]`
 
@@ -19,7 +20,10 @@ fn main() -> anyhow::Result<()> {
         let name = Path::new(d)
             .file_name()
             .map_or(d.clone(), |n| n.to_string_lossy().to_string());
-        println!("{}", table_line(&name, &s));
+        println!("{}", table_line(&name, &s.all));
+        if let Some(a) = &s.adhering {
+            println!("{}", table_line(&format!("{name} ε>0"), a));
+        }
     }
     Ok(())
 }

@@ -21,7 +21,7 @@ fn scores(name: &str) -> Scores {
         ..SetSettings::default()
     };
     write_set(&dir, &settings).unwrap();
-    let s = evaluate_dir(&dir).unwrap();
+    let s = evaluate_dir(&dir).unwrap().all;
     let _ = std::fs::remove_dir_all(&dir);
     eprintln!(
         "found {}/{}, false {}, tau p50 {:.4} p90 {:.4} coverage {:.2}",

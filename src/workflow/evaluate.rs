@@ -15,6 +15,12 @@
 //!   cell centre (within [`CELL_MATCH_UM`]); τ error = measured − true and
 //!   the share with |error| ≤ `tau_err` (the 1σ coverage, ~68% when honest).
 //!   Cells touching the border are left out of the τ scores.
+//! - **Adhering only**: a design set's `truth.csv` gives each image's ε_ad;
+//!   the images with ε_ad > 0 are scored a second time on their own. At
+//!   ε_ad = 0 the cells do not adhere and stay where the simulator placed
+//!   them, their facing membranes ~0.5–1.1 µm apart, so the truth's contact
+//!   (the part within the 1 µm cut-off) hangs on gaps an image cannot tell
+//!   apart (docs/analysis.md); the split shows what the other doublets score.
 
 use crate::analysis::batch::{analyze_file, BatchSettings, PageSelect};
 use crate::analysis::pipeline::{AggregateResult, PageAnalysis};
@@ -92,8 +98,50 @@ pub fn median(values: &[f64]) -> f64 {
 
 fn none(_: &Path, _: &crate::io::page_origin::PageOrigin, _: &Gray, _: &PageAnalysis) {}
 
+/// The scores of one folder: every image, and for a design set the
+/// adhering doublets (ε_ad > 0) alone.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Evaluation {
+    /// Every image.
+    pub all: Scores,
+    /// The images whose `truth.csv` row has ε_ad > 0 (None without such a table).
+    pub adhering: Option<Scores>,
+}
+
+/// ε_ad (µJ/m²) per image file name from a design set's `truth.csv`; empty
+/// when the folder has none or its table has no `eps_ad_uj_m2` column.
+fn eps_by_file(dir: &Path) -> Result<std::collections::HashMap<String, f64>> {
+    let path = dir.join("truth.csv");
+    let mut out = std::collections::HashMap::new();
+    if !path.is_file() {
+        return Ok(out);
+    }
+    let bad = |row: Option<usize>, m: String| Error::Input {
+        path: path.clone(),
+        row,
+        message: m,
+    };
+    let mut rdr = csv::Reader::from_path(&path).map_err(|e| bad(None, e.to_string()))?;
+    let headers = rdr.headers().map_err(|e| bad(None, e.to_string()))?.clone();
+    let (Some(file), Some(eps)) = (
+        headers.iter().position(|h| h == "file"),
+        headers.iter().position(|h| h == "eps_ad_uj_m2"),
+    ) else {
+        return Ok(out);
+    };
+    for (k, rec) in rdr.records().enumerate() {
+        let rec = rec.map_err(|e| bad(Some(k + 1), e.to_string()))?;
+        let v = rec.get(eps).unwrap_or("");
+        let e: f64 = v
+            .parse()
+            .map_err(|_| bad(Some(k + 1), format!("eps_ad_uj_m2 `{v}` is not a number")))?;
+        out.insert(rec.get(file).unwrap_or("").to_string(), e);
+    }
+    Ok(out)
+}
+
 /// Analyse and score every `.tif` with a `.json` sidecar in `dir`.
-pub fn evaluate_dir(dir: &Path) -> Result<Scores> {
+pub fn evaluate_dir(dir: &Path) -> Result<Evaluation> {
     let settings = BatchSettings {
         page: PageSelect::Best,
         ..BatchSettings::default()
@@ -104,7 +152,9 @@ pub fn evaluate_dir(dir: &Path) -> Result<Scores> {
         .filter(|p| p.extension().is_some_and(|x| x == "tif"))
         .collect();
     files.sort();
+    let eps = eps_by_file(dir)?;
     let mut s = Scores::default();
+    let mut adhering = (!eps.is_empty()).then(Scores::default);
     for f in files {
         let side = f.with_extension("json");
         let text = std::fs::read_to_string(&side).map_err(|e| Error::io(&side, e))?;
@@ -121,8 +171,14 @@ pub fn evaluate_dir(dir: &Path) -> Result<Scores> {
             .collect();
         let pixel_um = reports.first().map_or(0.25, |r| r.origin.pixel_um);
         score_image(&truth, &aggs, pixel_um, &mut s);
+        let name = f.file_name().map(|n| n.to_string_lossy().into_owned());
+        if let (Some(a), Some(e)) = (adhering.as_mut(), name.and_then(|n| eps.get(&n))) {
+            if *e > 0.0 {
+                score_image(&truth, &aggs, pixel_um, a);
+            }
+        }
     }
-    Ok(s)
+    Ok(Evaluation { all: s, adhering })
 }
 
 fn dist(p: [f64; 2], q: [f64; 2]) -> f64 {
