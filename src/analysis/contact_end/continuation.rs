@@ -19,7 +19,10 @@
 //! (`ACROSS_PX` + `CLEAR_SIGMAS` σ from every interface point); if it is
 //! still above the half level there, the membranes have not parted yet,
 //! and the contact extends to where the ridge first falls below the half
-//! level ([`super::end_along`]); the longest such extension is taken.
+//! level ([`super::end_along`]), or, when it stays above it all along the
+//! branch, to the branch's far end (the skeleton's next node, where the
+//! lines leaving the fused one begin: on the steepest S the fused line
+//! runs from one node to the next); the longest such extension is taken.
 //! There the arriving double membrane continues as one single membrane (the
 //! partner's outer membrane; the tongue folds back onto itself), and on that
 //! model the crossing is the meeting point itself: at the meeting point the
@@ -30,7 +33,7 @@
 //! A free membrane leaving an ordinary junction is single: clear of the
 //! junction its ridge is below the half level, and nothing changes.
 
-use super::{end_along, RidgeLevels, ACROSS_PX};
+use super::{end_along, normal, ridge_peak, RidgeLevels, ACROSS_PX};
 use crate::raster::Gray;
 
 /// The ridge is first read this many blur σ (beyond the ridge window's
@@ -82,7 +85,14 @@ pub(crate) fn extension(
         .map(|k| k as f64 * STEP_PX)
         .take_while(|&s| s <= total)
         .find(|&s| near.iter().all(|&q| dist(at(s), q) >= clear))?;
-    let s_half = end_along(image, &at, s_clear, total, STEP_PX, levels)?;
+    let s_half = match end_along(image, &at, s_clear, total, STEP_PX, levels) {
+        Some(s) => s,
+        // Still double where the branch meets the skeleton's next node:
+        // the membranes part there (the node is where the lines leaving
+        // the fused one begin), so the contact runs to it.
+        None if fused_at(image, &at, s_clear, levels) => total,
+        None => return None,
+    };
     let mut out: Vec<[f64; 2]> = path
         .iter()
         .zip(&cum)
@@ -92,6 +102,14 @@ pub(crate) fn extension(
         .collect();
     out.push(at(s_half));
     Some(out)
+}
+
+/// Whether the ridge at arclength `s` of the path `at` is above the half level.
+fn fused_at(image: &Gray, at: &dyn Fn(f64) -> [f64; 2], s: f64, levels: &RidgeLevels) -> bool {
+    let h = 0.5 * STEP_PX;
+    normal(at((s - h).max(0.0)), at(s + h))
+        .and_then(|n| ridge_peak(image, at(s), n))
+        .is_some_and(|v| v >= levels.half())
 }
 
 /// The point at arclength `s` along `path` (cumulative lengths `cum`),
@@ -214,5 +232,21 @@ mod tests {
         );
         let poly = points(j, [5.0, 30.0]);
         assert!(extension(&g, &poly, &points(j, [48.0, 30.0]), &LEVELS).is_none());
+    }
+
+    /// The skeleton's branch stops (at its next node) while the membranes
+    /// are still fused: the contact runs to the branch's end, not nowhere.
+    #[test]
+    fn a_branch_that_stays_fused_carries_the_contact_to_its_end() {
+        let (g, poly, _, free) = hook(12.0);
+        let j = [30.0, 30.0];
+        let ext = extension(&g, &poly, &points(j, [30.0, 19.0]), &LEVELS).unwrap();
+        let end = ext[ext.len() - 1];
+        assert!(
+            (end[0] - 30.0).abs() < 1e-9 && (end[1] - 19.0).abs() < 1e-9,
+            "{end:?}"
+        );
+        // The free membrane at the same junction still is none.
+        assert!(extension(&g, &poly, &free, &LEVELS).is_none());
     }
 }
