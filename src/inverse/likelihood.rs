@@ -29,7 +29,9 @@
 //! Gauss–Hermite rule in each of the two offsets (z ∈ {−√3, 0, √3}, weights
 //! 1/6, 2/3, 1/6; exact for polynomials of degree 5 in z), and the group
 //! posterior marginalises them after the product over its cells
-//! (`inverse::bayes`). One cell alone marginalises them the same way.
+//! (`inverse::bayes`). One cell alone marginalises them the same way. The
+//! offsets are taken fully correlated across amplitude bins (one z for a
+//! group whose cells fall in different bins): the conservative choice.
 
 use super::calibration::ImageErrorModel;
 use super::forward::ForwardModel;
