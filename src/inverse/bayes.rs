@@ -404,4 +404,70 @@ mod tests {
         assert!((c68 - 68.0).abs() <= 5.0, "68% intervals cover {c68:.1}%");
         assert!((c95 - 95.0).abs() <= 5.0, "95% intervals cover {c95:.1}%");
     }
+
+    /// The calibration's bias error is shared by a group's cells, so a large
+    /// group's interval stops shrinking at the width that error allows: 64
+    /// cells with the same measured amplitude (the steep part of A(ε),
+    /// 1.1 µJ/m² at τ 0.6 / 0.6), measured τ, inverted with the committed
+    /// calibration and with the same calibration made exact (its bins' n so
+    /// large that their standard errors vanish). For the amplitude alone
+    /// the width would grow by √(1 + 64/20) ≈ 2; the cells' own τ errors,
+    /// not shared, dilute it (1.54 measured).
+    #[test]
+    fn a_large_group_keeps_the_calibration_error() {
+        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/tables/posterior");
+        let forward = ForwardModel::load(
+            &root.join("forward_doublets.csv"),
+            AmplitudeMeasure::AmplitudeFixed,
+        )
+        .unwrap();
+        let errors = ImageErrorModel::load(&root.join("image_error.csv")).unwrap();
+        let mut exact = errors.clone();
+        for b in exact.bins.iter_mut() {
+            b.n = 1 << 40;
+        }
+        let s = BayesSettings::default();
+        let a = forward.amplitude(1.1, 0.6, 0.6);
+        let rows: Vec<Measurement> = (0..64)
+            .map(|k| {
+                let group = GroupKey {
+                    agent: Some("g".into()),
+                    concentration_mg_ml: Some(1.0),
+                    label: None,
+                };
+                let mut m = Measurement::amplitude_only(k + 1, a, group);
+                m.tau = Some((0.6, 0.6));
+                m.tau_err = Some((0.01, 0.01));
+                m.tau_from_image = true;
+                m
+            })
+            .collect();
+        let width = |e: &ImageErrorModel| {
+            let r = invert_posterior(&rows, &forward, e, &s, &|| {}).unwrap();
+            let (lo, hi) = r.groups[0].summary.central95;
+            hi - lo
+        };
+        let (with, without) = (width(&errors), width(&exact));
+        eprintln!(
+            "64 cells: 95% width {with:.3} with the calibration's error, {without:.3} without"
+        );
+        assert!(with > 1.3 * without, "{with} vs {without}");
+        // One posterior, not spikes at the nuisance nodes: a single local
+        // maximum above 1% of the peak.
+        let r = invert_posterior(&rows, &forward, &errors, &s, &|| {}).unwrap();
+        let d = &r.groups[0].posterior.density;
+        let peak = d.iter().copied().fold(0.0, f64::max);
+        let maxima = (1..d.len() - 1)
+            .filter(|&i| d[i] > 0.01 * peak && d[i] >= d[i - 1] && d[i] > d[i + 1])
+            .count();
+        assert_eq!(maxima, 1, "{d:?}");
+        // One cell alone: the shared error is a small part of its own.
+        let one = |e: &ImageErrorModel| {
+            let r = invert_posterior(&rows[..1], &forward, e, &s, &|| {}).unwrap();
+            let (lo, hi) = r.groups[0].summary.central95;
+            hi - lo
+        };
+        let (w1, w0) = (one(&errors), one(&exact));
+        assert!(w1 < 1.2 * w0, "{w1} vs {w0}");
+    }
 }
