@@ -342,7 +342,7 @@ fn chain_branches(graph: &SkeletonGraph, ks: &[usize]) -> (Vec<[f64; 2]>, [usize
 }
 
 /// Longest stretch of a branch followed past a junction (pixels).
-const CONTINUATION_PX: f64 = 30.0;
+pub(crate) const CONTINUATION_PX: f64 = 30.0;
 
 /// The branches at `node` other than interfaces, each as its pixels up to
 /// `CONTINUATION_PX` ordered away from the node (moved to the sub-pixel

@@ -412,7 +412,7 @@ mod tests {
     /// calibration and with the same calibration made exact (its bins' n so
     /// large that their standard errors vanish). For the amplitude alone
     /// the width would grow by √(1 + 64/20) ≈ 2; the cells' own τ errors,
-    /// not shared, dilute it (1.54 measured).
+    /// not shared, dilute it (1.67 measured).
     #[test]
     fn a_large_group_keeps_the_calibration_error() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/tables/posterior");

@@ -600,7 +600,8 @@ mod tests {
     /// local error estimate is of the size of the surrogate's real error,
     /// both at the buckling threshold (1.15 µJ/m², residual rms ~0.06 µm)
     /// and on the plateau (~0.002 µm), and covers it about as often as a
-    /// 1σ error should.
+    /// 1σ error should. On the free amplitude: the measure the series'
+    /// truth records (the estimate is made alike for every measure).
     #[test]
     fn local_interpolation_error_matches_simulator_runs_off_the_grid() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR"));

@@ -25,11 +25,15 @@
 //! τ are estimates from a finite calibration set, with standard errors
 //! (`ImageErrorModel::bias_se_at`, `tau_bias_se_at`). Their error is the
 //! same for every cell a group holds, so it does not average out over the
-//! group: each likelihood is computed at the nodes of a 3-point
-//! Gauss–Hermite rule in each of the two offsets (z ∈ {−√3, 0, √3}, weights
-//! 1/6, 2/3, 1/6; exact for polynomials of degree 5 in z), and the group
+//! group: each likelihood is computed on a grid of the two offsets (z
+//! equally spaced with normal weights: [`AMPLITUDE_BIAS_NODES`] over ±3 for
+//! the amplitude, [`TAU_BIAS_NODES`] over ±2.4 for τ), and the group
 //! posterior marginalises them after the product over its cells
-//! (`inverse::bayes`). One cell alone marginalises them the same way. The
+//! (`inverse::bayes`). A grid rather than a 3-point Gauss–Hermite rule: a
+//! group of N cells pins the offset to ~√(n_bin/N) of its standard error
+//! (n_bin the calibration bin's doublets), narrower than that rule's node
+//! spacing (√3) once N exceeds n_bin, and the marginal would then become
+//! a three-point mixture whose central 95% spans only ±√3 standard errors. One cell alone marginalises them the same way. The
 //! offsets are taken fully correlated across amplitude bins (one z for a
 //! group whose cells fall in different bins): the conservative choice.
 
@@ -45,19 +49,37 @@ const MEASURED_TAU_NODES: usize = 9;
 /// Range of the outlier component (µm): any amplitude a doublet can show.
 const OUTLIER_RANGE_UM: f64 = 3.0;
 
-/// 3-point Gauss–Hermite rule of a standard normal: (z, weight).
-const NUISANCE_RULE: [(f64, f64); 3] = [
-    (-1.732_050_807_568_877_2, 1.0 / 6.0),
-    (0.0, 2.0 / 3.0),
-    (1.732_050_807_568_877_2, 1.0 / 6.0),
-];
+/// Nodes of the amplitude-bias offset (over ±3 standard errors).
+pub const AMPLITUDE_BIAS_NODES: usize = 11;
+/// Nodes of the τ-bias offset (over ±2.4 standard errors).
+pub const TAU_BIAS_NODES: usize = 5;
 
-/// The joint nuisance nodes (amplitude-bias z, τ-bias z) and weights, in
-/// the order of [`LikelihoodModel::log_likelihoods`].
+/// Quadrature nodes of a standard normal: (z, weight).
+type Rule = Vec<(f64, f64)>;
+
+/// `m` equally spaced z over ±`half` with normal weights summing to 1.
+fn normal_rule(m: usize, half: f64) -> Rule {
+    let z = |i: usize| -half + 2.0 * half * i as f64 / (m - 1) as f64;
+    let w: Vec<f64> = (0..m).map(|i| (-0.5 * z(i) * z(i)).exp()).collect();
+    let total: f64 = w.iter().sum();
+    (0..m).map(|i| (z(i), w[i] / total)).collect()
+}
+
+/// The amplitude- and τ-bias rules.
+fn bias_rules() -> (Rule, Rule) {
+    (
+        normal_rule(AMPLITUDE_BIAS_NODES, 3.0),
+        normal_rule(TAU_BIAS_NODES, 2.4),
+    )
+}
+
+/// The joint nuisance nodes (amplitude-bias z, τ-bias z, weight), in the
+/// order of [`LikelihoodModel::log_likelihoods`]: amplitude outer.
 pub(crate) fn nuisance_nodes() -> Vec<(f64, f64, f64)> {
-    let mut out = Vec::with_capacity(9);
-    for &(za, wa) in &NUISANCE_RULE {
-        for &(zt, wt) in &NUISANCE_RULE {
+    let (a, t) = bias_rules();
+    let mut out = Vec::with_capacity(a.len() * t.len());
+    for &(za, wa) in &a {
+        for &(zt, wt) in &t {
             out.push((za, zt, wa * wt));
         }
     }
@@ -162,8 +184,9 @@ impl LikelihoodModel<'_> {
             TauPrior::Measured { tau, err } => TauPrior::Measured { tau: tau + dt, err },
             u => u,
         };
-        let mut by_tau_shift: Vec<Vec<Vec<f64>>> = Vec::with_capacity(NUISANCE_RULE.len());
-        for (k, &(zt, _)) in NUISANCE_RULE.iter().enumerate() {
+        let (a_rule, t_rule) = bias_rules();
+        let mut by_tau_shift: Vec<Vec<Vec<f64>>> = Vec::with_capacity(t_rule.len());
+        for (k, &(zt, _)) in t_rule.iter().enumerate() {
             if t_se == 0.0 && k > 0 {
                 by_tau_shift.push(by_tau_shift[0].clone());
                 continue;
@@ -171,13 +194,13 @@ impl LikelihoodModel<'_> {
             // The calibration's τ bias was removed; its error shifts both cells alike.
             let n1 = shifted(c.tau1, zt * t_se).nodes();
             let n2 = shifted(c.tau2, zt * t_se).nodes();
-            let mut l = vec![vec![0.0; n]; NUISANCE_RULE.len()];
+            let mut l = vec![vec![0.0; n]; a_rule.len()];
             for &(t1, w1) in &n1 {
                 for &(t2, w2) in &n2 {
                     let w = w1 * w2;
                     let curve = self.forward.curve_on(&self.eps_grid, t1, t2);
                     let interp = self.forward.interp_err_on(&self.eps_grid, t1, t2);
-                    for (la, &(za, _)) in l.iter_mut().zip(&NUISANCE_RULE) {
+                    for (la, &(za, _)) in l.iter_mut().zip(&a_rule) {
                         for ((lk, &a), &e) in la.iter_mut().zip(&curve).zip(&interp) {
                             *lk += w * density(c, a, za * a_se, self.errors, model_var + e * e);
                         }
@@ -187,8 +210,8 @@ impl LikelihoodModel<'_> {
             by_tau_shift.push(l);
         }
         // Order of `nuisance_nodes`: amplitude z outer, τ z inner.
-        let mut out = Vec::with_capacity(9);
-        for ia in 0..NUISANCE_RULE.len() {
+        let mut out = Vec::with_capacity(a_rule.len() * t_rule.len());
+        for ia in 0..a_rule.len() {
             for by_t in &by_tau_shift {
                 out.push(
                     by_t[ia]
@@ -269,16 +292,21 @@ mod tests {
     #[test]
     fn nuisance_rule_integrates_normal_moments() {
         let nodes = nuisance_nodes();
+        assert_eq!(nodes.len(), AMPLITUDE_BIAS_NODES * TAU_BIAS_NODES);
         let m =
             |f: &dyn Fn(f64, f64) -> f64| nodes.iter().map(|&(a, t, w)| w * f(a, t)).sum::<f64>();
         assert!((m(&|_, _| 1.0) - 1.0).abs() < 1e-12);
         assert!(m(&|a, t| a + t).abs() < 1e-12);
-        // E z² = 1, E z⁴ = 3 for each, and the two independent.
-        assert!((m(&|a, _| a * a) - 1.0).abs() < 1e-12);
-        assert!((m(&|_, t| t.powi(4)) - 3.0).abs() < 1e-12);
-        assert!((m(&|a, t| a * a * t * t) - 1.0).abs() < 1e-12);
-        // Marginalising equal logs gives them back; a log shift passes through.
-        let logs = vec![vec![-3.0, 1.0]; 9];
+        // The grids truncate the normal at ±3 and ±2.4: E z² 0.990 and 0.982.
+        let (va, vt) = (m(&|a, _| a * a), m(&|_, t| t * t));
+        assert!(
+            (va - 0.9899).abs() < 1e-3 && (vt - 0.9821).abs() < 1e-3,
+            "{va} {vt}"
+        );
+        // The two independent.
+        assert!((m(&|a, t| a * a * t * t) - va * vt).abs() < 1e-12);
+        // Marginalising equal logs gives them back.
+        let logs = vec![vec![-3.0, 1.0]; nodes.len()];
         let g = marginalise(&logs);
         assert!((g[0] + 3.0).abs() < 1e-12 && (g[1] - 1.0).abs() < 1e-12);
     }

@@ -19,10 +19,11 @@
 //! (`ACROSS_PX` + `CLEAR_SIGMAS` σ from every interface point); if it is
 //! still above the half level there, the membranes have not parted yet,
 //! and the contact extends to where the ridge first falls below the half
-//! level ([`super::end_along`]), or, when it stays above it all along the
-//! branch, to the branch's far end (the skeleton's next node, where the
-//! lines leaving the fused one begin: on the steepest S the fused line
-//! runs from one node to the next); the longest such extension is taken.
+//! level ([`super::end_along`]), or, when every sample from there to the
+//! branch's far end stays above it and the branch ends at the skeleton's
+//! next node (not at the continuation's 30 px cut), to that node, where the
+//! lines leaving the fused one begin (on the steepest S the fused line runs
+//! from one node to the next); the longest such extension is taken.
 //! There the arriving double membrane continues as one single membrane (the
 //! partner's outer membrane; the tongue folds back onto itself), and on that
 //! model the crossing is the meeting point itself: at the meeting point the
@@ -34,6 +35,7 @@
 //! junction its ridge is below the half level, and nothing changes.
 
 use super::{end_along, normal, ridge_peak, RidgeLevels, ACROSS_PX};
+use crate::analysis::aggregate::CONTINUATION_PX;
 use crate::raster::Gray;
 
 /// The ridge is first read this many blur σ (beyond the ridge window's
@@ -43,6 +45,10 @@ const CLEAR_SIGMAS: f64 = 2.0;
 const NEAR_POINTS: usize = 40;
 /// Sampling step along the continuation (pixels).
 const STEP_PX: f64 = 0.25;
+/// A branch shorter than the continuation's cut (`CONTINUATION_PX`) by
+/// this much ended at its node rather than at the cut (pixels: more than
+/// one pixel step).
+const REACHED_NODE_PX: f64 = 1.5;
 /// Continuation points this close to the interface's end are the
 /// junction's distorted thinning and are skipped (pixels).
 const SKIP_PX: f64 = 1.5;
@@ -90,7 +96,11 @@ pub(crate) fn extension(
         // Still double where the branch meets the skeleton's next node:
         // the membranes part there (the node is where the lines leaving
         // the fused one begin), so the contact runs to it.
-        None if fused_at(image, &at, s_clear, levels) => total,
+        None if total < CONTINUATION_PX - REACHED_NODE_PX
+            && fused_along(image, &at, s_clear, total, levels) =>
+        {
+            total
+        }
         None => return None,
     };
     let mut out: Vec<[f64; 2]> = path
@@ -104,12 +114,23 @@ pub(crate) fn extension(
     Some(out)
 }
 
-/// Whether the ridge at arclength `s` of the path `at` is above the half level.
-fn fused_at(image: &Gray, at: &dyn Fn(f64) -> [f64; 2], s: f64, levels: &RidgeLevels) -> bool {
+/// Whether the ridge of the path `at` is above the half level at every
+/// sample from `s_from` to `s_to` (a sample that cannot be read is not).
+fn fused_along(
+    image: &Gray,
+    at: &dyn Fn(f64) -> [f64; 2],
+    s_from: f64,
+    s_to: f64,
+    levels: &RidgeLevels,
+) -> bool {
     let h = 0.5 * STEP_PX;
-    normal(at((s - h).max(0.0)), at(s + h))
-        .and_then(|n| ridge_peak(image, at(s), n))
-        .is_some_and(|v| v >= levels.half())
+    let steps = ((s_to - s_from) / STEP_PX).floor().max(0.0) as usize;
+    (0..=steps).all(|k| {
+        let s = (s_from + k as f64 * STEP_PX).min(s_to);
+        normal(at((s - h).max(0.0)), at(s + h))
+            .and_then(|n| ridge_peak(image, at(s), n))
+            .is_some_and(|v| v >= levels.half())
+    })
 }
 
 /// The point at arclength `s` along `path` (cumulative lengths `cum`),
