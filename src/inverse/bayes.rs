@@ -343,13 +343,8 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    fn normal(rng: &mut ChaCha8Rng) -> f64 {
-        let (u, v): (f64, f64) = (rng.random(), rng.random());
-        (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-
-    #[test]
-    fn credible_intervals_cover_at_their_nominal_rates() {
+    /// The committed forward table and image-error model.
+    fn committed_models() -> (ForwardModel, ImageErrorModel) {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/tables/posterior");
         let forward = ForwardModel::load(
             &root.join("forward_doublets.csv"),
@@ -357,6 +352,17 @@ mod tests {
         )
         .unwrap();
         let errors = ImageErrorModel::load(&root.join("image_error.csv")).unwrap();
+        (forward, errors)
+    }
+
+    fn normal(rng: &mut ChaCha8Rng) -> f64 {
+        let (u, v): (f64, f64) = (rng.random(), rng.random());
+        (-2.0 * (1.0 - u).ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+    }
+
+    #[test]
+    fn credible_intervals_cover_at_their_nominal_rates() {
+        let (forward, errors) = committed_models();
         let s = BayesSettings {
             tau_prior: (0.55, 0.70),
             eps_step_uj_m2: 0.05,
@@ -415,13 +421,7 @@ mod tests {
     /// not shared, dilute it (1.67 measured).
     #[test]
     fn a_large_group_keeps_the_calibration_error() {
-        let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("models/tables/posterior");
-        let forward = ForwardModel::load(
-            &root.join("forward_doublets.csv"),
-            AmplitudeMeasure::AmplitudeFixed,
-        )
-        .unwrap();
-        let errors = ImageErrorModel::load(&root.join("image_error.csv")).unwrap();
+        let (forward, errors) = committed_models();
         let mut exact = errors.clone();
         for b in exact.bins.iter_mut() {
             b.n = 1 << 40;
