@@ -53,10 +53,20 @@ pub(crate) struct FoundInterface {
     /// leaving that junction: where the interface meets them
     /// is the junction ([`super::pipeline`] slides the ends along the fitted sine to them).
     pub(crate) end_lines_px: [Vec<Line>; 2],
-    /// At each end, the other branches leaving its junction (refined
-    /// pixels, ordered away from it), along which the contact may go on
-    /// ([`super::contact_end::continuation`]).
-    pub(crate) continuations_px: [Vec<Vec<[f64; 2]>>; 2],
+    /// At each end, the other branches leaving its junction, along which
+    /// the contact may go on ([`super::contact_end::continuation`]).
+    pub(crate) continuations: [Vec<Continuation>; 2],
+}
+
+/// A branch leaving an interface's junction, followed for at most
+/// `CONTINUATION_PX`.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Continuation {
+    /// Its pixels, refined, ordered away from the junction.
+    pub(crate) points_px: Vec<[f64; 2]>,
+    /// Whether it ends at its far node (shorter than `CONTINUATION_PX`),
+    /// not at the cut.
+    pub(crate) reaches_node: bool,
 }
 
 /// A membrane near a junction, as a parabola in its own frame (pixels).
@@ -149,8 +159,7 @@ pub(crate) fn find_aggregates(
                 .unwrap_or(pair_branches.len());
             let ks: Vec<usize> = pair_branches[i..j].iter().map(|p| p.1).collect();
             let (poly, ends) = chain_branches(graph, &ks);
-            let continuations_px =
-                ends.map(|n| continuations(graph, image, n, &interface_branches));
+            let continuations = ends.map(|n| continuations(graph, image, n, &interface_branches));
             let poly = match image {
                 Some(img) => refine_polyline(img, &poly),
                 None => poly,
@@ -160,7 +169,7 @@ pub(crate) fn find_aggregates(
                 cells: pair,
                 polyline_px: refine_ends(graph, image, poly, ends, &end_lines_px),
                 end_lines_px,
-                continuations_px,
+                continuations,
             });
             i = j;
         }
@@ -342,37 +351,41 @@ fn chain_branches(graph: &SkeletonGraph, ks: &[usize]) -> (Vec<[f64; 2]>, [usize
 }
 
 /// Longest stretch of a branch followed past a junction (pixels).
-pub(crate) const CONTINUATION_PX: f64 = 30.0;
+const CONTINUATION_PX: f64 = 30.0;
 
-/// The branches at `node` other than interfaces, each as its pixels up to
-/// `CONTINUATION_PX` ordered away from the node (moved to the sub-pixel
-/// membrane centre with `image`): where the contact may go on past the
-/// junction ([`super::contact_end::continuation`]).
+/// The branches at `node` other than interfaces, each up to
+/// `CONTINUATION_PX` (moved to the sub-pixel membrane centre with
+/// `image`): where the contact may go on past the junction
+/// ([`super::contact_end::continuation`]).
 fn continuations(
     graph: &SkeletonGraph,
     image: Option<&Gray>,
     node: usize,
     interface_branches: &[usize],
-) -> Vec<Vec<[f64; 2]>> {
-    let mut out = Vec::new();
-    for pts in branches_from(graph, node, interface_branches) {
-        {
+) -> Vec<Continuation> {
+    branches_from(graph, node, interface_branches)
+        .map(|pts| {
             let mut len = 0.0;
             let mut kept = vec![pts[0]];
+            let mut reaches_node = true;
             for w in pts.windows(2) {
                 len += (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1]);
                 if len > CONTINUATION_PX {
+                    reaches_node = false;
                     break;
                 }
                 kept.push(w[1]);
             }
-            out.push(match image {
+            let points_px = match image {
                 Some(img) if kept.len() >= 3 => refine_polyline(img, &kept),
                 _ => kept,
-            });
-        }
-    }
-    out
+            };
+            Continuation {
+                points_px,
+                reaches_node,
+            }
+        })
+        .collect()
 }
 
 /// Radii (pixels) of the ring around a junction whose branch pixels define
@@ -615,25 +628,23 @@ pub(crate) fn branch_lines(
     let c = graph.nodes[node].centre;
     let mut lines = Vec::new();
     for pts in branches_from(graph, node, exclude) {
-        {
-            let n = match image {
-                Some(_) => pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3),
-                None => pts.len(),
-            };
-            // Refined lazily: the points past the ring are never needed.
-            let point = |i: usize| match image {
-                Some(img) => refine_point(img, &pts[..n], i),
-                None => pts[i],
-            };
-            let pts: Vec<[f64; 2]> = (0..n)
-                .map(point)
-                .take_while(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < JUNCTION_OUTER_PX)
-                .filter(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= JUNCTION_INNER_PX)
-                .collect();
-            if pts.len() >= 4 {
-                if let Some(c) = MembraneCurve::fit(&pts) {
-                    lines.push(c);
-                }
+        let n = match image {
+            Some(_) => pts.len().min((JUNCTION_OUTER_PX * 1.5) as usize + 3),
+            None => pts.len(),
+        };
+        // Refined lazily: the points past the ring are never needed.
+        let point = |i: usize| match image {
+            Some(img) => refine_point(img, &pts[..n], i),
+            None => pts[i],
+        };
+        let pts: Vec<[f64; 2]> = (0..n)
+            .map(point)
+            .take_while(|p| (p[0] - c[0]).hypot(p[1] - c[1]) < JUNCTION_OUTER_PX)
+            .filter(|p| (p[0] - c[0]).hypot(p[1] - c[1]) >= JUNCTION_INNER_PX)
+            .collect();
+        if pts.len() >= 4 {
+            if let Some(c) = MembraneCurve::fit(&pts) {
+                lines.push(c);
             }
         }
     }

@@ -211,13 +211,14 @@ fn cell(
     prior: (f64, f64),
     s: &BayesSettings,
 ) -> CellPosterior {
+    // The image side's calibrated τ bias, removed from τ the image side
+    // measured (τ given by a table is not).
+    let tau_bias_removed = m.tau.is_some() && m.tau_from_image;
     let (tau1, tau2, source) = match m.tau {
         Some((a, b)) => {
             let (ea, eb) = m.tau_err.unwrap_or((s.tau_err_default, s.tau_err_default));
-            // The image side's calibrated τ bias at this amplitude, removed
-            // from τ the image side measured (τ given by a table is not).
             let bias = match m.amplitude_um {
-                Some(x) if m.tau_from_image => model.errors.tau_bias_at(x),
+                Some(x) if tau_bias_removed => model.errors.tau_bias_at(x),
                 _ => 0.0,
             };
             (
@@ -261,7 +262,7 @@ fn cell(
         fit_err_um: 0.0,
         tau1,
         tau2,
-        tau_bias_removed: m.tau.is_some() && m.tau_from_image,
+        tau_bias_removed,
     });
     out.summary = GridPosterior::from_log(&model.eps_grid, &marginalise(&ll)).summary();
     out.log_likelihood = ll;

@@ -631,7 +631,8 @@ mod tests {
             };
             let (r, e) = (rms(&|x| x.0), rms(&|x| x.1));
             let covered = v.iter().filter(|x| x.0.abs() <= x.1).count() as f64 / v.len() as f64;
-            eprintln!("{name}: {} runs, residual rms {r:.4} um, estimate rms {e:.4} um, |r| <= estimate {covered:.2}", v.len());
+            let mean = v.iter().map(|x| x.0).sum::<f64>() / v.len() as f64;
+            eprintln!("{name}: {} runs, residual mean {mean:+.4} rms {r:.4} um, estimate rms {e:.4} um, |r| <= estimate {covered:.2}", v.len());
             assert!(v.len() >= 16);
             assert!(
                 r <= 1.6 * e && r >= 0.4 * e,

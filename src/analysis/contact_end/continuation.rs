@@ -35,7 +35,7 @@
 //! junction its ridge is below the half level, and nothing changes.
 
 use super::{end_along, normal, ridge_peak, RidgeLevels, ACROSS_PX};
-use crate::analysis::aggregate::CONTINUATION_PX;
+use crate::analysis::aggregate::Continuation;
 use crate::raster::Gray;
 
 /// The ridge is first read this many blur σ (beyond the ridge window's
@@ -45,29 +45,26 @@ const CLEAR_SIGMAS: f64 = 2.0;
 const NEAR_POINTS: usize = 40;
 /// Sampling step along the continuation (pixels).
 const STEP_PX: f64 = 0.25;
-/// A branch shorter than the continuation's cut (`CONTINUATION_PX`) by
-/// this much ended at its node rather than at the cut (pixels: more than
-/// one pixel step).
-const REACHED_NODE_PX: f64 = 1.5;
 /// Continuation points this close to the interface's end are the
 /// junction's distorted thinning and are skipped (pixels).
 const SKIP_PX: f64 = 1.5;
 
 /// The points that extend the interface at its first end: `poly` is the
-/// interface (pixels, ordered from that end), `continuation` the refined
-/// pixels of the branch continuing it (ordered away from the junction).
+/// interface (pixels, ordered from that end), `continuation` the branch
+/// continuing it.
 /// Returned ordered outwards, the last being the new end; `None` when the
 /// ridge is below the half level once clear of the junction.
 pub(crate) fn extension(
     image: &Gray,
     poly: &[[f64; 2]],
-    continuation: &[[f64; 2]],
+    continuation: &Continuation,
     levels: &RidgeLevels,
 ) -> Option<Vec<[f64; 2]>> {
     let end = *poly.first()?;
     let mut path = vec![end];
     path.extend(
         continuation
+            .points_px
             .iter()
             .copied()
             .skip_while(|p| dist(*p, end) < SKIP_PX),
@@ -96,9 +93,7 @@ pub(crate) fn extension(
         // Still double where the branch meets the skeleton's next node:
         // the membranes part there (the node is where the lines leaving
         // the fused one begin), so the contact runs to it.
-        None if total < CONTINUATION_PX - REACHED_NODE_PX
-            && fused_along(image, &at, s_clear, total, levels) =>
-        {
+        None if continuation.reaches_node && fused_along(image, &at, s_clear, total, levels) => {
             total
         }
         None => return None,
@@ -192,6 +187,14 @@ mod tests {
             .collect()
     }
 
+    /// A branch from `a` to `b` that ends at its node.
+    fn branch(a: [f64; 2], b: [f64; 2]) -> Continuation {
+        Continuation {
+            points_px: points(a, b),
+            reaches_node: true,
+        }
+    }
+
     const LEVELS: RidgeLevels = RidgeLevels {
         double: 210.0,
         single: 110.0,
@@ -204,7 +207,7 @@ mod tests {
     /// double (the closed tongue) to the meeting point (30, y_m), and goes
     /// on single; the partner's free membrane leaves the junction at 60°.
     /// The image, the interface from its end, and the two branches at the junction.
-    type Hook = (Gray, Vec<[f64; 2]>, Vec<[f64; 2]>, Vec<[f64; 2]>);
+    type Hook = (Gray, Vec<[f64; 2]>, Continuation, Continuation);
 
     fn hook(y_m: f64) -> Hook {
         let j = [30.0, 30.0];
@@ -219,7 +222,7 @@ mod tests {
             LEVELS.sigma_px,
         );
         let poly = points(j, [5.0, 30.0]);
-        (g, poly, points(j, [30.0, 2.0]), points(j, free_end))
+        (g, poly, branch(j, [30.0, 2.0]), branch(j, free_end))
     }
 
     #[test]
@@ -252,7 +255,7 @@ mod tests {
             LEVELS.sigma_px,
         );
         let poly = points(j, [5.0, 30.0]);
-        assert!(extension(&g, &poly, &points(j, [48.0, 30.0]), &LEVELS).is_none());
+        assert!(extension(&g, &poly, &branch(j, [48.0, 30.0]), &LEVELS).is_none());
     }
 
     /// The skeleton's branch stops (at its next node) while the membranes
@@ -261,12 +264,20 @@ mod tests {
     fn a_branch_that_stays_fused_carries_the_contact_to_its_end() {
         let (g, poly, _, free) = hook(12.0);
         let j = [30.0, 30.0];
-        let ext = extension(&g, &poly, &points(j, [30.0, 19.0]), &LEVELS).unwrap();
+        let short = branch(j, [30.0, 19.0]);
+        let ext = extension(&g, &poly, &short, &LEVELS).unwrap();
         let end = ext[ext.len() - 1];
         assert!(
             (end[0] - 30.0).abs() < 1e-9 && (end[1] - 19.0).abs() < 1e-9,
             "{end:?}"
         );
+        // The same branch cut short of its node (the continuation's length
+        // limit): where the membranes part is unknown, so no extension.
+        let cut = Continuation {
+            reaches_node: false,
+            ..short
+        };
+        assert!(extension(&g, &poly, &cut, &LEVELS).is_none());
         // The free membrane at the same junction still is none.
         assert!(extension(&g, &poly, &free, &LEVELS).is_none());
     }

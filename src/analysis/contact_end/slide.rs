@@ -58,24 +58,22 @@ pub(crate) fn place_ends(
     };
     // Where the contact goes on along a fused membrane, the end found there
     // is the meeting point: neither bounded nor slid to the skeleton's lines.
-    {
-        if let Some((image, levels)) = levels {
-            for k in 0..2 {
-                if k == 1 {
-                    poly_px.reverse();
-                }
-                let longest = f.continuations_px[k]
-                    .iter()
-                    .filter_map(|c| extension(image, &poly_px, c, &levels))
-                    .max_by_key(|e| e.len());
-                if let Some(ext) = longest {
-                    poly_px.splice(0..0, ext.into_iter().rev());
-                    lines_px[k] = &[];
-                    bounds[k] = None;
-                }
-                if k == 1 {
-                    poly_px.reverse();
-                }
+    if let Some((image, levels)) = levels {
+        for k in 0..2 {
+            if k == 1 {
+                poly_px.reverse();
+            }
+            let longest = f.continuations[k]
+                .iter()
+                .filter_map(|c| extension(image, &poly_px, c, &levels))
+                .max_by_key(|e| e.len());
+            if let Some(ext) = longest {
+                poly_px.splice(0..0, ext.into_iter().rev());
+                lines_px[k] = &[];
+                bounds[k] = None;
+            }
+            if k == 1 {
+                poly_px.reverse();
             }
         }
     }
