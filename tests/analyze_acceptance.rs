@@ -4,8 +4,9 @@
 //! levels the pipeline reaches today (a regression guard);
 //! `acceptance_levels` asserts the interface targets (found ≥ 97%, false
 //! ≤ 3%), met on this set; `tau_acceptance_levels` the per-cell τ targets
-//! (median |err| ≤ 0.008, p90 ≤ 0.015, coverage ~68%), ignored until they
-//! are met. The full table: `examples/evaluate_image.rs`.
+//! (median |err| ≤ 0.008, p90 ≤ 0.015, coverage ~68%), met on this set
+//! since the outlines are deblurred. The full table:
+//! `examples/evaluate_image.rs`.
 
 use rouleau::render::set::{write_set, SetSettings};
 use rouleau::workflow::evaluate::{abs_quantile, evaluate_dir, Scores};
@@ -39,14 +40,15 @@ fn scores(name: &str) -> Scores {
 fn guard_levels() {
     let s = scores("guard");
     // Measured on this set: 11 true interfaces, found 11, false 0, 20
-    // cells with τ, |dτ| median 0.0100, p90 0.028, coverage 80%. The
-    // margins allow one interface lost and one false.
+    // cells with τ, |dτ| median 0.0051, p90 0.0137, coverage 75% (0.0100,
+    // 0.028 and 80% before the deblurring). The margins allow one
+    // interface lost and one false.
     assert!(s.truth >= 10, "{s:?}");
     assert!(s.found_rate() >= 0.90, "{s:?}");
     assert!(s.false_rate() <= 0.10, "{s:?}");
     assert!(s.tau_err.len() >= 16, "{s:?}");
-    assert!(abs_quantile(&s.tau_err, 0.5) <= 0.015, "{s:?}");
-    assert!(abs_quantile(&s.tau_err, 0.9) <= 0.04, "{s:?}");
+    assert!(abs_quantile(&s.tau_err, 0.5) <= 0.010, "{s:?}");
+    assert!(abs_quantile(&s.tau_err, 0.9) <= 0.025, "{s:?}");
     assert!(s.tau_coverage() >= 0.6, "{s:?}");
 }
 
@@ -58,7 +60,6 @@ fn acceptance_levels() {
 }
 
 #[test]
-#[ignore = "per-cell τ acceptance levels not reached yet"]
 fn tau_acceptance_levels() {
     let s = scores("accept_tau");
     assert!(abs_quantile(&s.tau_err, 0.5) <= 0.008, "{s:?}");

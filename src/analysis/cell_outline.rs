@@ -17,27 +17,44 @@
 //!    of the ridge: pixel steps and noise above that scale are gone, corners
 //!    of the contact's junctions are kept to that scale.
 //!    Where the ridge lies on one of the cell's interfaces, it may hold two
-//!    membranes a gap g apart (the simulator keeps them near d0 ≈ 0.5 µm);
-//!    its second moment across exceeds a free membrane's by (g/2)², and the
-//!    cell's own membrane is taken g/2 inside the shared ridge. Without this
-//!    each cell of a simulated doublet took half the gap: τ +0.03.
-//! 4. Blur moves a curved ridge towards its centre of curvature by
-//!    σ²κ/2 (a Gaussian-blurred line of curvature κ; σ² is the ridge's own
-//!    width², measured across it); the fitted outline is moved back by that
-//!    amount along its normal before area and perimeter are taken
-//!    ([`CellGeometry::of_polygon`] on the dense outline).
-//! 5. `tau_err` (1σ): the residuals of the fit resampled (bootstrap, seeded,
-//!    [`BOOTSTRAP`] draws) give the statistical part; the blur correction's
-//!    own uncertainty (a third of it) and the method's residual spread
-//!    [`METHOD_TAU_SIGMA`] are added in quadrature. Without the last term
-//!    the stated error covered 50–75% of the errors; the term is the spread
-//!    measured on rendered sets no test uses (`render --set` seeds 7, 8
-//!    rouleaux, 9 steep-noisy; `--design-set` seed 11, τ 0.55–0.70:
-//!    |dτ| medians 0.007–0.013, see `examples/evaluate_image.rs`).
+//!    membranes a gap g apart (the simulator keeps them near d0 ≈ 0.5 µm),
+//!    and the cell's own membrane is taken g/2 inside the shared ridge.
+//!    The blur σ² is a least-squares fit of a Gaussian plus a constant to
+//!    the cell's mean profile across its free membrane (each profile
+//!    centred on its ridge point), g/2 a fit of two such Gaussians ±g/2
+//!    apart to the mean profile across its contacts; averaging before the
+//!    fit keeps the noise out (the second moment of single profiles, used
+//!    before, read σ² 15% low on clean pages and up to 1.9× high on noisy
+//!    ones).
+//! 4. Blur moves a curved ridge towards its centre of curvature, and bends
+//!    junctions and contacts in ways no formula gives: the outlines of all
+//!    an aggregate's cells are deblurred together by matching their
+//!    rendered ridges to the page's ([`super::outline_deblur`]); area and
+//!    perimeter are taken on the dense deblurred outline
+//!    ([`CellGeometry::of_polygon`]). (The first-order shift σ²κ/2 used
+//!    before amplified the fit's noise and pixel steps by 1 + σ²ω²/2 per
+//!    harmonic and left simulated doublets' τ 0.007 low, rouleaux' 0.016.)
+//! 5. Noise, bias and spread: the residuals of the fit are resampled
+//!    (bootstrap, seeded, [`BOOTSTRAP`] draws), each draw's change of the
+//!    page fit passed to the outline with the deblurring's per-harmonic
+//!    gain. A wiggle lengthens an outline whatever its sign, so the draws'
+//!    mean area and perimeter exceed the estimate's by the noise's bias,
+//!    which is taken off (Efron & Tibshirani, "An Introduction to the
+//!    Bootstrap", 1993, ch. 10); their spread of τ is the statistical part
+//!    of `tau_err` (1σ). The deblurring's own uncertainty (a third of its
+//!    change of τ) and the method's residual spread [`METHOD_TAU_SIGMA`]
+//!    are added in quadrature; the latter is set so that `tau_err` covers
+//!    68% of the errors on rendered sets no test uses (`render --set`
+//!    seed 7 standard, seed 8 rouleaux, seed 9 steep-noisy; `--design-set`
+//!    seed 11, τ 0.55–0.70: 0.008, 69% of their 355 cells; see
+//!    `examples/evaluate_image.rs`). One constant for all: the simulated
+//!    doublets' errors are covered more often than that (~85%), the
+//!    parametric renders' sharp junction corners less (~60%).
 //!
 //! Written by hand: the trace and a small dense least-squares fit; no crate
 //! does ridge-fitted closed contours.
 
+use super::outline_deblur::{deblur, Deblurred};
 use super::subpixel::{bilinear, centre_along};
 use crate::measure::reduced_area::{
     polygon_area, polygon_perimeter, reduced_area, signed_polygon_area, CellGeometry,
@@ -55,10 +72,11 @@ pub(crate) const SHORTEST_WAVELENGTH_UM: f64 = 1.0;
 const DENSE_POINTS: usize = 512;
 /// Bootstrap draws of the τ error.
 const BOOTSTRAP: usize = 40;
-/// The method's own spread of τ (1σ) beyond the bootstrap and the blur
-/// term: junction corners rounded to the fit's shortest wavelength, the
-/// contact's half gap read from widths (module header, step 5).
-const METHOD_TAU_SIGMA: f64 = 0.012;
+/// The method's own spread of τ (1σ) beyond the bootstrap and the
+/// deblurring term: junction corners rounded to the fit's shortest
+/// wavelength, the blur and the contact's gap read from mean profiles
+/// (module header, step 5).
+const METHOD_TAU_SIGMA: f64 = 0.008;
 /// Chain points per fitted harmonic at least.
 const POINTS_PER_HARMONIC: usize = 4;
 /// Distance (pixels) within which a ridge point belongs to an interface.
@@ -142,16 +160,35 @@ pub(crate) fn trace_region(labels: &[u32], w: usize, h: usize, label: u32) -> Ve
     out
 }
 
-/// Fit the outline of one cell: `chain` its ordered interior boundary
-/// (pixels), `image` the denoised page, `pixel_um` the pixel size.
-pub(crate) fn fit_outline(
-    index: usize,
+/// The ridge fit of one cell's outline: the Fourier coefficients of x(t),
+/// y(t) and what the bootstrap and the deblurring need.
+pub(crate) struct RidgeFit {
+    basis: DMatrix<f64>,
+    chol: nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>,
+    /// Fourier coefficients of x(t) and y(t) (constant, then cos, sin per harmonic).
+    pub(crate) cx: DVector<f64>,
+    pub(crate) cy: DVector<f64>,
+    rx: DVector<f64>,
+    ry: DVector<f64>,
+    pub(crate) k_max: usize,
+    /// Blur σ² of the free membrane's mean profile (pixels²; 0 without one).
+    pub(crate) width2_px: f64,
+}
+
+impl RidgeFit {
+    fn solve(&self, v: &DVector<f64>) -> DVector<f64> {
+        self.chol.solve(&(self.basis.transpose() * v))
+    }
+}
+
+/// Steps 2–4 of the module header on one cell: `chain` its ordered
+/// interior boundary (pixels), `contacts_px` its interfaces' polylines.
+pub(crate) fn ridge_fit(
     chain: &[[f64; 2]],
     contacts_px: &[&[[f64; 2]]],
     image: &Gray,
     pixel_um: f64,
-    border_margin_px: usize,
-) -> Option<CellOutline> {
+) -> Option<RidgeFit> {
     let n = chain.len();
     if n < MIN_CHAIN {
         return None;
@@ -168,7 +205,8 @@ pub(crate) fn fit_outline(
     let t: Vec<f64> = t.iter().map(|v| v / total).collect();
     let mut ridge = Vec::with_capacity(n);
     let mut normals = Vec::with_capacity(n);
-    let (mut free_w2, mut contact_w2) = (Vec::new(), Vec::new());
+    // Sums of the profiles across the ridge, free membrane and contact.
+    let (mut free, mut contact_sum) = (ProfileSum::default(), ProfileSum::default());
     for i in 0..n {
         let (a, b) = (chain[(i + n - 3) % n], chain[(i + 3) % n]);
         let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
@@ -183,21 +221,26 @@ pub(crate) fn fit_outline(
         let p0 = [chain[i][0] + nrm[0], chain[i][1] + nrm[1]];
         let p = centre_along(image, p0, nrm).unwrap_or(p0);
         let contact = on_contact(p, contacts_px);
-        if let (Some(w2), Some(c)) = (ridge_width2(image, p, nrm), contact) {
+        if let (Some(v), Some(c)) = (ridge_profile(image, p, nrm), contact) {
             if c {
-                contact_w2.push(w2)
+                contact_sum.add(&v)
             } else {
-                free_w2.push(w2)
+                free.add(&v)
             }
         }
         ridge.push(p);
         normals.push((nrm, contact == Some(true)));
     }
-    let width2_px = median(&mut free_w2).unwrap_or(0.0);
-    // Two membranes at a distance g under one ridge: its second moment
-    // exceeds a free membrane's by (g/2)²; each cell's own membrane lies
-    // g/2 inside the shared ridge.
-    let half_gap_px = median(&mut contact_w2).map_or(0.0, |c| (c - width2_px).max(0.0).sqrt());
+    // The blur σ² from the mean free-membrane profile, the half gap of
+    // two membranes under one ridge from the mean contact profile (each a
+    // least-squares fit of the model profile plus a constant: averaging
+    // first keeps the noise out of the width).
+    let width2_px = free.mean().map_or(0.0, |v| fit_blur(&v));
+    // Each cell's own membrane lies g/2 inside the shared ridge.
+    let half_gap_px = contact_sum
+        .mean()
+        .filter(|_| width2_px > 0.0)
+        .map_or(0.0, |v| fit_half_gap(&v, width2_px));
     for (p, (nrm, contact)) in ridge.iter_mut().zip(&normals) {
         if *contact {
             p[0] -= half_gap_px * nrm[0];
@@ -218,17 +261,65 @@ pub(crate) fn fit_outline(
     let ys = DVector::from_iterator(n, ridge.iter().map(|p| p[1]));
     let (cx, cy) = (solve(&xs), solve(&ys));
     let (rx, ry) = (&xs - &basis * &cx, &ys - &basis * &cy);
-    let geometry_of = |cx: &DVector<f64>, cy: &DVector<f64>, shift: f64| {
-        dense_outline(cx, cy, k_max, shift * width2_px)
-    };
-    let dense = geometry_of(&cx, &cy, 1.0);
-    let to_um = |pts: &[[f64; 2]]| -> Vec<[f64; 2]> {
-        pts.iter()
-            .map(|p| [p[0] * pixel_um, p[1] * pixel_um])
-            .collect()
-    };
-    let geometry = CellGeometry::of_polygon(&to_um(&dense))?;
-    // Bootstrap of the residuals (a fixed LCG: seeded, thread-independent).
+    Some(RidgeFit {
+        basis,
+        chol,
+        cx,
+        cy,
+        rx,
+        ry,
+        k_max,
+        width2_px,
+    })
+}
+
+/// What one cell's outline needs: its index in the aggregate, its ordered
+/// interior boundary (pixels) and its interfaces' polylines (pixels).
+pub(crate) struct CellInput<'a> {
+    pub(crate) index: usize,
+    pub(crate) chain: &'a [[f64; 2]],
+    pub(crate) contacts_px: Vec<&'a [[f64; 2]]>,
+}
+
+/// The outlines of one aggregate's cells (module header): `image` the
+/// denoised page, `pixel_um` the pixel size. A cell whose ridge cannot be
+/// fitted gets no outline.
+pub(crate) fn fit_outlines(
+    cells: &[CellInput<'_>],
+    image: &Gray,
+    pixel_um: f64,
+    border_margin_px: usize,
+) -> Vec<CellOutline> {
+    let (fits, inputs): (Vec<RidgeFit>, Vec<&CellInput>) = cells
+        .iter()
+        .filter_map(|c| Some((ridge_fit(c.chain, &c.contacts_px, image, pixel_um)?, c)))
+        .unzip();
+    let deblurred = deblur(&fits, &inputs, pixel_um);
+    fits.iter()
+        .zip(inputs)
+        .zip(deblurred)
+        .filter_map(|((fit, input), d)| {
+            outline_of(input, fit, &d, image, pixel_um, border_margin_px)
+        })
+        .collect()
+}
+
+/// One cell's outline from its page fit and its deblurred coefficients:
+/// the geometry, its noise bias and spread by the bootstrap (step 5).
+fn outline_of(
+    input: &CellInput<'_>,
+    fit: &RidgeFit,
+    d: &Deblurred,
+    image: &Gray,
+    pixel_um: f64,
+    border_margin_px: usize,
+) -> Option<CellOutline> {
+    let n = input.chain.len();
+    let dense = dense_outline(&d.cx, &d.cy, fit.k_max);
+    let estimate = CellGeometry::of_polygon(&to_um(&dense, pixel_um))?;
+    // Bootstrap of the residuals (a fixed LCG: seeded, thread-independent);
+    // each draw's change of the page fit passes the deblurring with its
+    // per-harmonic gain.
     let mut state: u64 = 0x9E37_79B9_7F4A_7C15 ^ (n as u64);
     let mut draw = || {
         state = state
@@ -236,18 +327,48 @@ pub(crate) fn fit_outline(
             .wrapping_add(1_442_695_040_888_963_407);
         ((state >> 33) as usize) % n
     };
-    let fitted_x = &basis * &cx;
-    let fitted_y = &basis * &cy;
-    let mut taus = Vec::with_capacity(BOOTSTRAP);
+    let fitted_x = &fit.basis * &fit.cx;
+    let fitted_y = &fit.basis * &fit.cy;
+    let mut areas = Vec::with_capacity(BOOTSTRAP);
+    let mut perimeters = Vec::with_capacity(BOOTSTRAP);
+    let gained = |b: DVector<f64>, page: &DVector<f64>, out: &DVector<f64>| {
+        DVector::from_iterator(
+            out.len(),
+            (0..out.len()).map(|j| out[j] + d.gain[j.div_ceil(2)] * (b[j] - page[j])),
+        )
+    };
     for _ in 0..BOOTSTRAP {
-        let bx = DVector::from_iterator(n, (0..n).map(|i| fitted_x[i] + rx[draw()]));
-        let by = DVector::from_iterator(n, (0..n).map(|i| fitted_y[i] + ry[draw()]));
-        let d = geometry_of(&solve(&bx), &solve(&by), 1.0);
-        taus.push(reduced_area(polygon_area(&d), polygon_perimeter(&d)));
+        let bx = DVector::from_iterator(n, (0..n).map(|i| fitted_x[i] + fit.rx[draw()]));
+        let by = DVector::from_iterator(n, (0..n).map(|i| fitted_y[i] + fit.ry[draw()]));
+        let x = gained(fit.solve(&bx), &fit.cx, &d.cx);
+        let y = gained(fit.solve(&by), &fit.cy, &d.cy);
+        let p = to_um(&dense_outline(&x, &y, fit.k_max), pixel_um);
+        areas.push(polygon_area(&p));
+        perimeters.push(polygon_perimeter(&p));
     }
-    let mean = taus.iter().sum::<f64>() / BOOTSTRAP as f64;
-    let var = taus.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (BOOTSTRAP - 1) as f64;
-    let plain = geometry_of(&cx, &cy, 0.0);
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    // Noise lengthens an outline (a wiggle adds length whatever its sign):
+    // the bootstrap's mean excess over the estimate is taken off.
+    let mut area = estimate.area_um2 - (mean(&areas) - estimate.area_um2);
+    let mut perimeter = estimate.perimeter_um - (mean(&perimeters) - estimate.perimeter_um);
+    if !(area > 0.0 && perimeter > 0.0) {
+        // Only on a degenerate outline; the estimate is all there is.
+        (area, perimeter) = (estimate.area_um2, estimate.perimeter_um);
+    }
+    let taus: Vec<f64> = areas
+        .iter()
+        .zip(&perimeters)
+        .map(|(a, p)| reduced_area(*a, *p))
+        .collect();
+    let tau_mean = mean(&taus);
+    let var = taus.iter().map(|v| (v - tau_mean).powi(2)).sum::<f64>() / (BOOTSTRAP - 1) as f64;
+    let geometry = CellGeometry {
+        area_um2: area,
+        perimeter_um: perimeter,
+        tau: reduced_area(area, perimeter),
+        ..estimate
+    };
+    let plain = dense_outline(&fit.cx, &fit.cy, fit.k_max);
     let tau_plain = reduced_area(polygon_area(&plain), polygon_perimeter(&plain));
     let correction = geometry.tau - tau_plain;
     let tau_err = (var + (correction / 3.0).powi(2) + METHOD_TAU_SIGMA.powi(2)).sqrt();
@@ -259,12 +380,19 @@ pub(crate) fn fit_outline(
             || p[1] > (image.height - 1) as f64 - m
     });
     Some(CellOutline {
-        index,
+        index: input.index,
         geometry,
         tau_err,
         touches_border,
         points_px: dense,
     })
+}
+
+/// Pixel points to µm.
+pub(crate) fn to_um(pts: &[[f64; 2]], pixel_um: f64) -> Vec<[f64; 2]> {
+    pts.iter()
+        .map(|p| [p[0] * pixel_um, p[1] * pixel_um])
+        .collect()
 }
 
 /// Whether the ridge point `p` lies on one of the cell's interfaces
@@ -289,30 +417,117 @@ fn on_contact(p: [f64; 2], contacts_px: &[&[[f64; 2]]]) -> Option<bool> {
     Some(found)
 }
 
-fn median(v: &mut [f64]) -> Option<f64> {
-    v.sort_by(f64::total_cmp);
-    v.get(v.len() / 2).copied()
+/// Half length (pixels) and samples of the profiles across a ridge.
+const PROFILE_HALF_PX: f64 = 4.0;
+const PROFILE_STEPS: usize = 33;
+/// Half length (pixels) of the profile the model is fitted over: the blur's
+/// ±2σ and a contact's two membranes, not the next cell's rim.
+const FIT_HALF_PX: f64 = 3.0;
+
+/// Abscissa (pixels) of profile sample `k`.
+fn profile_s(k: usize) -> f64 {
+    -PROFILE_HALF_PX + 2.0 * PROFILE_HALF_PX * k as f64 / (PROFILE_STEPS - 1) as f64
 }
 
-/// Second moment (pixels²) of the background-free profile across the ridge at `p`.
-fn ridge_width2(image: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<f64> {
-    const HALF: f64 = 4.0;
-    const STEPS: usize = 33;
-    let mut vs = [0.0f64; STEPS];
+/// The page's profile across the ridge at `p` along `n`.
+fn ridge_profile(image: &Gray, p: [f64; 2], n: [f64; 2]) -> Option<[f64; PROFILE_STEPS]> {
+    let mut vs = [0.0f64; PROFILE_STEPS];
     for (k, v) in vs.iter_mut().enumerate() {
-        let s = -HALF + 2.0 * HALF * k as f64 / (STEPS - 1) as f64;
+        let s = profile_s(k);
         *v = bilinear(image, p[0] + s * n[0], p[1] + s * n[1])?;
     }
-    let lo = vs[0].min(vs[STEPS - 1]);
-    let (mut m0, mut m1, mut m2) = (0.0, 0.0, 0.0);
-    for (k, v) in vs.iter().enumerate() {
-        let s = -HALF + 2.0 * HALF * k as f64 / (STEPS - 1) as f64;
-        let w = (v - lo).max(0.0);
-        m0 += w;
-        m1 += w * s;
-        m2 += w * s * s;
+    Some(vs)
+}
+
+/// A running sum of profiles.
+#[derive(Default)]
+struct ProfileSum {
+    sum: Option<[f64; PROFILE_STEPS]>,
+    count: usize,
+}
+
+impl ProfileSum {
+    fn add(&mut self, v: &[f64; PROFILE_STEPS]) {
+        let s = self.sum.get_or_insert([0.0; PROFILE_STEPS]);
+        for (a, b) in s.iter_mut().zip(v) {
+            *a += b;
+        }
+        self.count += 1;
     }
-    (m0 > 0.0).then(|| (m2 / m0 - (m1 / m0).powi(2)).max(0.0))
+
+    fn mean(&self) -> Option<[f64; PROFILE_STEPS]> {
+        let mut s = self.sum?;
+        s.iter_mut().for_each(|v| *v /= self.count as f64);
+        Some(s)
+    }
+}
+
+/// Residual sum of squares of the best `a·model + b` over the fitted part
+/// of the profile `v` (`model(s)` at each abscissa s).
+fn shape_misfit(v: &[f64; PROFILE_STEPS], model: impl Fn(f64) -> f64) -> f64 {
+    let (mut n, mut sm, mut sv, mut smm, mut smv, mut svv) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    for (k, y) in v.iter().enumerate() {
+        let s = profile_s(k);
+        if s.abs() > FIT_HALF_PX + 1e-9 {
+            continue;
+        }
+        let m = model(s);
+        n += 1.0;
+        sm += m;
+        sv += y;
+        smm += m * m;
+        smv += m * y;
+        svv += y * y;
+    }
+    let det = n * smm - sm * sm;
+    if det.abs() < 1e-12 {
+        return f64::INFINITY;
+    }
+    let a = (n * smv - sm * sv) / det;
+    let b = (sv - a * sm) / n;
+    // Σ (y − a m − b)², expanded.
+    svv + a * a * smm + b * b * n - 2.0 * a * smv - 2.0 * b * sv + 2.0 * a * b * sm
+}
+
+/// The value on `grid` with the smallest `misfit`, refined by a parabola
+/// through it and its two neighbours.
+fn best_on_grid(grid: &[f64], misfit: impl Fn(f64) -> f64) -> f64 {
+    let e: Vec<f64> = grid.iter().map(|&x| misfit(x)).collect();
+    let i = (0..e.len())
+        .min_by(|&a, &b| e[a].total_cmp(&e[b]))
+        .unwrap_or(0);
+    if i == 0 || i + 1 == e.len() {
+        return grid[i];
+    }
+    let (x0, x1, x2) = (grid[i - 1], grid[i], grid[i + 1]);
+    let (e0, e1, e2) = (e[i - 1], e[i], e[i + 1]);
+    let den = (x0 - x1) * (x0 - x2) * (x1 - x2);
+    let a = (x2 * (e1 - e0) + x1 * (e0 - e2) + x0 * (e2 - e1)) / den;
+    let b = (x2 * x2 * (e0 - e1) + x1 * x1 * (e2 - e0) + x0 * x0 * (e1 - e2)) / den;
+    if a > 0.0 {
+        (-b / (2.0 * a)).clamp(x0, x2)
+    } else {
+        x1
+    }
+}
+
+/// Blur σ² (pixels²) of a single membrane's mean profile.
+fn fit_blur(v: &[f64; PROFILE_STEPS]) -> f64 {
+    // σ² from 0.2 to 12 px² in steps of 3%.
+    let grid: Vec<f64> = (0..140).map(|k| 0.2 * 1.03f64.powi(k)).collect();
+    best_on_grid(&grid, |s2| shape_misfit(v, |s| (-s * s / (2.0 * s2)).exp()))
+}
+
+/// Half gap (pixels) of two membranes blurred by `sigma2` under the mean
+/// contact profile `v` (0 when one membrane fits best).
+fn fit_half_gap(v: &[f64; PROFILE_STEPS], sigma2: f64) -> f64 {
+    let grid: Vec<f64> = (0..=120).map(|k| 0.02 * k as f64).collect();
+    best_on_grid(&grid, |h| {
+        shape_misfit(v, |s| {
+            (-(s - h) * (s - h) / (2.0 * sigma2)).exp()
+                + (-(s + h) * (s + h) / (2.0 * sigma2)).exp()
+        })
+    })
 }
 
 fn fourier_basis(t: &[f64], k_max: usize) -> DMatrix<f64> {
@@ -331,39 +546,19 @@ fn fourier_basis(t: &[f64], k_max: usize) -> DMatrix<f64> {
     })
 }
 
-/// The fitted outline at [`DENSE_POINTS`] parameters, each point moved by
-/// `shift2`·κ/2 along the normal away from its centre of curvature
-/// (`shift2` the ridge's width², pixels²; 0 for the plain fit).
-fn dense_outline(cx: &DVector<f64>, cy: &DVector<f64>, k_max: usize, shift2: f64) -> Vec<[f64; 2]> {
+/// The outline of Fourier coefficients `cx`, `cy` (harmonics 1..=`k_max`)
+/// at [`DENSE_POINTS`] parameters (pixels).
+pub(crate) fn dense_outline(cx: &DVector<f64>, cy: &DVector<f64>, k_max: usize) -> Vec<[f64; 2]> {
     (0..DENSE_POINTS)
         .map(|i| {
             let t = i as f64 / DENSE_POINTS as f64;
-            let (mut p, mut d1, mut d2) = ([cx[0], cy[0]], [0.0, 0.0], [0.0, 0.0]);
+            let mut p = [cx[0], cy[0]];
             for k in 1..=k_max {
-                let w = 2.0 * PI * k as f64;
-                let (s, c) = (w * t).sin_cos();
-                let (ax, bx, ay, by) = (cx[2 * k - 1], cx[2 * k], cy[2 * k - 1], cy[2 * k]);
-                p[0] += ax * c + bx * s;
-                p[1] += ay * c + by * s;
-                d1[0] += w * (-ax * s + bx * c);
-                d1[1] += w * (-ay * s + by * c);
-                d2[0] += -w * w * (ax * c + bx * s);
-                d2[1] += -w * w * (ay * c + by * s);
+                let (s, c) = (2.0 * PI * k as f64 * t).sin_cos();
+                p[0] += cx[2 * k - 1] * c + cx[2 * k] * s;
+                p[1] += cy[2 * k - 1] * c + cy[2 * k] * s;
             }
-            let speed = d1[0].hypot(d1[1]);
-            if shift2 == 0.0 || speed < 1e-12 {
-                return p;
-            }
-            // Signed curvature and the normal towards the centre of curvature.
-            let kappa = (d1[0] * d2[1] - d1[1] * d2[0]) / speed.powi(3);
-            let left = [-d1[1] / speed, d1[0] / speed];
-            let towards = if kappa >= 0.0 {
-                left
-            } else {
-                [-left[0], -left[1]]
-            };
-            let d = 0.5 * shift2 * kappa.abs();
-            [p[0] - d * towards[0], p[1] - d * towards[1]]
+            p
         })
         .collect()
 }
@@ -391,13 +586,44 @@ mod tests {
         assert_eq!(chain[0], [1, 1]);
     }
 
-    /// A drawn ring (Gaussian ridge of width σ): τ of an ellipse recovered.
-    /// Fails today (0.628 for 0.716, 0.682 without the blur correction):
-    /// the blur shift σ²κ/2 is a small-σκ result and σκ ≈ 0.7 at the tips;
-    /// the drawn ring is also sampled evenly in the ellipse's parameter,
-    /// not its length, so it is brighter at the tips.
+    /// The mean-profile fits on profiles drawn here: a Gaussian (σ² 1.9 px²)
+    /// and two of them ±1 px apart, on a background of 0.3, with seeded
+    /// noise of ±0.04 (uniform, a tenth of what one profile of a noisy page
+    /// holds: the fits see means of tens of profiles).
     #[test]
-    #[ignore = "known bias of the blur correction at high curvature"]
+    fn mean_profile_fits_recover_blur_and_gap() {
+        let mut state = 0x2545_F491_4F6C_DD1Du64;
+        let mut noise = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            0.08 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5)
+        };
+        let (s2, h) = (1.9, 1.0);
+        let g = |s: f64, c: f64| (-(s - c) * (s - c) / (2.0 * s2)).exp();
+        let mut free = [0.0; PROFILE_STEPS];
+        let mut contact = [0.0; PROFILE_STEPS];
+        for k in 0..PROFILE_STEPS {
+            let s = profile_s(k);
+            free[k] = 0.3 + g(s, 0.0) + noise();
+            contact[k] = 0.3 + g(s, h) + g(s, -h) + noise();
+        }
+        let blur = fit_blur(&free);
+        assert!((blur - s2).abs() < 0.05 * s2, "σ² {blur}");
+        let gap = fit_half_gap(&contact, blur);
+        assert!((gap - h).abs() < 0.05, "half gap {gap}");
+        // One membrane under a contact's ridge: no gap.
+        let none = fit_half_gap(&free, blur);
+        assert!(none < 0.2, "half gap of one membrane {none}");
+    }
+
+    /// A drawn ring (a thin line blurred by a Gaussian of σ = 1.6 px, so
+    /// σκ ≈ 0.7 at the tips, where the first-order shift σ²κ/2 read τ 0.628
+    /// for 0.716): τ and the diameter of an ellipse recovered, on a page
+    /// drawn by hand here, evenly along the ellipse's length (not by the
+    /// renderer the deblurring uses). Reads 0.7099 for 0.7164 (the tips'
+    /// radius of curvature, 2.25 px, is near the fit's shortest wavelength).
+    #[test]
     fn blurred_ellipse_outline_recovers_tau() {
         let (a, b, sigma) = (16.0, 6.0, 1.6); // pixels
         let (w, h) = (48usize, 28usize);
@@ -412,9 +638,12 @@ mod tests {
         for y in 0..h {
             for x in 0..w {
                 let mut v = 0.0;
-                for q in poly.iter().step_by(2) {
+                for (i, q) in poly.iter().enumerate() {
+                    // Weighted by the segment's length: even along the line.
+                    let r = &poly[(i + 1) % poly.len()];
+                    let ds = (r[0] - q[0]).hypot(r[1] - q[1]);
                     let d2 = (x as f64 - q[0]).powi(2) + (y as f64 - q[1]).powi(2);
-                    v += (-d2 / (2.0 * sigma * sigma)).exp();
+                    v += ds * (-d2 / (2.0 * sigma * sigma)).exp();
                 }
                 data[y * w + x] = v as f32;
             }
@@ -438,13 +667,18 @@ mod tests {
             .iter()
             .map(|p| [p[0] as f64, p[1] as f64])
             .collect();
-        let o = fit_outline(0, &chain, &[], &image, 0.25, 0).unwrap();
+        let input = CellInput {
+            index: 0,
+            chain: &chain,
+            contacts_px: Vec::new(),
+        };
+        let o = fit_outlines(&[input], &image, 0.25, 0).remove(0);
         let truth = CellGeometry::of_polygon(&poly).unwrap().tau;
         assert!(
             (o.geometry.tau - truth).abs() < 0.01,
             "{} vs {truth}",
             o.geometry.tau
         );
-        assert!((o.geometry.diameter_um - 2.0 * a * 0.25).abs() < 0.1);
+        assert!((o.geometry.diameter_um - 2.0 * a * 0.25).abs() < 0.05);
     }
 }

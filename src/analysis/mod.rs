@@ -15,6 +15,7 @@ pub(crate) mod fragments;
 pub(crate) mod grid_search;
 pub(crate) mod mask_clean;
 pub(crate) mod membrane_channel;
+pub(crate) mod outline_deblur;
 pub(crate) mod pipeline;
 pub mod selection;
 pub mod skeleton;

@@ -21,7 +21,7 @@
 //! Each cell's closed outline and reduced area τ: [`super::cell_outline`].
 
 use super::aggregate::{find_aggregates, Cell, FoundInterface};
-use super::cell_outline::{fit_outline, CellOutline};
+use super::cell_outline::{fit_outlines, CellInput, CellOutline};
 use super::components::components_8;
 use super::contact_end::{place_ends, FreeMembranes};
 use super::enhance::plane_free_blur;
@@ -289,21 +289,19 @@ pub fn analyze_page(
                     None => unmeasured += 1,
                 }
             }
-            let outlines = agg
-                .cells
-                .iter()
-                .enumerate()
-                .filter_map(|(i, c)| {
-                    let contacts: Vec<&[[f64; 2]]> = agg
+            let inputs: Vec<CellInput> = (0..agg.cells.len())
+                .map(|i| CellInput {
+                    index: i,
+                    chain: &agg.cells[i].chain,
+                    contacts_px: agg
                         .interfaces
                         .iter()
                         .filter(|f| f.cells.contains(&i))
                         .map(|f| f.polyline_px.as_slice())
-                        .collect();
-                    let margin = settings.border_margin_px;
-                    fit_outline(i, &c.chain, &contacts, &img, pixel_um, margin)
+                        .collect(),
                 })
                 .collect();
+            let outlines = fit_outlines(&inputs, &img, pixel_um, settings.border_margin_px);
             AggregateResult {
                 cells: agg.cells.len(),
                 outlines,
