@@ -46,10 +46,11 @@
 //!    are added in quadrature; the latter is set so that `tau_err` covers
 //!    68% of the errors on rendered sets no test uses (`render --set`
 //!    seed 7 standard, seed 8 rouleaux, seed 9 steep-noisy; `--design-set`
-//!    seed 11, τ 0.55–0.70: 0.008, 69% of their 355 cells; see
+//!    seed 11, τ 0.55–0.70: 0.008, 72% of their 355 cells; see
 //!    `examples/evaluate_image.rs`). One constant for all: the simulated
-//!    doublets' errors are covered more often than that (~85%), the
-//!    parametric renders' sharp junction corners less (~60%).
+//!    doublets' errors are covered more often than that (80–90%), the
+//!    parametric renders' with their sharp junction corners less
+//!    (58–71%).
 //!
 //! Written by hand: the trace and a small dense least-squares fit; no crate
 //! does ridge-fitted closed contours.
@@ -83,6 +84,8 @@ const POINTS_PER_HARMONIC: usize = 4;
 const CONTACT_PX: f64 = 1.5;
 /// Fewest chain pixels a cell needs for an outline.
 const MIN_CHAIN: usize = 16;
+/// Fewest free-membrane profiles the blur is read from.
+const MIN_PROFILES: usize = 8;
 
 /// One cell's measured outline.
 #[derive(Debug, Clone, PartialEq, Serialize)]
@@ -235,7 +238,10 @@ pub(crate) fn ridge_fit(
     // two membranes under one ridge from the mean contact profile (each a
     // least-squares fit of the model profile plus a constant: averaging
     // first keeps the noise out of the width).
-    let width2_px = free.mean().map_or(0.0, |v| fit_blur(&v));
+    let width2_px = free
+        .mean()
+        .filter(|_| free.count >= MIN_PROFILES)
+        .map_or(0.0, |v| fit_blur(&v));
     // Each cell's own membrane lies g/2 inside the shared ridge.
     let half_gap_px = contact_sum
         .mean()
@@ -329,6 +335,13 @@ fn outline_of(
     };
     let fitted_x = &fit.basis * &fit.cx;
     let fitted_y = &fit.basis * &fit.cy;
+    // The raw residuals, each coordinate drawn on its own. (Drawing each
+    // point's residual vector whole and inflating it by √(n/(n − p)) for
+    // the p fitted coefficients is the textbook bootstrap; it takes twice
+    // the noise bias off, which leaves simulated doublets' τ unbiased
+    // (+0.001) but parametric renders' +0.010 high and moves the
+    // posterior's threshold groups low enough that the shipped 110 mg/ml
+    // interval misses its truth: docs/analysis.md.)
     let mut areas = Vec::with_capacity(BOOTSTRAP);
     let mut perimeters = Vec::with_capacity(BOOTSTRAP);
     let gained = |b: DVector<f64>, page: &DVector<f64>, out: &DVector<f64>| {
@@ -370,7 +383,7 @@ fn outline_of(
     };
     let plain = dense_outline(&fit.cx, &fit.cy, fit.k_max);
     let tau_plain = reduced_area(polygon_area(&plain), polygon_perimeter(&plain));
-    let correction = geometry.tau - tau_plain;
+    let correction = estimate.tau - tau_plain;
     let tau_err = (var + (correction / 3.0).powi(2) + METHOD_TAU_SIGMA.powi(2)).sqrt();
     let m = border_margin_px as f64;
     let touches_border = dense.iter().any(|p| {
@@ -389,7 +402,7 @@ fn outline_of(
 }
 
 /// Pixel points to µm.
-pub(crate) fn to_um(pts: &[[f64; 2]], pixel_um: f64) -> Vec<[f64; 2]> {
+fn to_um(pts: &[[f64; 2]], pixel_um: f64) -> Vec<[f64; 2]> {
     pts.iter()
         .map(|p| [p[0] * pixel_um, p[1] * pixel_um])
         .collect()
@@ -490,32 +503,45 @@ fn shape_misfit(v: &[f64; PROFILE_STEPS], model: impl Fn(f64) -> f64) -> f64 {
 }
 
 /// The value on `grid` with the smallest `misfit`, refined by a parabola
-/// through it and its two neighbours.
-fn best_on_grid(grid: &[f64], misfit: impl Fn(f64) -> f64) -> f64 {
+/// through it and its two neighbours; `None` at the grid's last point (no
+/// minimum inside; the first is a valid answer, e.g. no gap).
+fn best_on_grid(grid: &[f64], misfit: impl Fn(f64) -> f64) -> Option<f64> {
     let e: Vec<f64> = grid.iter().map(|&x| misfit(x)).collect();
-    let i = (0..e.len())
-        .min_by(|&a, &b| e[a].total_cmp(&e[b]))
-        .unwrap_or(0);
-    if i == 0 || i + 1 == e.len() {
-        return grid[i];
+    let i = (0..e.len()).min_by(|&a, &b| e[a].total_cmp(&e[b]))?;
+    if !e[i].is_finite() || i + 1 == e.len() {
+        return None;
+    }
+    if i == 0 {
+        return Some(grid[0]);
     }
     let (x0, x1, x2) = (grid[i - 1], grid[i], grid[i + 1]);
     let (e0, e1, e2) = (e[i - 1], e[i], e[i + 1]);
     let den = (x0 - x1) * (x0 - x2) * (x1 - x2);
     let a = (x2 * (e1 - e0) + x1 * (e0 - e2) + x0 * (e2 - e1)) / den;
     let b = (x2 * x2 * (e0 - e1) + x1 * x1 * (e2 - e0) + x0 * x0 * (e1 - e2)) / den;
-    if a > 0.0 {
+    Some(if a > 0.0 {
         (-b / (2.0 * a)).clamp(x0, x2)
     } else {
         x1
-    }
+    })
 }
 
-/// Blur σ² (pixels²) of a single membrane's mean profile.
+/// Largest blur σ² (pixels²) read from a profile: σ = 3 px, the profile's
+/// fitted half length.
+pub(crate) const MAX_BLUR2_PX: f64 = 9.0;
+
+/// Blur σ² (pixels²) of a single membrane's mean profile (grid 0.2 to
+/// [`MAX_BLUR2_PX`] px² in steps of 3%); 0 when the best fit is at the
+/// grid's top or the first point (no membrane-like profile).
 fn fit_blur(v: &[f64; PROFILE_STEPS]) -> f64 {
-    // σ² from 0.2 to 12 px² in steps of 3%.
-    let grid: Vec<f64> = (0..140).map(|k| 0.2 * 1.03f64.powi(k)).collect();
-    best_on_grid(&grid, |s2| shape_misfit(v, |s| (-s * s / (2.0 * s2)).exp()))
+    let grid: Vec<f64> = (0..)
+        .map(|k| 0.2 * 1.03f64.powi(k))
+        .take_while(|s2| *s2 <= MAX_BLUR2_PX)
+        .collect();
+    match best_on_grid(&grid, |s2| shape_misfit(v, |s| (-s * s / (2.0 * s2)).exp())) {
+        Some(s2) if s2 > grid[0] => s2,
+        _ => 0.0,
+    }
 }
 
 /// Half gap (pixels) of two membranes blurred by `sigma2` under the mean
@@ -528,6 +554,8 @@ fn fit_half_gap(v: &[f64; PROFILE_STEPS], sigma2: f64) -> f64 {
                 + (-(s + h) * (s + h) / (2.0 * sigma2)).exp()
         })
     })
+    // No minimum below 2.4 px: not two membranes this profile can tell.
+    .unwrap_or(0.0)
 }
 
 fn fourier_basis(t: &[f64], k_max: usize) -> DMatrix<f64> {

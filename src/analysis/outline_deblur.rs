@@ -36,23 +36,27 @@
 //!
 //! Written here: it drives the crate's own renderer canvas and ridge fit.
 
-use super::cell_outline::{dense_outline, ridge_fit, CellInput, RidgeFit};
+use super::cell_outline::{dense_outline, ridge_fit, CellInput, RidgeFit, MAX_BLUR2_PX};
+use crate::measure::reduced_area::polygon_perimeter;
 use crate::raster::Gray;
 use crate::render::optics::Canvas;
 use nalgebra::DVector;
 use std::f64::consts::PI;
 
-/// Rounds of the iteration: on a noise-free rendered doublet τ moves by
-/// less than 0.002 between the third and the fifth round, while every
-/// round raises the gain on the page's noise (module header).
-pub(crate) const ITERATIONS: usize = 3;
+/// Rounds of the iteration: on a noise-free rendered doublet (τ 0.61 and
+/// 0.64, three rotations) τ is within 0.005 of the truth after three rounds
+/// and moves by at most 0.003 up to the fifth; two rounds left the
+/// parametric renders' τ up to 0.002 further off; every round raises the
+/// gain on the page's noise (module header).
+const ITERATIONS: usize = 3;
 
 /// Margin (pixels) of the drawing canvas beyond the blur's reach (4σ): the
 /// chains start a pixel inside the ridge and its profiles reach 4 px.
 const MARGIN_PX: f64 = 10.0;
 
-/// Smallest and largest blur σ² (pixels²) a cell is drawn with.
-const SIGMA2_PX: [f64; 2] = [0.25, 16.0];
+/// Smallest blur σ² (pixels²) an aggregate is drawn with (the largest is
+/// what a profile can read, [`MAX_BLUR2_PX`]).
+const MIN_SIGMA2_PX2: f64 = 0.25;
 
 /// One cell's deblurred outline.
 pub(crate) struct Deblurred {
@@ -66,7 +70,9 @@ pub(crate) struct Deblurred {
 
 /// Deblur one aggregate's outlines: `fits[k]` is the page fit of the cell
 /// `inputs[k]`. A cell whose rendered ridge cannot be fitted keeps the
-/// page fit from then on (gain 1).
+/// page fit from then on (gain 1); without a blur to draw with (no cell
+/// with a free membrane) or when the outlines cannot be drawn (a
+/// non-finite point), every cell keeps its page fit.
 pub(crate) fn deblur(
     fits: &[RidgeFit],
     inputs: &[&CellInput<'_>],
@@ -81,16 +87,16 @@ pub(crate) fn deblur(
             })
             .collect()
     };
-    let Some(sigma2) = fits
+    let Some(sigma2_px2) = fits
         .iter()
         .map(|f| f.width2_px)
         .filter(|w| *w > 0.0)
         .min_by(f64::total_cmp)
-        .map(|w| w.clamp(SIGMA2_PX[0], SIGMA2_PX[1]))
+        .map(|w| w.clamp(MIN_SIGMA2_PX2, MAX_BLUR2_PX))
     else {
-        // No free membrane to read the blur from.
         return identity();
     };
+    let reach_px = sigma2_px2.sqrt() * 4.0 + MARGIN_PX;
     let mut coeffs: Vec<(DVector<f64>, DVector<f64>)> =
         fits.iter().map(|f| (f.cx.clone(), f.cy.clone())).collect();
     let mut live = vec![true; fits.len()];
@@ -100,11 +106,10 @@ pub(crate) fn deblur(
             .zip(&coeffs)
             .map(|(f, (x, y))| dense_outline(x, y, f.k_max))
             .collect();
-        let reach = sigma2.sqrt() * 4.0 + MARGIN_PX;
-        let Some((image, origin)) = draw(&dense, sigma2, reach) else {
+        let Some((image, origin_px)) = draw(&dense, sigma2_px2, reach_px) else {
             return identity();
         };
-        let local = |p: &[f64; 2]| [p[0] - origin[0], p[1] - origin[1]];
+        let local = |p: &[f64; 2]| [p[0] - origin_px[0], p[1] - origin_px[1]];
         for k in 0..fits.len() {
             if !live[k] {
                 continue;
@@ -116,6 +121,8 @@ pub(crate) fn deblur(
                 .map(|c| c.iter().map(local).collect())
                 .collect();
             let refs: Vec<&[[f64; 2]]> = contacts.iter().map(|c| c.as_slice()).collect();
+            // The same chain gives the same harmonics, so the coefficients
+            // align; checked all the same (a mismatch would panic below).
             let again = ridge_fit(&chain, &refs, &image, pixel_um)
                 .filter(|a| a.cx.len() == fits[k].cx.len());
             let Some(again) = again else {
@@ -127,8 +134,9 @@ pub(crate) fn deblur(
             let (f, c) = (&fits[k], &mut coeffs[k]);
             let mut dx = &f.cx - &again.cx;
             let mut dy = &f.cy - &again.cy;
-            dx[0] -= origin[0];
-            dy[0] -= origin[1];
+            // The drawing's fit is in canvas coordinates.
+            dx[0] -= origin_px[0];
+            dy[0] -= origin_px[1];
             c.0 += dx;
             c.1 += dy;
         }
@@ -137,14 +145,14 @@ pub(crate) fn deblur(
         .zip(coeffs)
         .zip(&live)
         .map(|((f, (cx, cy)), live)| {
-            let length = outline_length(&dense_outline(&cx, &cy, f.k_max));
+            let length_px = polygon_perimeter(&dense_outline(&cx, &cy, f.k_max));
             let gain = (0..=f.k_max)
                 .map(|k| {
-                    if !*live || length <= 0.0 {
+                    if !*live || length_px <= 0.0 {
                         return 1.0;
                     }
-                    let w = 2.0 * PI * k as f64 / length;
-                    let g = (-0.5 * sigma2 * w * w).exp();
+                    let w = 2.0 * PI * k as f64 / length_px;
+                    let g = (-0.5 * sigma2_px2 * w * w).exp();
                     (0..=ITERATIONS).map(|j| (1.0 - g).powi(j as i32)).sum()
                 })
                 .collect();
@@ -154,29 +162,33 @@ pub(crate) fn deblur(
 }
 
 /// The outlines drawn as thin lines blurred by a Gaussian of variance
-/// `sigma2` on a canvas `reach` pixels beyond them; the canvas and its
-/// origin on the page.
-fn draw(dense: &[Vec<[f64; 2]>], sigma2: f64, reach: f64) -> Option<(Gray, [f64; 2])> {
-    let (mut x0, mut y0, mut x1, mut y1) = (f64::MAX, f64::MAX, f64::MIN, f64::MIN);
+/// `sigma2_px2` on a canvas `reach_px` beyond them; the canvas and its
+/// origin on the page (`None` when a point is not finite).
+fn draw(dense: &[Vec<[f64; 2]>], sigma2_px2: f64, reach_px: f64) -> Option<(Gray, [f64; 2])> {
+    let (mut x0, mut y0) = (f64::INFINITY, f64::INFINITY);
+    let (mut x1, mut y1) = (f64::NEG_INFINITY, f64::NEG_INFINITY);
     for p in dense.iter().flatten() {
+        if !(p[0].is_finite() && p[1].is_finite()) {
+            return None;
+        }
         x0 = x0.min(p[0]);
         y0 = y0.min(p[1]);
         x1 = x1.max(p[0]);
         y1 = y1.max(p[1]);
     }
-    if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+    if !(x0.is_finite() && y0.is_finite()) {
         return None;
     }
-    let origin = [(x0 - reach).floor(), (y0 - reach).floor()];
-    let width = ((x1 - origin[0]) + reach).ceil() as usize + 1;
-    let height = ((y1 - origin[1]) + reach).ceil() as usize + 1;
+    let origin = [(x0 - reach_px).floor(), (y0 - reach_px).floor()];
+    let width = ((x1 - origin[0]) + reach_px).ceil() as usize + 1;
+    let height = ((y1 - origin[1]) + reach_px).ceil() as usize + 1;
     let mut canvas = Canvas::new(width, height);
     for d in dense {
         let pts: Vec<[f64; 2]> = d
             .iter()
             .map(|p| [p[0] - origin[0], p[1] - origin[1]])
             .collect();
-        canvas.draw_closed(&pts, sigma2.sqrt(), 1.0);
+        canvas.draw_closed(&pts, sigma2_px2.sqrt(), 1.0);
     }
     let image = Gray {
         width,
@@ -184,9 +196,4 @@ fn draw(dense: &[Vec<[f64; 2]>], sigma2: f64, reach: f64) -> Option<(Gray, [f64;
         data: canvas.data,
     };
     Some((image, origin))
-}
-
-/// Length of a closed polyline (its units).
-fn outline_length(p: &[[f64; 2]]) -> f64 {
-    crate::measure::reduced_area::polygon_perimeter(p)
 }
