@@ -163,68 +163,103 @@ pub(crate) fn trace_region(labels: &[u32], w: usize, h: usize, label: u32) -> Ve
     out
 }
 
-/// The ridge fit of one cell's outline: the Fourier coefficients of x(t),
-/// y(t) and what the bootstrap and the deblurring need.
-pub(crate) struct RidgeFit {
+/// What a cell's chain alone fixes: each chain pixel's outward normal and
+/// the Fourier basis over the chain's normalised length. The page's fit and
+/// every fit of the deblurring's drawings share it.
+pub(crate) struct ChainFrame {
+    normals: Vec<[f64; 2]>,
     basis: DMatrix<f64>,
     chol: nalgebra::linalg::Cholesky<f64, nalgebra::Dyn>,
-    /// Fourier coefficients of x(t) and y(t) (constant, then cos, sin per harmonic).
-    pub(crate) cx: DVector<f64>,
-    pub(crate) cy: DVector<f64>,
-    rx: DVector<f64>,
-    ry: DVector<f64>,
+    /// Highest harmonic fitted.
     pub(crate) k_max: usize,
-    /// Blur σ² of the free membrane's mean profile (pixels²; 0 without one).
-    pub(crate) width2_px: f64,
 }
 
-impl RidgeFit {
+impl ChainFrame {
+    /// The frame of `chain` (ordered interior boundary, pixels); `None`
+    /// for a chain too short to fit.
+    pub(crate) fn new(chain: &[[f64; 2]], pixel_um: f64) -> Option<ChainFrame> {
+        let n = chain.len();
+        if n < MIN_CHAIN {
+            return None;
+        }
+        // Orientation: outward normal is the tangent turned towards the outside.
+        let ccw_screen = signed_polygon_area(chain) > 0.0;
+        let mut t = Vec::with_capacity(n);
+        let mut total = 0.0;
+        for i in 0..n {
+            t.push(total);
+            let (a, b) = (chain[i], chain[(i + 1) % n]);
+            total += (b[0] - a[0]).hypot(b[1] - a[1]);
+        }
+        let t: Vec<f64> = t.iter().map(|v| v / total).collect();
+        let normals = (0..n)
+            .map(|i| {
+                let (a, b) = (chain[(i + n - 3) % n], chain[(i + 3) % n]);
+                let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+                let l = tx.hypot(ty).max(1e-9);
+                // Screen coordinates (y down): for a counter-clockwise chain
+                // in the shoelace sense the outside is to the right of the
+                // tangent.
+                if ccw_screen {
+                    [ty / l, -tx / l]
+                } else {
+                    [-ty / l, tx / l]
+                }
+            })
+            .collect();
+        // Harmonics: down to the shortest wavelength, and no more than one
+        // per POINTS_PER_HARMONIC chain points, so the fit stays a
+        // smoothing of the pixel chain, never its interpolation.
+        let k_max = ((total * pixel_um / SHORTEST_WAVELENGTH_UM).round() as usize)
+            .min(n / POINTS_PER_HARMONIC)
+            .clamp(3, (n - 1) / 2 - 1);
+        let basis = fourier_basis(&t, k_max);
+        let chol = (basis.transpose() * &basis).cholesky()?;
+        Some(ChainFrame {
+            normals,
+            basis,
+            chol,
+            k_max,
+        })
+    }
+
+    /// Least-squares Fourier coefficients of the values `v` at the chain's points.
     fn solve(&self, v: &DVector<f64>) -> DVector<f64> {
         self.chol.solve(&(self.basis.transpose() * v))
     }
 }
 
-/// Steps 2–4 of the module header on one cell: `chain` its ordered
-/// interior boundary (pixels), `contacts_px` its interfaces' polylines.
+/// The ridge fit of one cell's outline: the Fourier coefficients of x(t),
+/// y(t) (in its [`ChainFrame`]), their residuals and the blur.
+pub(crate) struct RidgeFit {
+    /// Fourier coefficients of x(t) and y(t) (constant, then cos, sin per harmonic).
+    pub(crate) cx: DVector<f64>,
+    pub(crate) cy: DVector<f64>,
+    rx: DVector<f64>,
+    ry: DVector<f64>,
+    /// Blur σ² of the free membrane's mean profile (pixels²; 0 without one).
+    pub(crate) blur_sigma2_px2: f64,
+}
+
+/// Steps 2–3 of the module header on one cell: `chain` its ordered
+/// interior boundary (pixels; `frame` its frame), `contacts_px` its
+/// interfaces' polylines, both in `image`'s coordinates.
 pub(crate) fn ridge_fit(
+    frame: &ChainFrame,
     chain: &[[f64; 2]],
     contacts_px: &[&[[f64; 2]]],
     image: &Gray,
-    pixel_um: f64,
-) -> Option<RidgeFit> {
+) -> RidgeFit {
     let n = chain.len();
-    if n < MIN_CHAIN {
-        return None;
-    }
-    // Orientation: outward normal is the tangent turned towards the outside.
-    let ccw_screen = signed_polygon_area(chain) > 0.0;
-    let mut t = Vec::with_capacity(n);
-    let mut total = 0.0;
-    for i in 0..n {
-        t.push(total);
-        let (a, b) = (chain[i], chain[(i + 1) % n]);
-        total += (b[0] - a[0]).hypot(b[1] - a[1]);
-    }
-    let t: Vec<f64> = t.iter().map(|v| v / total).collect();
     let mut ridge = Vec::with_capacity(n);
-    let mut normals = Vec::with_capacity(n);
+    let mut on_contacts = Vec::with_capacity(n);
     // Sums of the profiles across the ridge, free membrane and contact.
     let (mut free, mut contact_sum) = (ProfileSum::default(), ProfileSum::default());
-    for i in 0..n {
-        let (a, b) = (chain[(i + n - 3) % n], chain[(i + 3) % n]);
-        let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
-        let l = tx.hypot(ty).max(1e-9);
-        // Screen coordinates (y down): for a counter-clockwise chain in
-        // the shoelace sense the outside is to the right of the tangent.
-        let nrm = if ccw_screen {
-            [ty / l, -tx / l]
-        } else {
-            [-ty / l, tx / l]
-        };
-        let p0 = [chain[i][0] + nrm[0], chain[i][1] + nrm[1]];
-        let p = centre_along(image, p0, nrm).unwrap_or(p0);
+    for (q, nrm) in chain.iter().zip(&frame.normals) {
+        let p0 = [q[0] + nrm[0], q[1] + nrm[1]];
+        let p = centre_along(image, p0, *nrm).unwrap_or(p0);
         let contact = on_contact(p, contacts_px);
-        if let (Some(v), Some(c)) = (ridge_profile(image, p, nrm), contact) {
+        if let (Some(v), Some(c)) = (ridge_profile(image, p, *nrm), contact) {
             if c {
                 contact_sum.add(&v)
             } else {
@@ -232,51 +267,45 @@ pub(crate) fn ridge_fit(
             }
         }
         ridge.push(p);
-        normals.push((nrm, contact == Some(true)));
+        on_contacts.push(contact == Some(true));
     }
     // The blur σ² from the mean free-membrane profile, the half gap of
     // two membranes under one ridge from the mean contact profile (each a
     // least-squares fit of the model profile plus a constant: averaging
     // first keeps the noise out of the width).
-    let width2_px = free
+    let blur_sigma2_px2 = free
         .mean()
         .filter(|_| free.count >= MIN_PROFILES)
         .map_or(0.0, |v| fit_blur(&v));
     // Each cell's own membrane lies g/2 inside the shared ridge.
     let half_gap_px = contact_sum
         .mean()
-        .filter(|_| width2_px > 0.0)
-        .map_or(0.0, |v| fit_half_gap(&v, width2_px));
-    for (p, (nrm, contact)) in ridge.iter_mut().zip(&normals) {
+        .filter(|_| blur_sigma2_px2 > 0.0)
+        .map_or(0.0, |v| fit_half_gap(&v, blur_sigma2_px2));
+    for ((p, nrm), contact) in ridge.iter_mut().zip(&frame.normals).zip(&on_contacts) {
         if *contact {
             p[0] -= half_gap_px * nrm[0];
             p[1] -= half_gap_px * nrm[1];
         }
     }
-    // Harmonics: down to the shortest wavelength, and no more than one per
-    // POINTS_PER_HARMONIC chain points, so the fit stays a smoothing of the
-    // pixel chain, never its interpolation.
-    let k_max = ((total * pixel_um / SHORTEST_WAVELENGTH_UM).round() as usize)
-        .min(n / POINTS_PER_HARMONIC)
-        .clamp(3, (n - 1) / 2 - 1);
-    let basis = fourier_basis(&t, k_max);
-    let normal = basis.transpose() * &basis;
-    let chol = normal.cholesky()?;
-    let solve = |v: &DVector<f64>| chol.solve(&(basis.transpose() * v));
     let xs = DVector::from_iterator(n, ridge.iter().map(|p| p[0]));
     let ys = DVector::from_iterator(n, ridge.iter().map(|p| p[1]));
-    let (cx, cy) = (solve(&xs), solve(&ys));
-    let (rx, ry) = (&xs - &basis * &cx, &ys - &basis * &cy);
-    Some(RidgeFit {
-        basis,
-        chol,
+    let (cx, cy) = (frame.solve(&xs), frame.solve(&ys));
+    let (rx, ry) = (&xs - &frame.basis * &cx, &ys - &frame.basis * &cy);
+    RidgeFit {
         cx,
         cy,
         rx,
         ry,
-        k_max,
-        width2_px,
-    })
+        blur_sigma2_px2,
+    }
+}
+
+/// One cell of an aggregate fitted on the page: its inputs, frame and fit.
+pub(crate) struct PageCell<'a> {
+    pub(crate) input: &'a CellInput<'a>,
+    pub(crate) frame: ChainFrame,
+    pub(crate) fit: RidgeFit,
 }
 
 /// What one cell's outline needs: its index in the aggregate, its ordered
@@ -296,32 +325,33 @@ pub(crate) fn fit_outlines(
     pixel_um: f64,
     border_margin_px: usize,
 ) -> Vec<CellOutline> {
-    let (fits, inputs): (Vec<RidgeFit>, Vec<&CellInput>) = cells
+    let page: Vec<PageCell> = cells
         .iter()
-        .filter_map(|c| Some((ridge_fit(c.chain, &c.contacts_px, image, pixel_um)?, c)))
-        .unzip();
-    let deblurred = deblur(&fits, &inputs, pixel_um);
-    fits.iter()
-        .zip(inputs)
-        .zip(deblurred)
-        .filter_map(|((fit, input), d)| {
-            outline_of(input, fit, &d, image, pixel_um, border_margin_px)
+        .filter_map(|input| {
+            let frame = ChainFrame::new(input.chain, pixel_um)?;
+            let fit = ridge_fit(&frame, input.chain, &input.contacts_px, image);
+            Some(PageCell { input, frame, fit })
         })
+        .collect();
+    let deblurred = deblur(&page);
+    page.iter()
+        .zip(deblurred)
+        .filter_map(|(c, d)| outline_of(c, &d, image, pixel_um, border_margin_px))
         .collect()
 }
 
 /// One cell's outline from its page fit and its deblurred coefficients:
 /// the geometry, its noise bias and spread by the bootstrap (step 5).
 fn outline_of(
-    input: &CellInput<'_>,
-    fit: &RidgeFit,
+    cell: &PageCell<'_>,
     d: &Deblurred,
     image: &Gray,
     pixel_um: f64,
     border_margin_px: usize,
 ) -> Option<CellOutline> {
-    let n = input.chain.len();
-    let dense = dense_outline(&d.cx, &d.cy, fit.k_max);
+    let (frame, fit) = (&cell.frame, &cell.fit);
+    let n = cell.input.chain.len();
+    let dense = dense_outline(&d.cx, &d.cy, frame.k_max);
     let estimate = CellGeometry::of_polygon(&to_um(&dense, pixel_um))?;
     // Bootstrap of the residuals (a fixed LCG: seeded, thread-independent);
     // each draw's change of the page fit passes the deblurring with its
@@ -333,8 +363,8 @@ fn outline_of(
             .wrapping_add(1_442_695_040_888_963_407);
         ((state >> 33) as usize) % n
     };
-    let fitted_x = &fit.basis * &fit.cx;
-    let fitted_y = &fit.basis * &fit.cy;
+    let fitted_x = &frame.basis * &fit.cx;
+    let fitted_y = &frame.basis * &fit.cy;
     // The raw residuals, each coordinate drawn on its own. (Drawing each
     // point's residual vector whole and inflating it by √(n/(n − p)) for
     // the p fitted coefficients is the textbook bootstrap; it takes twice
@@ -353,9 +383,9 @@ fn outline_of(
     for _ in 0..BOOTSTRAP {
         let bx = DVector::from_iterator(n, (0..n).map(|i| fitted_x[i] + fit.rx[draw()]));
         let by = DVector::from_iterator(n, (0..n).map(|i| fitted_y[i] + fit.ry[draw()]));
-        let x = gained(fit.solve(&bx), &fit.cx, &d.cx);
-        let y = gained(fit.solve(&by), &fit.cy, &d.cy);
-        let p = to_um(&dense_outline(&x, &y, fit.k_max), pixel_um);
+        let x = gained(frame.solve(&bx), &fit.cx, &d.cx);
+        let y = gained(frame.solve(&by), &fit.cy, &d.cy);
+        let p = to_um(&dense_outline(&x, &y, frame.k_max), pixel_um);
         areas.push(polygon_area(&p));
         perimeters.push(polygon_perimeter(&p));
     }
@@ -381,7 +411,7 @@ fn outline_of(
         tau: reduced_area(area, perimeter),
         ..estimate
     };
-    let plain = dense_outline(&fit.cx, &fit.cy, fit.k_max);
+    let plain = dense_outline(&fit.cx, &fit.cy, frame.k_max);
     let tau_plain = reduced_area(polygon_area(&plain), polygon_perimeter(&plain));
     let correction = estimate.tau - tau_plain;
     let tau_err = (var + (correction / 3.0).powi(2) + METHOD_TAU_SIGMA.powi(2)).sqrt();
@@ -393,7 +423,7 @@ fn outline_of(
             || p[1] > (image.height - 1) as f64 - m
     });
     Some(CellOutline {
-        index: input.index,
+        index: cell.input.index,
         geometry,
         tau_err,
         touches_border,
@@ -528,15 +558,15 @@ fn best_on_grid(grid: &[f64], misfit: impl Fn(f64) -> f64) -> Option<f64> {
 
 /// Largest blur σ² (pixels²) read from a profile: σ = 3 px, the profile's
 /// fitted half length.
-pub(crate) const MAX_BLUR2_PX: f64 = 9.0;
+pub(crate) const MAX_BLUR_SIGMA2_PX2: f64 = 9.0;
 
 /// Blur σ² (pixels²) of a single membrane's mean profile (grid 0.2 to
-/// [`MAX_BLUR2_PX`] px² in steps of 3%); 0 when the best fit is at the
+/// [`MAX_BLUR_SIGMA2_PX2`] px² in steps of 3%); 0 when the best fit is at the
 /// grid's top or the first point (no membrane-like profile).
 fn fit_blur(v: &[f64; PROFILE_STEPS]) -> f64 {
     let grid: Vec<f64> = (0..)
         .map(|k| 0.2 * 1.03f64.powi(k))
-        .take_while(|s2| *s2 <= MAX_BLUR2_PX)
+        .take_while(|s2| *s2 <= MAX_BLUR_SIGMA2_PX2)
         .collect();
     match best_on_grid(&grid, |s2| shape_misfit(v, |s| (-s * s / (2.0 * s2)).exp())) {
         Some(s2) if s2 > grid[0] => s2,

@@ -17,7 +17,7 @@
 //! together (each one's ridge is bent by its neighbours').
 //!
 //! - The blur: one σ² for the aggregate, the smallest of its cells'
-//!   measured free-ridge widths ([`RidgeFit::width2_px`], a fit of the mean
+//!   measured free-ridge widths ([`super::cell_outline::RidgeFit::blur_sigma2_px2`], a fit of the mean
 //!   profile across the free membrane): inside a rouleau a cell's rims lie
 //!   near its neighbours', whose membranes widen its mean profile, and its
 //!   tips or a doublet's far sides give the page's blur. (Scaling σ² each
@@ -36,7 +36,7 @@
 //!
 //! Written here: it drives the crate's own renderer canvas and ridge fit.
 
-use super::cell_outline::{dense_outline, ridge_fit, CellInput, RidgeFit, MAX_BLUR2_PX};
+use super::cell_outline::{dense_outline, ridge_fit, PageCell, MAX_BLUR_SIGMA2_PX2};
 use crate::measure::reduced_area::polygon_perimeter;
 use crate::raster::Gray;
 use crate::render::optics::Canvas;
@@ -47,7 +47,8 @@ use std::f64::consts::PI;
 /// 0.64, three rotations) τ is within 0.005 of the truth after three rounds
 /// and moves by at most 0.003 up to the fifth; two rounds left the
 /// parametric renders' τ up to 0.002 further off; every round raises the
-/// gain on the page's noise (module header).
+/// gain on the page's noise (module header). Measured by rebuilding with
+/// 2 and 5 rounds; no test runs other counts.
 const ITERATIONS: usize = 3;
 
 /// Margin (pixels) of the drawing canvas beyond the blur's reach (4σ): the
@@ -55,12 +56,12 @@ const ITERATIONS: usize = 3;
 const MARGIN_PX: f64 = 10.0;
 
 /// Smallest blur σ² (pixels²) an aggregate is drawn with (the largest is
-/// what a profile can read, [`MAX_BLUR2_PX`]).
+/// what a profile can read, [`MAX_BLUR_SIGMA2_PX2`]).
 const MIN_SIGMA2_PX2: f64 = 0.25;
 
 /// One cell's deblurred outline.
 pub(crate) struct Deblurred {
-    /// Fourier coefficients of x(t) and y(t), as [`RidgeFit::cx`].
+    /// Fourier coefficients of x(t) and y(t), as the page fit's.
     pub(crate) cx: DVector<f64>,
     pub(crate) cy: DVector<f64>,
     /// Per harmonic (0 = the constant), the factor by which a change of the
@@ -68,72 +69,59 @@ pub(crate) struct Deblurred {
     pub(crate) gain: Vec<f64>,
 }
 
-/// Deblur one aggregate's outlines: `fits[k]` is the page fit of the cell
-/// `inputs[k]`. A cell whose rendered ridge cannot be fitted keeps the
-/// page fit from then on (gain 1); without a blur to draw with (no cell
-/// with a free membrane) or when the outlines cannot be drawn (a
-/// non-finite point), every cell keeps its page fit.
-pub(crate) fn deblur(
-    fits: &[RidgeFit],
-    inputs: &[&CellInput<'_>],
-    pixel_um: f64,
-) -> Vec<Deblurred> {
+/// Deblur one aggregate's outlines, `cells` fitted on the page. Without a
+/// blur to draw with (no cell with a free membrane) or when the outlines
+/// cannot be drawn (a non-finite point), every cell keeps its page fit
+/// (gain 1).
+pub(crate) fn deblur(cells: &[PageCell<'_>]) -> Vec<Deblurred> {
     let identity = || {
-        fits.iter()
-            .map(|f| Deblurred {
-                cx: f.cx.clone(),
-                cy: f.cy.clone(),
-                gain: vec![1.0; f.k_max + 1],
+        cells
+            .iter()
+            .map(|c| Deblurred {
+                cx: c.fit.cx.clone(),
+                cy: c.fit.cy.clone(),
+                gain: vec![1.0; c.frame.k_max + 1],
             })
             .collect()
     };
-    let Some(sigma2_px2) = fits
+    let Some(sigma2_px2) = cells
         .iter()
-        .map(|f| f.width2_px)
+        .map(|c| c.fit.blur_sigma2_px2)
         .filter(|w| *w > 0.0)
         .min_by(f64::total_cmp)
-        .map(|w| w.clamp(MIN_SIGMA2_PX2, MAX_BLUR2_PX))
+        .map(|w| w.clamp(MIN_SIGMA2_PX2, MAX_BLUR_SIGMA2_PX2))
     else {
         return identity();
     };
     let reach_px = sigma2_px2.sqrt() * 4.0 + MARGIN_PX;
-    let mut coeffs: Vec<(DVector<f64>, DVector<f64>)> =
-        fits.iter().map(|f| (f.cx.clone(), f.cy.clone())).collect();
-    let mut live = vec![true; fits.len()];
+    let mut coeffs: Vec<(DVector<f64>, DVector<f64>)> = cells
+        .iter()
+        .map(|c| (c.fit.cx.clone(), c.fit.cy.clone()))
+        .collect();
     for _ in 0..ITERATIONS {
-        let dense: Vec<Vec<[f64; 2]>> = fits
+        let dense: Vec<Vec<[f64; 2]>> = cells
             .iter()
             .zip(&coeffs)
-            .map(|(f, (x, y))| dense_outline(x, y, f.k_max))
+            .map(|(c, (x, y))| dense_outline(x, y, c.frame.k_max))
             .collect();
         let Some((image, origin_px)) = draw(&dense, sigma2_px2, reach_px) else {
             return identity();
         };
         let local = |p: &[f64; 2]| [p[0] - origin_px[0], p[1] - origin_px[1]];
-        for k in 0..fits.len() {
-            if !live[k] {
-                continue;
-            }
-            let chain: Vec<[f64; 2]> = inputs[k].chain.iter().map(local).collect();
-            let contacts: Vec<Vec<[f64; 2]>> = inputs[k]
+        for (cell, c) in cells.iter().zip(coeffs.iter_mut()) {
+            let chain: Vec<[f64; 2]> = cell.input.chain.iter().map(local).collect();
+            let contacts: Vec<Vec<[f64; 2]>> = cell
+                .input
                 .contacts_px
                 .iter()
                 .map(|c| c.iter().map(local).collect())
                 .collect();
             let refs: Vec<&[[f64; 2]]> = contacts.iter().map(|c| c.as_slice()).collect();
-            // The same chain gives the same harmonics, so the coefficients
-            // align; checked all the same (a mismatch would panic below).
-            let again = ridge_fit(&chain, &refs, &image, pixel_um)
-                .filter(|a| a.cx.len() == fits[k].cx.len());
-            let Some(again) = again else {
-                // Back to the page fit: a half-corrected outline is no better.
-                live[k] = false;
-                coeffs[k] = (fits[k].cx.clone(), fits[k].cy.clone());
-                continue;
-            };
-            let (f, c) = (&fits[k], &mut coeffs[k]);
-            let mut dx = &f.cx - &again.cx;
-            let mut dy = &f.cy - &again.cy;
+            // The page's frame: a chain moved by whole pixels keeps its
+            // normals and its basis.
+            let again = ridge_fit(&cell.frame, &chain, &refs, &image);
+            let mut dx = &cell.fit.cx - &again.cx;
+            let mut dy = &cell.fit.cy - &again.cy;
             // The drawing's fit is in canvas coordinates.
             dx[0] -= origin_px[0];
             dy[0] -= origin_px[1];
@@ -141,14 +129,15 @@ pub(crate) fn deblur(
             c.1 += dy;
         }
     }
-    fits.iter()
+    cells
+        .iter()
         .zip(coeffs)
-        .zip(&live)
-        .map(|((f, (cx, cy)), live)| {
-            let length_px = polygon_perimeter(&dense_outline(&cx, &cy, f.k_max));
-            let gain = (0..=f.k_max)
+        .map(|(cell, (cx, cy))| {
+            let k_max = cell.frame.k_max;
+            let length_px = polygon_perimeter(&dense_outline(&cx, &cy, k_max));
+            let gain = (0..=k_max)
                 .map(|k| {
-                    if !*live || length_px <= 0.0 {
+                    if length_px <= 0.0 {
                         return 1.0;
                     }
                     let w = 2.0 * PI * k as f64 / length_px;

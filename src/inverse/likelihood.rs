@@ -33,9 +33,10 @@
 //! group of N cells pins the offset to ~√(n_bin/N) of its standard error
 //! (n_bin the calibration bin's doublets), narrower than that rule's node
 //! spacing (√3) once N exceeds n_bin, and the marginal would then become
-//! a three-point mixture whose central 95% spans only ±√3 standard errors. One cell alone marginalises them the same way. The
-//! offsets are taken fully correlated across amplitude bins (one z for a
-//! group whose cells fall in different bins): the conservative choice.
+//! a three-point mixture whose central 95% spans only ±√3 standard
+//! errors. One cell alone marginalises them the same way. The offsets are
+//! taken fully correlated across amplitude bins (one z for a group whose
+//! cells fall in different bins): the conservative choice.
 
 use super::calibration::ImageErrorModel;
 use super::forward::ForwardModel;
